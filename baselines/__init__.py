@@ -1,0 +1,1 @@
+"""gcrl_bench.baselines: the shared goal-conditioned TD3 learner and the agents built on it."""

@@ -1,0 +1,28 @@
+"""gcrl_bench.envs: goal-conditioned Gymnasium tasks behind one interface. Imports no torch.
+
+>>> from gcrl_bench import envs
+>>> env = envs.make("FetchReach", seed=0)
+>>> obs, info = env.reset()
+>>> env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+"""
+
+from gcrl_bench.envs.goal_task import GoalTask
+from gcrl_bench.envs.registry import (
+    SUITES,
+    TASKS,
+    UnknownNameError,
+    make,
+    register_gym_ids,
+    resolve_tasks,
+    suites,
+    task_spec,
+    tasks,
+)
+from gcrl_bench.envs.spec import GoalSlice, TaskSpec
+
+register_gym_ids()
+
+__all__ = [
+    "GoalSlice", "GoalTask", "SUITES", "TASKS", "TaskSpec", "UnknownNameError",
+    "make", "resolve_tasks", "suites", "task_spec", "tasks",
+]  # fmt: skip

@@ -1,0 +1,91 @@
+"""GoalTask: the one interface every gcrl-bench task honours."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from gcrl_bench.envs.spec import TaskSpec
+
+
+class GoalTask(gym.Wrapper):
+    """Wraps a raw goal env so that it behaves like every other task of the suite.
+
+    - observations are Dicts of float arrays `observation`, `achieved_goal`, `desired_goal`;
+    - `compute_reward(achieved_goal, desired_goal, info)` works on any leading batch shape and
+      returns float32 sparse rewards (0 on success, -1 otherwise);
+    - `info["is_success"]` is a float on every step and agrees with the reward;
+    - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
+    - actions are checked: a wrong shape or an out-of-range discrete action raises ValueError;
+    - `make(name, seed=s)` seeds the first reset and the action space.
+    """
+
+    def __init__(self, env: gym.Env, spec: TaskSpec, seed: int | None = None):
+        super().__init__(env)
+        self.task = spec
+        self._goal_env = env.unwrapped
+        self._elapsed = 0
+        self._pending_seed = seed
+        if seed is not None:
+            self.action_space.seed(seed)
+
+    # -- episode -------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is None and self._pending_seed is not None:
+            seed = self._pending_seed
+        self._pending_seed = None
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._elapsed = 0
+        return obs, info
+
+    def step(self, action):
+        action = self._check_action(action)
+        obs, reward, _terminated, truncated, info = self.env.step(action)
+        self._elapsed += 1
+        info["is_success"] = float(info["is_success"])
+        truncated = bool(truncated) or self._elapsed >= self.task.horizon
+        return obs, float(reward), False, truncated, info
+
+    # -- rewards -------------------------------------------------------------------------------
+    def compute_reward(self, achieved_goal, desired_goal, info: Any = None) -> np.ndarray:
+        """Sparse reward r(ag, g) in {-1, 0}, float32, over any leading batch shape [..., goal_dim]."""
+        achieved_goal = np.asarray(achieved_goal, dtype=np.float64)
+        desired_goal = np.asarray(desired_goal, dtype=np.float64)
+        achieved_goal, desired_goal = np.broadcast_arrays(achieved_goal, desired_goal)
+        batch_shape = achieved_goal.shape[:-1]
+        goal_dim = self.task.goal_dim
+        if achieved_goal.shape[-1] != goal_dim:
+            raise ValueError(
+                f"{self.task.name}: goals have {goal_dim} components, got shape {achieved_goal.shape}"
+            )
+        # Some underlying envs (Hand's quaternion maths) only accept [batch, goal_dim].
+        flat = self._goal_env.compute_reward(
+            achieved_goal.reshape(-1, goal_dim), desired_goal.reshape(-1, goal_dim), None
+        )
+        return np.asarray(flat, dtype=np.float32).reshape(batch_shape)
+
+    # -- checks --------------------------------------------------------------------------------
+    def _check_action(self, action):
+        if self.task.discrete:
+            value = np.asarray(action)
+            if value.shape != () or not np.issubdtype(value.dtype, np.integer):
+                raise ValueError(
+                    f"{self.task.name} takes one integer action in [0, {self.task.action_dim}), "
+                    f"got {action!r}"
+                )
+            if not 0 <= int(value) < self.task.action_dim:
+                raise ValueError(
+                    f"{self.task.name}: action {int(value)} is out of range; "
+                    f"valid actions are 0..{self.task.action_dim - 1}"
+                )
+            return int(value)
+        action = np.asarray(action, dtype=np.float32)
+        if action.shape != (self.task.action_dim,):
+            raise ValueError(
+                f"{self.task.name} takes actions of shape ({self.task.action_dim},), "
+                f"got shape {action.shape}"
+            )
+        return action
+

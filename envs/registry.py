@@ -1,0 +1,153 @@
+"""The task table, named suites, `make`, and Gymnasium registration."""
+
+from __future__ import annotations
+
+import difflib
+from typing import Any
+
+import gymnasium as gym
+
+from gcrl_bench.envs.goal_task import GoalTask
+from gcrl_bench.envs.spec import GoalSlice, TaskSpec
+
+_ROBOTICS = "gcrl_bench.envs.robotics:make_robotics_env"
+
+
+def _fetch(name: str, obs_dim: int, goal_start: int, description: str) -> TaskSpec:
+    return TaskSpec(
+        name=name, family="fetch", entry_point=_ROBOTICS, kwargs={"env_id": f"{name}-v4"},
+        horizon=50, cycles_per_epoch=50, action_kind="continuous",
+        obs_dim=obs_dim, goal_dim=3, action_dim=4,
+        obs_to_goal=GoalSlice(goal_start, goal_start + 3), description=description,
+    )  # fmt: skip
+
+
+TASKS: tuple[TaskSpec, ...] = (
+    _fetch("FetchReach", 10, 0, "move the gripper to a 3D point (extra task, learns in a minute)"),
+    _fetch("FetchPush", 25, 3, "push a block to a point on the table (extra task)"),
+    _fetch("FetchPickAndPlace", 25, 3, "pick a block up and place it at a 3D point"),
+    _fetch("FetchSlide", 25, 3, "slide a puck to a point out of the gripper's reach"),
+    TaskSpec(
+        name="HandReach", family="hand", entry_point=_ROBOTICS, kwargs={"env_id": "HandReach-v3"},
+        horizon=50, cycles_per_epoch=50, action_kind="continuous",
+        obs_dim=63, goal_dim=15, action_dim=20, obs_to_goal=GoalSlice(48, 63),
+        description="bring the five fingertips to target positions (mean error < 1 cm)",
+    ),
+    TaskSpec(
+        name="HandManipulateBlockRotateXYZ", family="hand", entry_point=_ROBOTICS,
+        kwargs={"env_id": "HandManipulateBlockRotateXYZ-v1"},
+        horizon=100, cycles_per_epoch=50, action_kind="continuous",
+        obs_dim=61, goal_dim=7, action_dim=20, obs_to_goal=GoalSlice(54, 61),
+        description="rotate a block in hand to a target orientation (within 0.1 rad)",
+    ),
+    TaskSpec(
+        name="SawyerReachXYZ", family="sawyer", entry_point="gcrl_bench.envs.sawyer:SawyerReachXYZ",
+        horizon=100, cycles_per_epoch=10, action_kind="continuous",
+        obs_dim=3, goal_dim=3, action_dim=3, obs_to_goal=GoalSlice(0, 3),
+        description="move the Sawyer end effector to a 3D point (within 0.06)",
+    ),
+    TaskSpec(
+        name="SawyerPushAndReachEasy", family="sawyer",
+        entry_point="gcrl_bench.envs.sawyer:SawyerPushAndReachEasy",
+        horizon=100, cycles_per_epoch=10, action_kind="continuous",
+        obs_dim=5, goal_dim=5, action_dim=2, obs_to_goal=GoalSlice(0, 5),
+        description="push a puck to a point and bring the hand to another (both within 0.06)",
+    ),
+    TaskSpec(
+        name="GridEmpty25", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
+        kwargs={"size": 25}, horizon=75, cycles_per_epoch=10, action_kind="discrete",
+        obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
+        description="walk to a goal cell in an empty 25x25 minigrid",
+    ),
+    TaskSpec(
+        name="GridEmpty50", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
+        kwargs={"size": 50}, horizon=150, cycles_per_epoch=10, action_kind="discrete",
+        obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
+        description="walk to a goal cell in an empty 50x50 minigrid",
+    ),
+)  # fmt: skip
+
+_BY_NAME = {spec.name: spec for spec in TASKS}
+_STUDY_SUITE = (
+    "FetchPickAndPlace", "FetchSlide", "HandReach", "HandManipulateBlockRotateXYZ",
+    "SawyerReachXYZ", "SawyerPushAndReachEasy", "GridEmpty25", "GridEmpty50",
+)  # fmt: skip
+
+SUITES: dict[str, tuple[str, ...]] = {
+    "suite": _STUDY_SUITE,  # the eight tasks of the study
+    "quick": ("FetchReach", "GridEmpty25"),  # each learns in minutes on a laptop CPU
+    "all": tuple(_BY_NAME),
+    **{
+        family: tuple(spec.name for spec in TASKS if spec.family == family)
+        for family in ("fetch", "hand", "sawyer", "grid")
+    },
+}
+
+
+class UnknownNameError(KeyError):
+    """A task, suite or agent name that is not known. The message lists the valid names."""
+
+    def __init__(self, kind: str, name: str, valid: list[str]):
+        close = difflib.get_close_matches(name, valid, n=1, cutoff=0.5)
+        if not close:  # case-insensitive second chance: "fetchreach" -> "FetchReach"
+            lowered = {v.lower(): v for v in valid}
+            close = [lowered[m] for m in difflib.get_close_matches(name.lower(), lowered, n=1)]
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        super().__init__(f"unknown {kind} {name!r}.{hint} Valid {kind}s: {', '.join(valid)}")
+        self.name, self.valid = name, valid
+
+    def __str__(self) -> str:  # KeyError quotes its message otherwise
+        return str(self.args[0])
+
+
+def tasks() -> list[str]:
+    """The names of every task, in table order."""
+    return list(_BY_NAME)
+
+
+def suites() -> dict[str, tuple[str, ...]]:
+    """Named suites: `suite` (the study's eight), `quick`, `all`, and one per family."""
+    return dict(SUITES)
+
+
+def task_spec(name: str) -> TaskSpec:
+    """The TaskSpec of a task, or an UnknownNameError naming the valid tasks."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise UnknownNameError("task", name, tasks()) from None
+
+
+def resolve_tasks(selection: str) -> list[str]:
+    """Task names from a task name, a suite name, or a comma-separated list of either."""
+    names: list[str] = []
+    for part in (p.strip() for p in selection.split(",") if p.strip()):
+        if part in SUITES:
+            names.extend(SUITES[part])
+        elif part in _BY_NAME:
+            names.append(part)
+        else:
+            raise UnknownNameError("task or suite", part, tasks() + list(SUITES))
+    return list(dict.fromkeys(names))  # keeps order, drops repeats
+
+
+def make(name: str, seed: int | None = None, **kwargs: Any) -> GoalTask:
+    """Builds a task by name. `seed` seeds its first reset and its action space."""
+    spec = task_spec(name)
+    return GoalTask(spec.build_raw(**kwargs), spec, seed=seed)
+
+
+def _make_for_gym(task_name: str, **kwargs: Any) -> GoalTask:
+    return make(task_name, **kwargs)
+
+
+def register_gym_ids() -> None:
+    """Registers every task as `gcrl_bench/<Task>-v0`, so `gym.make` builds it too."""
+    for spec in TASKS:
+        if spec.gym_id not in gym.registry:
+            gym.register(
+                id=spec.gym_id,
+                entry_point="gcrl_bench.envs.registry:_make_for_gym",
+                kwargs={"task_name": spec.name},
+                disable_env_checker=True,
+            )

@@ -1,0 +1,64 @@
+"""TaskSpec: the declarative description of one goal-conditioned task."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Literal
+
+import numpy as np
+
+Family = Literal["fetch", "hand", "sawyer", "grid"]
+ActionKind = Literal["continuous", "discrete"]
+
+
+@dataclass(frozen=True)
+class GoalSlice:
+    """Maps observations to achieved goals: obs[..., start:stop]. Picklable, unlike a lambda."""
+
+    start: int
+    stop: int
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return obs[..., self.start : self.stop]
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task of the suite.
+
+    `entry_point` ("module:function") builds the raw goal env from `kwargs`; the registry wraps it
+    in a `GoalTask` that enforces the shared interface (horizon, action checks, vectorized rewards).
+    """
+
+    name: str
+    family: Family
+    entry_point: str
+    horizon: int  # T: every episode is truncated after exactly T steps
+    cycles_per_epoch: int  # DESIGN.md section 4: 50 (Fetch, Hand) or 10 (Sawyer, grid)
+    action_kind: ActionKind
+    obs_dim: int
+    goal_dim: int
+    action_dim: int  # continuous: size of the action vector; discrete: number of actions
+    obs_to_goal: Callable[[np.ndarray], np.ndarray]  # [..., obs_dim] -> [..., goal_dim]
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+    @property
+    def gamma(self) -> float:
+        """Discount 1 - 1/T, as in the study."""
+        return 1.0 - 1.0 / self.horizon
+
+    @property
+    def discrete(self) -> bool:
+        return self.action_kind == "discrete"
+
+    @property
+    def gym_id(self) -> str:
+        return f"gcrl_bench/{self.name}-v0"
+
+    def build_raw(self, **overrides: Any):
+        """Builds the underlying env (without the GoalTask wrapper)."""
+        module_name, function_name = self.entry_point.split(":")
+        builder = getattr(importlib.import_module(module_name), function_name)
+        return builder(**{**self.kwargs, **overrides})
