@@ -1,0 +1,141 @@
+"""The goal-env contract, checked on every task of the registry."""
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from gcrl_bench import envs
+
+ALL_TASKS = envs.tasks()
+
+
+def _random_action(env, rng):
+    spec = env.task
+    if spec.discrete:
+        return int(rng.integers(spec.action_dim))
+    return rng.uniform(-1, 1, size=spec.action_dim).astype(np.float32)
+
+
+def _rollout(env, seed, steps):
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    for _ in range(steps):
+        obs, reward, *_ = env.step(_random_action(env, rng))
+        observations.append(obs)
+        rewards.append(reward)
+    return observations, rewards
+
+
+@pytest.fixture(scope="module", params=ALL_TASKS)
+def env(request):
+    env = envs.make(request.param)
+    yield env
+    env.close()
+
+
+def test_shapes_and_spaces_match_the_spec(env):
+    spec = env.task
+    obs, info = env.reset(seed=0)
+    assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
+    assert obs["observation"].shape == (spec.obs_dim,)
+    assert obs["achieved_goal"].shape == (spec.goal_dim,)
+    assert obs["desired_goal"].shape == (spec.goal_dim,)
+    for key, value in obs.items():
+        assert np.issubdtype(value.dtype, np.floating), key
+        assert env.observation_space[key].shape == value.shape
+    if spec.discrete:
+        assert isinstance(env.action_space, gym.spaces.Discrete)
+        assert env.action_space.n == spec.action_dim
+    else:
+        assert env.action_space.shape == (spec.action_dim,)
+    assert spec.gamma == pytest.approx(1 - 1 / spec.horizon)
+
+
+def test_episode_truncates_exactly_at_the_horizon_and_never_terminates(env):
+    rng = np.random.default_rng(0)
+    env.reset(seed=1)
+    for t in range(1, env.task.horizon + 1):
+        obs, reward, terminated, truncated, info = env.step(_random_action(env, rng))
+        assert terminated is False
+        assert truncated == (t == env.task.horizon), f"step {t}"
+        assert reward in (0.0, -1.0)
+        assert "is_success" in info
+        assert (info["is_success"] == 1.0) == (reward == 0.0)
+        # the step's reward is the reward function of the step's goals
+        assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
+        np.testing.assert_array_equal(env.task.obs_to_goal(obs["observation"]), obs["achieved_goal"])
+
+
+def test_compute_reward_is_vectorized_over_any_batch_shape(env):
+    observations, rewards = _rollout(env, seed=2, steps=6)
+    achieved = np.stack([o["achieved_goal"] for o in observations[1:]]).reshape(2, 3, -1)
+    desired = np.stack([o["desired_goal"] for o in observations[1:]]).reshape(2, 3, -1)
+    batched = env.compute_reward(achieved, desired, None)
+    assert batched.shape == (2, 3) and batched.dtype == np.float32
+    np.testing.assert_array_equal(batched.ravel(), np.array(rewards, dtype=np.float32))
+    # a goal equal to the achieved goal is reached; relabelling relies on it
+    np.testing.assert_array_equal(env.compute_reward(achieved, achieved, None), np.zeros((2, 3)))
+
+
+def test_same_seed_same_trajectory(env):
+    first_obs, first_rewards = _rollout(env, seed=3, steps=20)
+    again_obs, again_rewards = _rollout(env, seed=3, steps=20)
+    for a, b in zip(first_obs, again_obs):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key])
+    assert first_rewards == again_rewards
+    other_obs, _ = _rollout(env, seed=4, steps=0)
+    assert not np.array_equal(other_obs[0]["desired_goal"], first_obs[0]["desired_goal"])
+
+
+def test_make_seed_seeds_the_first_reset():
+    a = envs.make("FetchReach", seed=7).reset()[0]
+    b = envs.make("FetchReach", seed=7).reset()[0]
+    np.testing.assert_array_equal(a["desired_goal"], b["desired_goal"])
+
+
+def test_wrong_action_shape_is_a_clear_error(env):
+    env.reset(seed=0)
+    if env.task.discrete:
+        with pytest.raises(ValueError, match="out of range"):
+            env.step(env.task.action_dim)
+        with pytest.raises(ValueError, match="integer action"):
+            env.step(np.zeros(2))
+    else:
+        with pytest.raises(ValueError, match=rf"shape \({env.task.action_dim},\)"):
+            env.step(np.zeros(env.task.action_dim + 1))
+
+
+def test_unknown_task_names_the_valid_ones_and_the_closest():
+    with pytest.raises(envs.UnknownNameError) as error:
+        envs.make("FetchPickPlace")
+    message = str(error.value)
+    assert "Did you mean 'FetchPickAndPlace'?" in message
+    for name in ALL_TASKS:
+        assert name in message
+
+
+def test_suites_name_known_tasks():
+    suites = envs.suites()
+    assert len(suites["suite"]) == 8
+    assert envs.resolve_tasks("quick,FetchReach") == list(suites["quick"])
+    for names in suites.values():
+        assert set(names) <= set(ALL_TASKS)
+    with pytest.raises(envs.UnknownNameError, match="Valid task or suites"):
+        envs.resolve_tasks("suit")
+
+
+def test_gym_make_builds_the_registered_ids():
+    env = gym.make("gcrl_bench/FetchReach-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs["observation"].shape == (10,)
+
+
+def test_importing_the_envs_does_not_import_torch():
+    code = "import sys, gcrl_bench.envs; print('torch' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "False"
