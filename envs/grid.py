@@ -35,7 +35,7 @@ class GridGoalEnv(gym.Env):
 
     def __init__(self, size: int, render_mode: str | None = None, tile_size: int = 16):
         if size < 2:
-            raise ValueError(f"size is the number of free cells per side and must be >= 2, got {size}")
+            raise ValueError(f"size counts the free cells per side and must be >= 2, got {size}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
@@ -93,9 +93,9 @@ class GridGoalEnv(gym.Env):
         if _HEADINGS[action] is not None:
             self.agent_dir = _HEADINGS[action]
         self._steps += 1
-        success = self.agent_pos == self.goal_pos
-        reward = 0.0 if success else -1.0
-        return self._obs(), reward, False, self._steps >= self.horizon, {"is_success": float(success)}
+        success = float(self.agent_pos == self.goal_pos)
+        truncated = self._steps >= self.horizon
+        return self._obs(), success - 1.0, False, truncated, {"is_success": success}
 
     def _obs(self) -> dict[str, np.ndarray]:
         # Fresh arrays each step: replay buffers may keep references to them.
