@@ -1,0 +1,58 @@
+"""The actor and twin critics of the shared learner (Table 1: 3 hidden layers, ReLU)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+
+def mlp(in_size: int, hidden_size: int, hidden_layers: int, out_size: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for _ in range(hidden_layers):
+        layers += [nn.Linear(in_size, hidden_size), nn.ReLU()]
+        in_size = hidden_size
+    layers.append(nn.Linear(in_size, out_size))
+    return nn.Sequential(*layers)
+
+
+class Actor(nn.Module):
+    """pi(s, g) on normalized inputs.
+
+    Continuous: max_u * tanh. Discrete: the output is a one-hot action; `hard_sample=True` draws
+    it with the straight-through Gumbel-softmax (main actor, differentiable), otherwise it is the
+    argmax (target actor, greedy acting).
+    """
+
+    def __init__(self, in_size, action_dim, hidden_size, hidden_layers, discrete, max_u=1.0):
+        super().__init__()
+        self.body = mlp(in_size, hidden_size, hidden_layers, action_dim)
+        self.discrete, self.max_u = discrete, max_u
+
+    def logits(self, x: torch.Tensor) -> torch.Tensor:
+        return self.body(x)
+
+    def forward(self, x: torch.Tensor, hard_sample: bool = False) -> torch.Tensor:
+        out = self.body(x)
+        if not self.discrete:
+            return self.max_u * torch.tanh(out)
+        if hard_sample:
+            return F.gumbel_softmax(out, tau=1.0, hard=True)
+        return F.one_hot(out.argmax(-1), out.shape[-1]).to(out.dtype)
+
+
+class TwinCritic(nn.Module):
+    """Q1(s, a, g) and Q2(s, a, g) on normalized [obs, goal] and the action scaled to [-1, 1]."""
+
+    def __init__(self, in_size, action_dim, hidden_size, hidden_layers):
+        super().__init__()
+        self.q1 = mlp(in_size + action_dim, hidden_size, hidden_layers, 1)
+        self.q2 = mlp(in_size + action_dim, hidden_size, hidden_layers, 1)
+
+    def forward(self, x: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        xa = torch.cat([x, action], dim=-1)
+        return self.q1(xa).squeeze(-1), self.q2(xa).squeeze(-1)
+
+    def min_q(self, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        q1, q2 = self(x, action)
+        return torch.minimum(q1, q2)

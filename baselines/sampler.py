@@ -1,0 +1,81 @@
+"""Sampling n-step windows with "future" hindsight relabelling, vectorized over the batch."""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from gcrl_bench.baselines.buffer import EpisodeBuffer
+
+RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (ag [..., d], g [..., d]) -> r [...]
+
+
+class Batch(NamedTuple):
+    """Transitions s_t, a_t with their n-step windows, under a (possibly relabelled) goal g.
+
+    Window position i (0 <= i < n) holds r_i = r(ag_{t+i+1}, g), s_{t+i+1}, a_{t+i} and
+    mu(a_{t+i}). Positions past the episode's end (i >= steps_left) hold reward 0 and repeat the
+    last observation; every target cuts its window at n' = min(n, steps_left).
+    Fields are numpy arrays from the sampler, torch tensors inside the learner.
+    """
+
+    obs: np.ndarray  # [B, obs_dim]           s_t
+    action: np.ndarray  # [B, action_dim]     a_t
+    goal: np.ndarray  # [B, goal_dim]         g, relabelled or not
+    rewards: np.ndarray  # [B, n]             r_i
+    next_obs: np.ndarray  # [B, n, obs_dim]   s_{t+i+1}
+    actions: np.ndarray  # [B, n, action_dim] a_{t+i}
+    log_mu: np.ndarray  # [B, n]              log mu(a_{t+i} | s_{t+i})
+    steps_left: np.ndarray  # [B]             T - t >= 1
+    goal_offset: np.ndarray  # [B]            t' - t when g = ag_{t'} (relabelled), else 0
+
+    @property
+    def is_relabelled(self) -> np.ndarray:
+        return self.goal_offset > 0
+
+
+def sample_windows(
+    buffer: EpisodeBuffer,
+    batch_size: int,
+    n_steps: int,
+    relabel_prob: float,
+    reward_fn: RewardFn,
+    rng: np.random.Generator,
+) -> Batch:
+    """Draws `batch_size` transitions uniformly from the buffer with their n-step windows.
+
+    With probability `relabel_prob` the goal becomes the achieved goal ag_{t'} of a later step
+    t' drawn uniformly from {t+1, ..., T} ("future" strategy). Rewards are recomputed with the
+    task's vectorized reward function for the goal actually used.
+    """
+    if buffer.size == 0:
+        raise RuntimeError("cannot sample from an empty replay buffer")
+    T = buffer.horizon
+    episode = rng.integers(buffer.size, size=batch_size)  # [B]
+    t = rng.integers(T, size=batch_size)  # [B]
+    steps_left = T - t  # [B]
+
+    relabel = rng.random(batch_size) < relabel_prob
+    future_t = t + 1 + (rng.random(batch_size) * steps_left).astype(np.int64)  # in [t+1, T]
+    goal = np.where(
+        relabel[:, None], buffer.achieved_goals[episode, future_t], buffer.goal[episode]
+    )  # [B, goal_dim]
+
+    i = np.arange(n_steps)  # window positions
+    in_window = i[None, :] < steps_left[:, None]  # [B, n]
+    step = np.minimum(t[:, None] + i[None, :], T - 1)  # [B, n], index of a_{t+i}, clamped
+    next_achieved = buffer.achieved_goals[episode[:, None], step + 1]  # [B, n, goal_dim]
+    rewards = reward_fn(next_achieved, goal[:, None, :]) * in_window  # [B, n]
+
+    return Batch(
+        obs=buffer.obs[episode, t],
+        action=buffer.actions[episode, t],
+        goal=goal.astype(np.float32),
+        rewards=rewards.astype(np.float32),
+        next_obs=buffer.obs[episode[:, None], step + 1],
+        actions=buffer.actions[episode[:, None], step],
+        log_mu=buffer.log_mu[episode[:, None], step],
+        steps_left=steps_left,
+        goal_offset=np.where(relabel, future_t - t, 0),
+    )

@@ -1,0 +1,244 @@
+"""Goal-conditioned TD3 over hindsight-relabelled episodes: the learner every agent but WGCSL shares.
+
+An agent is this learner plus its critic target (`target`) and, for QR/BR, its critic loss
+(`critic_loss`). Everything else, from exploration to the delayed actor update, is common.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
+from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
+from gcrl_bench.baselines.networks import Actor, TwinCritic
+from gcrl_bench.baselines.normalizer import RunningNormalizer
+from gcrl_bench.baselines.sampler import Batch, sample_windows
+from gcrl_bench.envs import TaskSpec, make
+
+
+@dataclass
+class TD3Config(AgentConfig):
+    """Table 1 of the study; the defaults are its values."""
+
+    hidden_size: int | None = None  # None: 256 on robotics tasks, 512 on the grid
+    hidden_layers: int = 3
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    batch_size: int = 1024
+    buffer_size: int = 1_000_000  # transitions
+    tau: float = 0.005  # soft target update, polyak 0.995
+    actor_delay: int = 2  # actor and target updates every k critic steps
+    action_l2: float = 1.0  # quadratic penalty on actions (continuous actions only)
+    random_eps: float = 0.3  # epsilon-greedy exploration
+    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
+    relabel_prob: float = 0.8  # "future" relabelling probability p_h
+    huber_delta: float = 10.0  # critic loss; squared error at these reward scales
+    clip_target: bool = True  # clip targets to [-1 / (1 - gamma), 0]
+    target_noise: float = 0.0  # TD3 target policy smoothing, off as in the study
+    target_noise_clip: float = 0.5
+    norm_eps: float = 1e-4
+    norm_clip: float = 5.0
+    obs_clip: float = 200.0
+    n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
+
+
+class GoalTD3(Agent):
+    """TD3 with twin critics, clipped double Q, delayed actor and target updates, and HER replay.
+
+    Subclasses define `target(batch) -> y` (under no_grad, before clipping) and may override
+    `critic_loss(q, y)`. Targets get Q'(s) = min(Q1', Q2')(s, pi'(s, g), g) from
+    `bootstrap_value`.
+    """
+
+    Config = TD3Config
+    max_u = 1.0  # every task's actions lie in [-1, 1]
+
+    def __init__(self, spec: TaskSpec, config: TD3Config, seed: int):
+        super().__init__(spec, config, seed)
+        self.rng = np.random.default_rng(seed)
+        self.torch_generator = torch.Generator().manual_seed(seed)
+        torch.manual_seed(seed)  # network initialisation
+        self.gamma = spec.gamma
+        self.reward_fn = make(spec.name).compute_reward
+        hidden = config.hidden_size or (512 if spec.discrete else 256)
+        in_size = spec.obs_dim + spec.goal_dim
+        norm = dict(eps=config.norm_eps, clip=config.norm_clip, raw_clip=config.obs_clip)
+        self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
+        self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
+        self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)
+        self.critic = TwinCritic(in_size, spec.action_dim, hidden, config.hidden_layers)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        self.buffer = EpisodeBuffer(
+            spec.horizon, spec.obs_dim, spec.goal_dim, spec.action_dim, config.buffer_size
+        )
+        self.critic_updates = 0
+
+    # -- the pluggable pieces -------------------------------------------------------------------
+    def target(self, batch: Batch) -> torch.Tensor:
+        """The critic target y for each transition of the batch, [B]."""
+        raise NotImplementedError
+
+    def critic_loss(self, q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        return F.huber_loss(q, y, delta=self.config.huber_delta)
+
+    # -- values ------------------------------------------------------------------------------------
+    def inputs(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """Normalized [obs, goal]; goal broadcasts over obs' extra leading dims."""
+        goal = goal.expand(*obs.shape[:-1], goal.shape[-1])
+        return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
+
+    def target_action(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """pi'(s, g), with TD3's clipped smoothing noise when `target_noise` > 0."""
+        action = self.actor_target(self.inputs(obs, goal))
+        if self.config.target_noise > 0 and not self.spec.discrete:
+            noise = torch.randn(action.shape, generator=self.torch_generator)
+            noise = (noise * self.config.target_noise).clamp(
+                -self.config.target_noise_clip, self.config.target_noise_clip
+            )
+            action = (action + noise * self.max_u).clamp(-self.max_u, self.max_u)
+        return action
+
+    def bootstrap_value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """Q'(s) = min(Q1', Q2')(s, pi'(s, g), g) for obs [..., obs_dim] and goal [B, goal_dim]."""
+        goal = goal.view(goal.shape[0], *([1] * (obs.dim() - 2)), goal.shape[-1])
+        x = self.inputs(obs, goal)
+        return self.critic_target.min_q(x, self.target_action(obs, goal) / self.max_u)
+
+    # -- the Agent interface -------------------------------------------------------------------------
+    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
+        count, d = obs.shape[0], self.spec.action_dim
+        if mode == "random":
+            return self._random_actions(count), np.full(count, self._log_uniform, np.float32)
+        with torch.no_grad():
+            x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+            if self.spec.discrete:
+                logits = self.actor.logits(x)
+                if mode == "greedy":
+                    return F.one_hot(logits.argmax(-1), d).numpy().astype(np.float32), np.zeros(count, np.float32)
+                probs = torch.softmax(logits, -1).numpy().astype(np.float64)
+            else:
+                pi = self.actor(x).numpy()
+                if mode == "greedy":
+                    return pi, np.zeros(count, np.float32)
+        eps = self.config.random_eps
+        random = self.rng.random(count) < eps
+        if self.spec.discrete:
+            # the main actor's Gumbel-softmax sample is a draw from softmax(logits)
+            choice = (probs.cumsum(-1) > self.rng.random((count, 1))).argmax(-1)
+            choice = np.where(random, self.rng.integers(d, size=count), choice)
+            actions = np.eye(d, dtype=np.float32)[choice]
+            mu = eps / d + (1 - eps) * probs[np.arange(count), choice]
+            return actions, np.log(mu).astype(np.float32)
+        sigma = self.config.noise_eps * self.max_u
+        noisy = np.clip(pi + sigma * self.rng.standard_normal(pi.shape), -self.max_u, self.max_u)
+        actions = np.where(random[:, None], self._random_actions(count), noisy).astype(np.float32)
+        log_gauss = (-0.5 * np.square((actions - pi) / sigma) - np.log(sigma * np.sqrt(2 * np.pi))).sum(-1)
+        # mu = eps * uniform + (1 - eps) * Gaussian; clipping at the bounds is not modelled
+        log_mu = np.logaddexp(np.log(eps) + self._log_uniform, np.log1p(-eps) + log_gauss)
+        return actions, log_mu.astype(np.float32)
+
+    @property
+    def _log_uniform(self) -> float:
+        d = self.spec.action_dim
+        return -np.log(d) if self.spec.discrete else -d * np.log(2 * self.max_u)
+
+    def _random_actions(self, count: int) -> np.ndarray:
+        d = self.spec.action_dim
+        if self.spec.discrete:
+            return np.eye(d, dtype=np.float32)[self.rng.integers(d, size=count)]
+        return self.rng.uniform(-self.max_u, self.max_u, (count, d)).astype(np.float32)
+
+    def store(self, episodes: Episodes) -> None:
+        self.buffer.add(episodes)
+        self.obs_norm.update(episodes.obs)
+        self.goal_norm.update(np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)]))
+
+    def sample(self) -> Batch:
+        batch = sample_windows(
+            self.buffer, self.config.batch_size, self.config.n_steps,
+            self.config.relabel_prob, self.reward_fn, self.rng,
+        )  # fmt: skip
+        return Batch(*(torch.as_tensor(field) for field in batch))
+
+    def train(self, batches: int) -> dict[str, float]:
+        totals: dict[str, float] = {}
+        for _ in range(batches):
+            for key, value in self.update(self.sample()).items():
+                totals[key] = totals.get(key, 0.0) + value
+        return {key: value / max(batches, 1) for key, value in totals.items()}
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One critic step; every `actor_delay` steps also an actor step and the target update."""
+        with torch.no_grad():
+            y = self.target(batch)
+            if self.config.clip_target:
+                y = y.clamp(-1.0 / (1.0 - self.gamma), 0.0)
+        x = self.inputs(batch.obs, batch.goal)
+        q1, q2 = self.critic(x, batch.action / self.max_u)
+        critic_loss = self.critic_loss(q1, y) + self.critic_loss(q2, y)
+        self.critic_optim.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_optim.step()
+        self.critic_updates += 1
+        stats = {"critic_loss": critic_loss.item(), "q": q1.mean().item(), "target": y.mean().item()}
+
+        if self.critic_updates % self.config.actor_delay == 0:
+            pi = self.actor(x, hard_sample=True)
+            actor_loss = -self.critic.q1(torch.cat([x, pi / self.max_u], -1)).mean()
+            if not self.spec.discrete:  # a penalty on one-hot actions is meaningless
+                actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
+            self.actor_optim.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_optim.step()
+            self.soft_update()
+            stats["actor_loss"] = actor_loss.item()
+        return stats
+
+    def soft_update(self) -> None:
+        tau = self.config.tau
+        with torch.no_grad():
+            for net, target in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+                for p, p_target in zip(net.parameters(), target.parameters()):
+                    p_target.lerp_(p, tau)
+
+    def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+            return self.critic.min_q(x, self.actor(x) / self.max_u).numpy()
+
+    # -- checkpoints ---------------------------------------------------------------------------------
+    _MODULES = ("actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim")
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **{name: getattr(self, name).state_dict() for name in self._MODULES},
+            "obs_norm": self.obs_norm.state_dict(),
+            "goal_norm": self.goal_norm.state_dict(),
+            "critic_updates": self.critic_updates,
+            "rng": self.rng.bit_generator.state,
+            "torch_generator": self.torch_generator.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for name in self._MODULES:
+            getattr(self, name).load_state_dict(state[name])
+        self.obs_norm.load_state_dict(state["obs_norm"])
+        self.goal_norm.load_state_dict(state["goal_norm"])
+        self.critic_updates = int(state["critic_updates"])
+        self.rng.bit_generator.state = state["rng"]
+        self.torch_generator.set_state(state["torch_generator"])
+
+    def buffer_state(self) -> dict[str, Any]:
+        return self.buffer.state_dict()
+
+    def load_buffer_state(self, state: dict[str, Any]) -> None:
+        self.buffer.load_state_dict(state)

@@ -1,0 +1,41 @@
+"""Budgets: how much a run trains and tests. A budget never changes the algorithm."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gcrl_bench.envs import TaskSpec, UnknownNameError
+
+
+@dataclass(frozen=True)
+class Budget:
+    name: str
+    epochs: int
+    cycles_per_epoch: int | None  # None: the task's own (50 Fetch/Hand, 10 Sawyer/grid)
+    episodes_per_cycle: int
+    batches_per_cycle: int
+    test_episodes: int
+    max_random_episodes: int | None = None  # caps the agent's random episodes (smoke tests only)
+
+    def cycles(self, spec: TaskSpec) -> int:
+        return self.cycles_per_epoch or spec.cycles_per_epoch
+
+
+BUDGETS = {
+    # the study's protocol (Table 1)
+    "paper": Budget("paper", epochs=50, cycles_per_epoch=None, episodes_per_cycle=12,
+                    batches_per_cycle=40, test_episodes=120),
+    # learns the easy tasks (FetchReach, GridEmpty25) in minutes on two cores
+    "quick": Budget("quick", epochs=10, cycles_per_epoch=10, episodes_per_cycle=12,
+                    batches_per_cycle=40, test_episodes=30),
+    # seconds: exercises every code path, learns nothing
+    "smoke": Budget("smoke", epochs=2, cycles_per_epoch=2, episodes_per_cycle=2,
+                    batches_per_cycle=2, test_episodes=2, max_random_episodes=2),
+}  # fmt: skip
+
+
+def get_budget(name: str) -> Budget:
+    try:
+        return BUDGETS[name]
+    except KeyError:
+        raise UnknownNameError("budget", name, list(BUDGETS)) from None
