@@ -87,6 +87,14 @@ class GoalTD3(Agent):
         """The critic target y for each transition of the batch, [B]."""
         raise NotImplementedError
 
+    @torch.no_grad()
+    def clipped_target(self, batch: Batch) -> torch.Tensor:
+        """The target, clipped to the range of returns [-1 / (1 - gamma), 0] of -1/0 rewards."""
+        y = self.target(batch)
+        if self.config.clip_target:
+            y = y.clamp(-1.0 / (1.0 - self.gamma), 0.0)
+        return y
+
     def critic_loss(self, q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         return F.huber_loss(q, y, delta=self.config.huber_delta)
 
@@ -178,10 +186,7 @@ class GoalTD3(Agent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step; every `actor_delay` steps also an actor step and the target update."""
-        with torch.no_grad():
-            y = self.target(batch)
-            if self.config.clip_target:
-                y = y.clamp(-1.0 / (1.0 - self.gamma), 0.0)
+        y = self.clipped_target(batch)
         x = self.inputs(batch.obs, batch.goal)
         q1, q2 = self.critic(x, batch.action / self.max_u)
         critic_loss = self.critic_loss(q1, y) + self.critic_loss(q2, y)

@@ -1,0 +1,79 @@
+"""Hindsight relabelling and n-step windows of the sampler."""
+
+import numpy as np
+import pytest
+
+from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
+from gcrl_bench.baselines.sampler import sample_windows
+
+T, EPISODES = 5, 4
+
+
+def threshold_reward(achieved, desired):
+    return -(np.linalg.norm(achieved - desired, axis=-1) > 0.5).astype(np.float32)
+
+
+@pytest.fixture
+def buffer():
+    """Episodes whose observations and achieved goals spell out (episode, step)."""
+    episode, step = np.meshgrid(np.arange(EPISODES), np.arange(T + 1), indexing="ij")
+    ids = np.stack([episode, step], axis=-1).astype(np.float32)  # [E, T+1, 2]
+    buffer = EpisodeBuffer(T, obs_dim=2, goal_dim=2, action_dim=1, capacity=100)
+    buffer.add(
+        Episodes(
+            obs=ids, achieved_goals=ids, goal=np.full((EPISODES, 2), -9.0, np.float32),
+            actions=ids[:, :T, :1], log_mu=-ids[:, :T, 1],
+        )
+    )  # fmt: skip
+    return buffer
+
+
+def test_about_80_percent_of_goals_are_relabelled(buffer):
+    batch = sample_windows(buffer, 20_000, 1, 0.8, threshold_reward, np.random.default_rng(0))
+    relabelled = batch.is_relabelled
+    assert abs(relabelled.mean() - 0.8) < 0.015
+    np.testing.assert_array_equal(batch.goal[~relabelled], -9.0)  # the original goal
+
+
+def test_a_relabelled_goal_is_a_later_achieved_goal_of_the_same_episode(buffer):
+    batch = sample_windows(buffer, 5_000, 1, 1.0, threshold_reward, np.random.default_rng(1))
+    episode, t = batch.obs[:, 0], batch.obs[:, 1]
+    goal_episode, goal_step = batch.goal[:, 0], batch.goal[:, 1]
+    np.testing.assert_array_equal(goal_episode, episode)
+    assert np.all(goal_step > t) and np.all(goal_step <= T)
+    np.testing.assert_array_equal(goal_step - t, batch.goal_offset)
+    # uniform over the later steps: from t = 0 each of the 5 later steps is drawn ~1/5 of the time
+    counts = np.bincount(goal_step[t == 0].astype(int), minlength=T + 1)[1:]
+    assert counts.min() > 0.7 * counts.mean()
+
+
+def test_window_rewards_are_the_reward_function_of_the_pair(buffer):
+    n = 3
+    batch = sample_windows(buffer, 2_000, n, 0.8, threshold_reward, np.random.default_rng(2))
+    episode, t = batch.obs[:, 0].astype(int), batch.obs[:, 1].astype(int)
+    assert np.all(batch.steps_left == T - t)
+    for i in range(n):
+        inside = i < batch.steps_left
+        step = np.minimum(t + i + 1, T)
+        achieved = buffer.achieved_goals[episode, step]
+        expected = np.where(inside, threshold_reward(achieved, batch.goal), 0.0)
+        np.testing.assert_array_equal(batch.rewards[:, i], expected)
+        np.testing.assert_array_equal(batch.next_obs[:, i, 1], step)  # s_{t+i+1}, repeated at the end
+        np.testing.assert_array_equal(batch.actions[:, i, 0], episode)
+        np.testing.assert_array_equal(batch.log_mu[:, i], -np.minimum(t + i, T - 1))
+    # a relabelled goal is reached at its own step, so some in-window rewards are 0
+    assert (batch.rewards == 0).sum() > (batch.rewards == -1).sum() * 0.1
+
+
+def test_the_buffer_is_a_fifo_with_capacity_in_transitions(buffer):
+    assert buffer.max_episodes == 100 // T and buffer.size == EPISODES
+    more = Episodes(
+        obs=np.ones((20, T + 1, 2), np.float32), achieved_goals=np.ones((20, T + 1, 2), np.float32),
+        goal=np.ones((20, 2), np.float32), actions=np.ones((20, T, 1), np.float32),
+        log_mu=np.zeros((20, T), np.float32),
+    )  # fmt: skip
+    buffer.add(more)
+    assert buffer.size == 20 and buffer.transitions == 100 and buffer.next_index == EPISODES
+    assert np.all(buffer.obs == 1.0)  # the four oldest were overwritten
+    with pytest.raises(ValueError, match="horizon"):
+        buffer.add(more._replace(obs=np.ones((20, T + 2, 2), np.float32)))
