@@ -16,6 +16,7 @@ from torch.nn import functional as F
 
 from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
+from gcrl_bench.baselines.exploration import Exploration
 from gcrl_bench.baselines.networks import Actor, TwinCritic
 from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch, sample_windows
@@ -62,6 +63,7 @@ class GoalTD3(Agent):
     def __init__(self, spec: TaskSpec, config: TD3Config, seed: int):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
+        self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng, self.max_u)
         self.torch_generator = torch.Generator().manual_seed(seed)
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
@@ -123,47 +125,8 @@ class GoalTD3(Agent):
 
     # -- the Agent interface -------------------------------------------------------------------------
     def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
-        count, d = obs.shape[0], self.spec.action_dim
-        if mode == "random":
-            return self._random_actions(count), np.full(count, self._log_uniform, np.float32)
-        with torch.no_grad():
-            x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
-            if self.spec.discrete:
-                logits = self.actor.logits(x)
-                if mode == "greedy":
-                    return F.one_hot(logits.argmax(-1), d).numpy().astype(np.float32), np.zeros(count, np.float32)
-                probs = torch.softmax(logits, -1).numpy().astype(np.float64)
-            else:
-                pi = self.actor(x).numpy()
-                if mode == "greedy":
-                    return pi, np.zeros(count, np.float32)
-        eps = self.config.random_eps
-        random = self.rng.random(count) < eps
-        if self.spec.discrete:
-            # the main actor's Gumbel-softmax sample is a draw from softmax(logits)
-            choice = (probs.cumsum(-1) > self.rng.random((count, 1))).argmax(-1)
-            choice = np.where(random, self.rng.integers(d, size=count), choice)
-            actions = np.eye(d, dtype=np.float32)[choice]
-            mu = eps / d + (1 - eps) * probs[np.arange(count), choice]
-            return actions, np.log(mu).astype(np.float32)
-        sigma = self.config.noise_eps * self.max_u
-        noisy = np.clip(pi + sigma * self.rng.standard_normal(pi.shape), -self.max_u, self.max_u)
-        actions = np.where(random[:, None], self._random_actions(count), noisy).astype(np.float32)
-        log_gauss = (-0.5 * np.square((actions - pi) / sigma) - np.log(sigma * np.sqrt(2 * np.pi))).sum(-1)
-        # mu = eps * uniform + (1 - eps) * Gaussian; clipping at the bounds is not modelled
-        log_mu = np.logaddexp(np.log(eps) + self._log_uniform, np.log1p(-eps) + log_gauss)
-        return actions, log_mu.astype(np.float32)
-
-    @property
-    def _log_uniform(self) -> float:
-        d = self.spec.action_dim
-        return -np.log(d) if self.spec.discrete else -d * np.log(2 * self.max_u)
-
-    def _random_actions(self, count: int) -> np.ndarray:
-        d = self.spec.action_dim
-        if self.spec.discrete:
-            return np.eye(d, dtype=np.float32)[self.rng.integers(d, size=count)]
-        return self.rng.uniform(-self.max_u, self.max_u, (count, d)).astype(np.float32)
+        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+        return self.exploration.act(self.actor, x, mode)
 
     def store(self, episodes: Episodes) -> None:
         self.buffer.add(episodes)
