@@ -194,6 +194,7 @@ class GoalTD3(Agent):
             "critic_updates": self.critic_updates,
             "rng": self.rng.bit_generator.state,
             "torch_generator": self.torch_generator.get_state(),
+            "torch_rng": torch.get_rng_state(),  # Gumbel-softmax draws use the global generator
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -204,6 +205,7 @@ class GoalTD3(Agent):
         self.critic_updates = int(state["critic_updates"])
         self.rng.bit_generator.state = state["rng"]
         self.torch_generator.set_state(state["torch_generator"])
+        torch.set_rng_state(state["torch_rng"])
 
     def buffer_state(self) -> dict[str, Any]:
         return self.buffer.state_dict()

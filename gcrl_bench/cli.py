@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -21,6 +22,68 @@ def _list(args: argparse.Namespace) -> int:
     print("\nsuites:")
     for suite, names in envs.suites().items():
         print(f"  {suite:<7} {', '.join(names)}")
+    try:
+        from gcrl_bench.agents import builtin_agents
+
+        print(f"\nagents: {', '.join(builtin_agents())}")
+    except ImportError:  # an environments-only install has no torch
+        print("\nagents: install the 'bench' extra to run agents")
+    return 0
+
+
+def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
+    settings = []
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set takes key=value, got {pair!r}")
+        settings.append((key.strip(), value.strip()))
+    return tuple(settings)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from gcrl_bench.agents import resolve_agents
+    from gcrl_bench.envs import resolve_tasks
+    from gcrl_bench.progress import ProgressDisplay
+    from gcrl_bench.records import open_results
+    from gcrl_bench.runner import RunSpec, estimate_seconds, parse_seeds, run_many
+
+    seeds = [args.seed] if args.seed is not None else parse_seeds(args.seeds)
+    settings = _settings(args.set)
+    specs = [
+        RunSpec(agent, task, seed, args.budget, args.steps, settings)
+        for task in resolve_tasks(args.task)
+        for agent in resolve_agents(args.agent)
+        for seed in seeds
+    ]
+    for spec in specs[:1]:
+        spec.resolve()  # bad --set keys fail before anything starts
+    root = open_results(Path(args.out))
+    total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
+    minutes = sum(estimate_seconds(spec) for spec in specs) / 60 / max(1, min(args.jobs, len(specs)))
+    print(
+        f"plan: {len(specs)} runs ({len({s.agent for s in specs})} agents x "
+        f"{len({s.task for s in specs})} tasks x {len(seeds)} seeds), budget {args.budget}, "
+        f"{args.jobs} job(s) in parallel; roughly {minutes:.0f} min on a 2-core machine; "
+        f"results in {root}"
+    )
+    with ProgressDisplay(total_epochs) as display:
+        results = run_many(specs, root, args.jobs, display)
+    failures = [r for r in results if isinstance(r, BaseException)]
+    if not args.no_report:
+        from gcrl_bench.report import write_report
+
+        print(f"report: {write_report(root)}")
+    if failures:
+        print(f"{len(failures)} of {len(specs)} runs failed; rerun the command to retry them")
+        return 1
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from gcrl_bench.report import write_report
+
+    print(f"report: {write_report(Path(args.results))}")
     return 0
 
 
@@ -30,15 +93,36 @@ def build_parser() -> argparse.ArgumentParser:
         description="Benchmark suite for multi-step off-policy goal-conditioned RL.",
     )
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="COMMAND")
-    verbs.add_parser("list", help="list the tasks and suites").set_defaults(handler=_list)
+    verbs.add_parser("list", help="list the tasks, suites and agents").set_defaults(handler=_list)
+
+    run = verbs.add_parser("run", help="train agents on tasks and write records and a report")
+    run.add_argument("--agent", default="her", help="an agent, 'all', a,b,c, or module:Class")
+    run.add_argument("--task", default="quick", help="a task, a suite (suite, quick, <family>), or a,b")
+    seeds = run.add_mutually_exclusive_group()
+    seeds.add_argument("--seeds", default="5", help="a count of study seeds (111, 222, ...) or a list")
+    seeds.add_argument("--seed", type=int, help="one seed")
+    run.add_argument("--steps", type=int, help="n, the window of the multi-step agents")
+    run.add_argument("--budget", default="quick", choices=("smoke", "quick", "paper"))
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override an agent setting or a budget field (repeatable)")  # fmt: skip
+    run.add_argument("--jobs", type=int, default=1, help="runs in parallel, one process each")
+    run.add_argument("--out", default="results", help="results folder")
+    run.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    run.set_defaults(handler=_run)
+
+    report = verbs.add_parser("report", help="tables and plots from a results folder")
+    report.add_argument("results", help="a results folder written by gcrl-bench run")
+    report.set_defaults(handler=_report)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from gcrl_bench.records import RecordError
+
     try:
         return args.handler(args)
-    except KeyError as error:  # unknown names: the message lists the valid ones
+    except (KeyError, ValueError, RecordError) as error:  # bad names, settings, records
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
 

@@ -1,18 +1,25 @@
-"""The training loop: random episodes, then epochs of cycles (collect, store, train), then tests."""
+"""The training loop: random episodes, then epochs of cycles (collect, store, train), then tests.
+
+`Trainer` holds everything a run needs to stop after any epoch and resume exactly where it was:
+the agent, its replay, the env copies' random generators and the counters.
+"""
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
 from gcrl_bench.baselines.agent import Agent
+from gcrl_bench.bias import bias_summary
 from gcrl_bench.budgets import Budget
 from gcrl_bench.collect import Rollout, collect
 from gcrl_bench.envs import GoalTask, make
+
+TEST_ENV_COPIES = 12  # test episodes run 12 at a time
 
 
 @dataclass
@@ -21,60 +28,108 @@ class EpochRecord:
     success_rate: float  # fraction of deterministic test episodes successful at their last step
     env_steps: int  # training env steps so far, random episodes included
     updates: int  # gradient steps so far
-    wall_time: float  # seconds spent in this run so far
+    wall_time: float  # seconds spent training this run so far (resumed runs add up)
+    bias: dict[str, float] = field(default_factory=dict)  # ISB/TSB; empty without a Q function
     train: dict[str, float] = field(default_factory=dict)  # mean losses of the epoch's updates
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
 
 
 def seeded_envs(task: str, count: int, seed: int) -> list[GoalTask]:
     return [make(task, seed=seed + i) for i in range(count)]
 
 
-def test_rollouts(envs: list[GoalTask], agent: Agent, episodes: int) -> list[Rollout]:
-    """Enough rounds of greedy episodes over `envs` to give at least `episodes` of them."""
-    return [collect(envs, agent, "greedy") for _ in range(math.ceil(episodes / len(envs)))]
+class Trainer:
+    """Trains one agent on its task under a budget, one epoch at a time."""
 
+    def __init__(self, agent: Agent, budget: Budget, seed: int):
+        self.agent, self.budget, self.spec = agent, budget, agent.spec
+        self.train_envs = seeded_envs(self.spec.name, budget.episodes_per_cycle, seed * 1000)
+        copies = min(budget.test_episodes, TEST_ENV_COPIES)
+        self.test_envs = seeded_envs(self.spec.name, copies, seed * 1000 + 500)
+        self.epoch = 0
+        self.env_steps = 0
+        self.updates = 0
+        self.wall_time = 0.0
+        self.random_done = False
 
-def train(
-    agent: Agent,
-    budget: Budget,
-    seed: int,
-    on_epoch: Callable[[EpochRecord, list[Rollout]], None] | None = None,
-) -> list[EpochRecord]:
-    """Trains `agent` on its task for `budget` and returns one record per epoch."""
-    spec = agent.spec
-    start = time.perf_counter()
-    train_envs = seeded_envs(spec.name, budget.episodes_per_cycle, seed * 1000)
-    test_envs = seeded_envs(spec.name, min(budget.test_episodes, 12), seed * 1000 + 500)
-    E = len(train_envs)
+    @property
+    def done(self) -> bool:
+        return self.epoch >= self.budget.epochs
 
-    random_episodes = agent.config.random_episodes
-    if budget.max_random_episodes is not None:
-        random_episodes = min(random_episodes, budget.max_random_episodes)
-    env_steps = updates = 0
-    for _ in range(math.ceil(random_episodes / E)):
-        agent.store(collect(train_envs, agent, "random").episodes)
-        env_steps += E * spec.horizon
+    def collect_random(self) -> None:
+        """The random-action episodes that fill the replay before learning (Table 1)."""
+        count = self.agent.config.random_episodes
+        if self.budget.max_random_episodes is not None:
+            count = min(count, self.budget.max_random_episodes)
+        for _ in range(math.ceil(count / len(self.train_envs))):
+            self._store(collect(self.train_envs, self.agent, "random"))
+        self.random_done = True
 
-    records = []
-    for epoch in range(1, budget.epochs + 1):
-        stats: dict[str, list[float]] = {}
-        for _ in range(budget.cycles(spec)):
-            agent.store(collect(train_envs, agent, "explore").episodes)
-            env_steps += E * spec.horizon
-            for key, value in agent.train(budget.batches_per_cycle).items():
-                stats.setdefault(key, []).append(value)
-            updates += budget.batches_per_cycle
-        tests = test_rollouts(test_envs, agent, budget.test_episodes)
-        success = np.concatenate([r.success for r in tests])[: budget.test_episodes]
-        record = EpochRecord(
-            epoch=epoch,
-            success_rate=float(success.mean()),
-            env_steps=env_steps,
-            updates=updates,
-            wall_time=time.perf_counter() - start,
-            train={key: float(np.mean(values)) for key, values in stats.items()},
+    def run_epoch(self) -> EpochRecord:
+        start = time.perf_counter()
+        if not self.random_done:
+            self.collect_random()
+        losses: dict[str, list[float]] = {}
+        for _ in range(self.budget.cycles(self.spec)):
+            self._store(collect(self.train_envs, self.agent, "explore"))
+            for key, value in self.agent.train(self.budget.batches_per_cycle).items():
+                losses.setdefault(key, []).append(value)
+            self.updates += self.budget.batches_per_cycle
+        success, bias = self.test()
+        self.epoch += 1
+        self.wall_time += time.perf_counter() - start
+        return EpochRecord(
+            epoch=self.epoch,
+            success_rate=success,
+            env_steps=self.env_steps,
+            updates=self.updates,
+            wall_time=self.wall_time,
+            bias=bias,
+            train={key: float(np.mean(values)) for key, values in losses.items()},
         )
-        records.append(record)
-        if on_epoch is not None:
-            on_epoch(record, tests)
-    return records
+
+    def test(self) -> tuple[float, dict[str, float]]:
+        """Greedy test episodes: the success rate and the bias metrics."""
+        n = self.budget.test_episodes
+        rollouts = [
+            collect(self.test_envs, self.agent, "greedy")
+            for _ in range(math.ceil(n / len(self.test_envs)))
+        ]
+        obs = np.concatenate([r.episodes.obs for r in rollouts])[:n]  # [n, T+1, obs_dim]
+        goal = np.concatenate([r.episodes.goal for r in rollouts])[:n]  # [n, goal_dim]
+        rewards = np.concatenate([r.rewards for r in rollouts])[:n]  # [n, T]
+        success = np.concatenate([r.success for r in rollouts])[:n]  # [n]
+        q = self.agent.q_value(obs, np.repeat(goal[:, None], obs.shape[1], axis=1))  # [n, T+1]
+        bias = {} if q is None else bias_summary(q, rewards, success, self.spec.gamma)
+        return float(success.mean()), bias
+
+    def _store(self, rollout: Rollout) -> None:
+        self.agent.store(rollout.episodes)
+        self.env_steps += rollout.episodes.count * self.spec.horizon
+
+    # -- checkpoints ---------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        envs = self.train_envs + self.test_envs
+        return {
+            "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
+            "wall_time": self.wall_time, "random_done": self.random_done,
+            "env_rngs": [env.unwrapped.np_random.bit_generator.state for env in envs],
+            "agent": self.agent.state_dict(), "buffer": self.agent.buffer_state(),
+        }  # fmt: skip
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.epoch, self.env_steps, self.updates = state["epoch"], state["env_steps"], state["updates"]
+        self.wall_time, self.random_done = state["wall_time"], state["random_done"]
+        for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"]):
+            env.reset()  # consumes the pending first-reset seed, then the generator is replaced
+            env.unwrapped.np_random.bit_generator.state = rng_state
+        self.agent.load_state_dict(state["agent"])
+        self.agent.load_buffer_state(state["buffer"])
+
+
+def train(agent: Agent, budget: Budget, seed: int) -> list[EpochRecord]:
+    """Trains `agent` for the whole budget in one go and returns one record per epoch."""
+    trainer = Trainer(agent, budget, seed)
+    return [trainer.run_epoch() for _ in range(budget.epochs)]

@@ -1,0 +1,159 @@
+"""Run records on disk: one folder per run, every file written atomically (write, then rename).
+
+    RESULTS/gcrl-bench.json                      the results format this folder was written with
+    RESULTS/runs/<task>/<agent>/seed<seed>/
+        config.json        the resolved run: agent config, budget, seed, versions
+        epochs.json        one record per finished epoch
+        progress.csv       the same records as a flat CSV log
+        checkpoint.pkl     everything needed to resume after the last finished epoch
+        final.json         written last: the run is complete
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import pickle
+import tempfile
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+FORMAT = 1  # bump when the layout or a record's fields change incompatibly
+_PACKAGES = (
+    "gcrl-bench", "numpy", "torch", "gymnasium", "gymnasium-robotics", "mujoco", "metaworld",
+    "minigrid", "rliable",
+)  # fmt: skip
+
+
+class RecordError(RuntimeError):
+    """A record that is corrupt, partial, or was written by an incompatible version."""
+
+
+def versions() -> dict[str, str]:
+    """The versions of the package and the dependencies that shape results."""
+    found = {}
+    for name in _PACKAGES:
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            found[name] = "not installed"
+    return found
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Writes a file so that readers see the old or the new content, never a part."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path: Path, value: Any) -> None:
+    write_atomic(path, (json.dumps(value, indent=1, allow_nan=False) + "\n").encode())
+
+
+def read_json(path: Path, required: tuple[str, ...] = ()) -> Any:
+    try:
+        value = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise RecordError(f"{path}: unreadable record ({error}); delete it to recompute") from None
+    missing = [key for key in required if not isinstance(value, dict) or key not in value]
+    if missing:
+        raise RecordError(f"{path}: partial record, missing {', '.join(missing)}; delete it to recompute")
+    return value
+
+
+def open_results(root: Path) -> Path:
+    """Creates or checks a results folder; refuses one written by an incompatible format."""
+    marker = root / "gcrl-bench.json"
+    if marker.exists():
+        found = read_json(marker, ("format",))["format"]
+        if found != FORMAT:
+            raise RecordError(
+                f"{root} holds results of format {found}, but this gcrl-bench writes format "
+                f"{FORMAT}; use another --out folder or the gcrl-bench version that wrote it"
+            )
+    else:
+        write_json(marker, {"format": FORMAT, "written_by": versions()["gcrl-bench"]})
+    return root
+
+
+class RunFolder:
+    """The files of one run."""
+
+    def __init__(self, root: Path, task: str, agent_label: str, seed: int):
+        self.path = root / "runs" / task / agent_label / f"seed{seed}"
+
+    config = property(lambda self: self.path / "config.json")
+    epochs = property(lambda self: self.path / "epochs.json")
+    csv = property(lambda self: self.path / "progress.csv")
+    checkpoint = property(lambda self: self.path / "checkpoint.pkl")
+    final = property(lambda self: self.path / "final.json")
+
+    def is_finished(self) -> bool:
+        return self.final.exists()
+
+    def read_json_config(self) -> dict:
+        return read_json(self.config, ("agent", "task", "seed", "budget", "config"))
+
+    def read_epochs(self) -> list[dict]:
+        if not self.epochs.exists():
+            return []
+        return read_json(self.epochs, ("epochs",))["epochs"]
+
+    def read_final(self) -> dict:
+        final = read_json(self.final, ("success_rate", "epochs", "success_curve"))
+        if len(self.read_epochs()) != final["epochs"]:
+            raise RecordError(f"{self.final}: says {final['epochs']} epochs, epochs.json disagrees")
+        return final
+
+    def write_epochs(self, records: list[dict]) -> None:
+        write_json(self.epochs, {"format": FORMAT, "epochs": records})
+        write_atomic(self.csv, _as_csv(records).encode())
+
+    def save_checkpoint(self, state: dict) -> None:
+        write_atomic(self.checkpoint, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+
+    def load_checkpoint(self) -> dict | None:
+        if not self.checkpoint.exists():
+            return None
+        try:
+            with open(self.checkpoint, "rb") as f:
+                state = pickle.load(f)
+        except Exception as error:  # a truncated pickle raises many kinds of errors
+            raise RecordError(
+                f"{self.checkpoint}: unreadable checkpoint ({error}); delete it to restart the run"
+            ) from None
+        if not isinstance(state, dict) or {"trainer", "records"} - state.keys():
+            raise RecordError(f"{self.checkpoint}: partial checkpoint; delete it to restart the run")
+        return state
+
+
+def _flatten(record: dict, prefix: str = "") -> dict:
+    flat = {}
+    for key, value in record.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def _as_csv(records: list[dict]) -> str:
+    rows = [_flatten(record) for record in records]
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    out = io.StringIO()
+    writer = csv.DictWriter(out, columns)
+    writer.writeheader()
+    writer.writerows(rows)
+    return out.getvalue()

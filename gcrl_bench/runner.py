@@ -1,0 +1,179 @@
+"""Runs: plan them, run each as an independent job that checkpoints every epoch, resume them."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from gcrl_bench.agents import agent_class, build_config, is_multi_step
+from gcrl_bench.budgets import Budget, get_budget
+from gcrl_bench.envs import task_spec
+from gcrl_bench.records import RecordError, RunFolder, versions, write_json
+
+STUDY_SEEDS = (111, 222, 333, 444, 555)
+
+Event = dict[str, Any]  # {"kind": "start" | "epoch" | "done" | "skip", "run": label, ...}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: (agent, task, seed, budget, config)."""
+
+    agent: str
+    task: str
+    seed: int
+    budget: str = "quick"
+    steps: int | None = None  # n of multi-step agents; None keeps the agent's default
+    settings: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # --set key=value
+
+    @property
+    def label(self) -> str:
+        """The agent's folder name: its name, plus the window length of multi-step agents."""
+        name = self.agent.replace(":", ".")
+        config = self.resolve()[1]
+        return f"{name}-n{config.n_steps}" if is_multi_step(agent_class(self.agent)) else name
+
+    def resolve(self) -> tuple[Budget, Any]:
+        """The budget and the agent config, with `--set` keys applied to whichever has them."""
+        budget = get_budget(self.budget)
+        budget_keys = {f.name for f in dataclasses.fields(Budget)} - {"name"}
+        budget_values = {k: int(v) for k, v in self.settings if k in budget_keys}
+        agent_settings = {k: v for k, v in self.settings if k not in budget_keys}
+        config = build_config(agent_class(self.agent), self.steps, agent_settings)
+        return dataclasses.replace(budget, **budget_values), config
+
+    def describe(self) -> str:
+        return f"{self.label} on {self.task}, seed {self.seed}"
+
+
+def parse_seeds(text: str) -> list[int]:
+    """`3` means the first three study seeds (111, 222, 333); `1,2,7` means those seeds."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    if len(parts) == 1:
+        count = int(parts[0])
+        return [111 * (i + 1) for i in range(count)]
+    return [int(p) for p in parts]
+
+
+def resolved_config(spec: RunSpec) -> dict[str, Any]:
+    budget, config = spec.resolve()
+    resolved = {
+        "agent": spec.agent, "label": spec.label, "task": spec.task, "seed": spec.seed,
+        "budget": dataclasses.asdict(budget), "config": dataclasses.asdict(config),
+    }  # fmt: skip
+    return json.loads(json.dumps(resolved))  # as it reads back from config.json
+
+
+def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda e: None) -> dict:
+    """Runs (or resumes, or skips) one run and returns its final record."""
+    from gcrl_bench.trainer import Trainer  # imports the learner
+
+    folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    wanted = resolved_config(spec)
+    if folder.config.exists():
+        recorded = folder.read_json_config()
+        if {k: recorded.get(k) for k in wanted} != wanted:
+            raise RecordError(
+                f"{folder.path} holds {spec.describe()} with another configuration; "
+                "use another --out folder, or delete that run to recompute it"
+            )
+    if folder.is_finished():
+        final = folder.read_final()
+        report({"kind": "skip", "run": spec.describe(), "final": final})
+        return final
+    write_json(folder.config, {**wanted, "versions": versions()})
+
+    budget, config = spec.resolve()
+    agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
+    trainer = Trainer(agent, budget, spec.seed)
+    records: list[dict] = []
+    checkpoint = folder.load_checkpoint()
+    if checkpoint is not None:
+        trainer.load_state_dict(checkpoint["trainer"])
+        records = checkpoint["records"]
+        folder.write_epochs(records)  # the checkpoint is the source of truth after a kill
+    report({"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch})
+    while not trainer.done:
+        record = trainer.run_epoch().to_dict()
+        records.append(record)
+        folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
+        folder.write_epochs(records)
+        report({"kind": "epoch", "run": spec.describe(), "record": record})
+    final = {
+        "success_rate": records[-1]["success_rate"],
+        "bias": records[-1]["bias"],
+        "epochs": len(records),
+        "env_steps": records[-1]["env_steps"],
+        "updates": records[-1]["updates"],
+        "wall_time": records[-1]["wall_time"],
+        "success_curve": [r["success_rate"] for r in records],
+    }
+    write_json(folder.final, final)
+    folder.checkpoint.unlink(missing_ok=True)  # the replay is large; a finished run needs none
+    report({"kind": "done", "run": spec.describe(), "final": final})
+    return final
+
+
+def _worker(spec: RunSpec, root: Path, queue, threads: int) -> dict:
+    from gcrl_bench.baselines.threads import set_torch_threads
+
+    set_torch_threads(threads)
+    return run_one(spec, root, queue.put)
+
+
+def run_many(
+    specs: list[RunSpec], root: Path, jobs: int, report: Callable[[Event], None]
+) -> list[dict | BaseException]:
+    """Runs every spec, `jobs` at a time in separate processes (in this one when jobs == 1).
+
+    A run that fails is returned as its exception; the others go on.
+    """
+    if jobs <= 1:
+        results: list[dict | BaseException] = []
+        for spec in specs:
+            try:
+                results.append(run_one(spec, root, report))
+            except Exception as error:
+                report({"kind": "error", "run": spec.describe(), "error": str(error)})
+                results.append(error)
+        return results
+
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    threads = max(1, (os.cpu_count() or 1) // jobs)
+    context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
+    with context.Manager() as manager, ProcessPoolExecutor(jobs, mp_context=context) as pool:
+        queue = manager.Queue()
+        futures = [pool.submit(_worker, spec, root, queue, threads) for spec in specs]
+        while not all(f.done() for f in futures) or not queue.empty():
+            while not queue.empty():
+                report(queue.get())
+            time.sleep(0.2)
+        results = [f.exception() or f.result() for f in futures]
+        for spec, result in zip(specs, results):
+            if isinstance(result, BaseException):
+                report({"kind": "error", "run": spec.describe(), "error": str(result)})
+        return results
+
+
+# Rough costs on a 2-core machine, for the plan's time estimate: env steps per second while
+# collecting (policy calls included) and seconds per gradient step at batch 1024.
+_STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 500, "grid": 6000}
+_UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.035, "sawyer": 0.03, "grid": 0.08}
+
+
+def estimate_seconds(spec: RunSpec) -> float:
+    """A rough single-core-pair estimate of one run's wall time, for the plan."""
+    budget, config = spec.resolve()
+    task = task_spec(spec.task)
+    episodes = budget.epochs * (budget.cycles(task) * budget.episodes_per_cycle + budget.test_episodes)
+    env_seconds = episodes * task.horizon / _STEPS_PER_SECOND[task.family]
+    n = getattr(config, "n_steps", 1)
+    updates = budget.epochs * budget.cycles(task) * budget.batches_per_cycle
+    return env_seconds + updates * _UPDATE_SECONDS[task.family] * (1 + 0.25 * (n - 1))
