@@ -42,15 +42,15 @@ class ProgressDisplay:
             self.progress.advance(self.overall)
         elif kind == "skip":
             self.progress.advance(self.overall, event["final"]["epochs"])
-            self.console.log(f"{run}: finished earlier, skipped")
+            self.console.print(f"{run}: finished earlier, skipped")
         elif kind == "done":
             final = event["final"]
             self.progress.remove_task(self.lines.pop(run))
-            self.console.log(
+            self.console.print(
                 f"{run}: success {final['success_rate']:.2f} after {final['epochs']} epochs, "
                 f"{final['wall_time'] / 60:.1f} min"
             )
         elif kind == "error":
             if run in self.lines:
                 self.progress.remove_task(self.lines.pop(run))
-            self.console.log(f"[red]{run}: failed: {event['error']}")
+            self.console.print(f"[red]{run}: failed: {event['error']}")

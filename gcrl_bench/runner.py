@@ -33,10 +33,14 @@ class RunSpec:
 
     @property
     def label(self) -> str:
-        """The agent's folder name: its name, plus the window length of multi-step agents."""
-        name = self.agent.replace(":", ".")
-        config = self.resolve()[1]
-        return f"{name}-n{config.n_steps}" if is_multi_step(agent_class(self.agent)) else name
+        """The agent's name in records: its name, the window n of multi-step agents, and the
+        agent settings changed with --set (so a sweep over a setting keeps its runs apart)."""
+        label = self.agent.replace(":", ".")
+        if is_multi_step(agent_class(self.agent)):
+            label += f"-n{self.resolve()[1].n_steps}"
+        shown = {f.name for f in dataclasses.fields(Budget)} | {"n_steps"}
+        changed = sorted((k, v) for k, v in self.settings if k not in shown)
+        return label + "".join(f",{k}={v}" for k, v in changed)
 
     def resolve(self) -> tuple[Budget, Any]:
         """The budget and the agent config, with `--set` keys applied to whichever has them."""
