@@ -1,0 +1,133 @@
+"""Runs: records on disk, exact resume, skipping finished runs, surviving a kill."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from gcrl_bench.cli import main
+from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
+from gcrl_bench.runner import RunSpec, parse_seeds, run_one
+
+SMOKE_3_EPOCHS = (("epochs", "3"),)
+
+
+def test_records_round_trip_and_corruption_is_reported(tmp_path):
+    folder = RunFolder(tmp_path, "FetchReach", "her", 1)
+    records = [{"epoch": 1, "success_rate": 0.5, "bias": {"isb": 1.0, "isb_success": None}}]
+    folder.write_epochs(records)
+    assert folder.read_epochs() == records
+    assert folder.csv.read_text().splitlines() == ["epoch,success_rate,bias.isb,bias.isb_success", "1,0.5,1.0,"]
+    folder.save_checkpoint({"trainer": {"epoch": 1}, "records": records})
+    assert folder.load_checkpoint()["records"] == records
+
+    folder.epochs.write_text('{"format": 1, "epochs": [{"epo')  # a partial write by hand
+    with pytest.raises(RecordError, match="epochs.json: unreadable record"):
+        folder.read_epochs()
+    folder.checkpoint.write_bytes(folder.checkpoint.read_bytes()[:20])
+    with pytest.raises(RecordError, match="checkpoint.pkl: unreadable checkpoint"):
+        folder.load_checkpoint()
+    write_json(folder.final, {"success_rate": 1.0})
+    with pytest.raises(RecordError, match="final.json: partial record, missing epochs"):
+        folder.read_final()
+    with pytest.raises(ValueError):
+        write_json(folder.final, {"isb": float("nan")})  # strict JSON only
+
+
+def test_a_results_folder_of_another_format_is_refused(tmp_path):
+    open_results(tmp_path)
+    assert read_json(tmp_path / "gcrl-bench.json")["format"] == FORMAT
+    write_json(tmp_path / "gcrl-bench.json", {"format": FORMAT + 1})
+    with pytest.raises(RecordError, match="use another --out folder"):
+        open_results(tmp_path)
+
+
+def test_seeds_are_a_count_of_study_seeds_or_a_list():
+    assert parse_seeds("2") == [111, 222]
+    assert parse_seeds("5") == [111, 222, 333, 444, 555]
+    assert parse_seeds("1,2,7") == [1, 2, 7]
+
+
+def _without_wall_time(records):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
+
+
+@pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task):
+    spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    straight = run_one(spec, tmp_path / "straight")
+
+    def interrupt_after_two_epochs(event):
+        if event["kind"] == "epoch" and event["record"]["epoch"] == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_one(spec, tmp_path / "resumed", interrupt_after_two_epochs)
+    folder = RunFolder(tmp_path / "resumed", task, "her", 3)
+    assert len(folder.read_epochs()) == 2 and not folder.is_finished()
+    resumed = run_one(spec, tmp_path / "resumed")
+    assert resumed["success_curve"] == straight["success_curve"]
+    assert resumed["bias"] == straight["bias"]
+    assert _without_wall_time(folder.read_epochs()) == _without_wall_time(
+        RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
+    )
+    assert not folder.checkpoint.exists()  # finished runs keep no replay
+
+
+SUITE = ["run", "--agent", "her,mher", "--task", "FetchReach,GridEmpty25", "--seeds", "2",
+         "--budget", "smoke", "--set", "epochs=4", "--no-report"]  # fmt: skip
+
+
+def _finals(root: Path) -> dict[Path, tuple[float, str]]:
+    return {p: (p.stat().st_mtime_ns, p.read_text()) for p in root.glob("runs/*/*/*/final.json")}
+
+
+def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path):
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "gcrl_bench.cli", *SUITE, "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    interrupted = None
+    while time.monotonic() < deadline and process.poll() is None:
+        unfinished = [
+            p.parent for p in out.glob("runs/*/*/*/epochs.json") if not (p.parent / "final.json").exists()
+        ]
+        if len(_finals(out)) >= 2 and unfinished:
+            epochs = json.loads((unfinished[0] / "epochs.json").read_text())["epochs"]
+            if 1 <= len(epochs) < 4:
+                os.kill(process.pid, signal.SIGKILL)
+                interrupted = (unfinished[0], epochs)
+                break
+        time.sleep(0.05)
+    process.wait()
+    assert interrupted is not None, "the suite finished before it could be killed mid-run"
+    finished_before = _finals(out)
+
+    assert main([*SUITE, "--out", str(out), "--jobs", "2"]) == 0
+    finals = _finals(out)
+    assert len(finals) == 8  # 2 agents x 2 tasks x 2 seeds
+    for path, (mtime, text) in finished_before.items():
+        assert finals[path] == (mtime, text), f"{path} was recomputed"
+    run_path, epochs_before = interrupted
+    epochs_after = json.loads((run_path / "epochs.json").read_text())["epochs"]
+    assert len(epochs_after) == 4
+    assert epochs_after[: len(epochs_before)] == epochs_before  # no finished epoch lost or redone
+
+    started = time.monotonic()
+    assert main([*SUITE, "--out", str(out)]) == 0  # everything is skipped
+    assert _finals(out) == finals and time.monotonic() - started < 30
+
+
+def test_bad_names_and_settings_are_clear_errors(capsys):
+    assert main(["run", "--agent", "hre", "--task", "FetchReach"]) == 2
+    assert "Did you mean 'her'?" in capsys.readouterr().err
+    assert main(["run", "--agent", "her", "--task", "FetchRaech"]) == 2
+    assert "Valid task or suites: FetchReach" in capsys.readouterr().err
+    assert main(["run", "--agent", "her", "--task", "FetchReach", "--set", "lr=3"]) == 2
+    error = capsys.readouterr().err
+    assert "unknown setting 'lr'" in error and "actor_lr" in error
