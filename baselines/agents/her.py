@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Callable
-
 import torch
 
 from gcrl_bench.baselines.sampler import Batch
+from gcrl_bench.baselines.targets import ValueFn
 from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
-
-ValueFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # Q'(s, g) for [B, ...] states
 
 
 def her_target(batch: Batch, q_next: ValueFn, gamma: float) -> torch.Tensor:
