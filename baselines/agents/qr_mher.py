@@ -1,0 +1,29 @@
+"""QR-MHER: MHER(lambda)'s target with the asymmetric expectile-Huber critic loss (Sect. D.2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from gcrl_bench.baselines.agents.mher_lambda import MHERLambdaConfig, mher_lambda_target
+from gcrl_bench.baselines.losses import expectile_huber_loss
+from gcrl_bench.baselines.sampler import Batch
+from gcrl_bench.baselines.td3 import GoalTD3
+
+
+@dataclass
+class QRMHERConfig(MHERLambdaConfig):
+    rho: float = 0.75  # weight on positive errors y - Q > 0 (Eq. 7, Algorithm 1)
+    kappa: float = 10.0  # Huber threshold of the asymmetric loss (Eq. 7, Algorithm 1)
+
+
+class QRMHER(GoalTD3):
+    name = "qr-mher"
+    Config = QRMHERConfig
+
+    def target(self, batch: Batch) -> torch.Tensor:
+        return mher_lambda_target(batch, self.bootstrap_value, self.gamma, self.config.lam)
+
+    def critic_loss(self, q: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        return expectile_huber_loss(q, y, self.config.rho, self.config.kappa)
