@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from gcrl_bench import envs
-from gcrl_bench.baselines.agents.her import her_target
+from gcrl_bench.baselines.agents.her import HER, her_target
 from gcrl_bench.baselines.agents.mmher import MMHER, imagined_return, mmher_target, observation_reward
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.normalizer import RunningNormalizer
@@ -179,3 +179,18 @@ def test_save_and_load_carry_the_model(agent):
     with torch.no_grad():  # as targets always are
         torch.testing.assert_close(clone.model(batch.obs, batch.action), agent.model(batch.obs, batch.action))
         torch.testing.assert_close(clone.target(batch), agent.target(batch))
+
+
+def test_with_one_step_mmher_is_her():
+    spec = envs.task_spec("FetchReach")
+    her = HER(spec, HER.Config(batch_size=32), seed=0)
+    mmher = MMHER(spec, MMHER.Config(batch_size=32, n_steps=1), seed=0)  # same seed: same actor and critics
+    episodes = Episodes(
+        obs=np.zeros((1, 51, 10), np.float32) + np.linspace(0, 1, 51)[None, :, None],
+        achieved_goals=np.zeros((1, 51, 3), np.float32), goal=np.ones((1, 3), np.float32),
+        actions=np.zeros((1, 50, 4), np.float32), log_mu=np.zeros((1, 50), np.float32),
+    )  # fmt: skip
+    her.store(episodes)
+    mmher.store(episodes)
+    batch = her.sample()
+    torch.testing.assert_close(mmher.clipped_target(batch), her.clipped_target(batch))  # (0.5 y + y) / 1.5

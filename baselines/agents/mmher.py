@@ -15,8 +15,9 @@ from typing import Any, Callable
 
 import torch
 
-from gcrl_bench.baselines.agents.her import ValueFn, her_target
+from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.sampler import Batch, RewardFn, sample_windows
+from gcrl_bench.baselines.targets import ValueFn
 from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
 from gcrl_bench.baselines.world_model import WorldModel
 from gcrl_bench.envs import TaskSpec

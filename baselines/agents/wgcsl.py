@@ -1,0 +1,293 @@
+"""WGCSL: weighted goal-conditioned supervised learning (Eq. A8), without TD3.
+
+The policy regresses onto the replayed actions of fully relabelled transitions (goal g = ag_{t'},
+t' > t), each weighted by
+
+    w = gamma^(t'-t) * clip(exp(A), 0, K) * (1 if A >= A^ else eps_min)        (Eq. A8)
+        DRW            GEAW                 BAW
+
+Continuous actions: weighted squared error of the deterministic actor pi(s, g) to a_t (the WGCSL
+code's deterministic variant). Discrete actions: weighted cross-entropy of the softmax policy.
+
+The advantage follows the WGCSL code: A = (r + 1) + gamma V(s_{t+1}, g) - V(s_t, g), with
+V(s, g) = Q(s, pi(s, g), g) from the current actor and a single critic Q learned by TD on the
+0/1-shifted rewards r + 1 with target networks (no clipped double Q, no delayed updates). As in
+that code the critic's goals are relabelled with the usual p = 0.8 while the policy's are all
+relabelled; here they come from two draws of the sampler. A^ is a percentile of the last 50,000
+advantages, the percentile rising by 0.15 per batch up to 80 (the code's baw_delta and baw_max).
+
+DRW uses t' - t (DESIGN.md's gamma^(i-t)); the WGCSL code's offset is one step less, a constant
+factor gamma on every weight.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
+from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
+from gcrl_bench.baselines.exploration import Exploration
+from gcrl_bench.baselines.networks import Actor, mlp
+from gcrl_bench.baselines.normalizer import RunningNormalizer
+from gcrl_bench.baselines.sampler import Batch, sample_windows
+from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g), g)
+from gcrl_bench.envs import TaskSpec, make
+
+
+# -- the weights of Eq. A8 -----------------------------------------------------------------------------
+def discounted_relabelling_weight(goal_offset: torch.Tensor, gamma: float) -> torch.Tensor:
+    """DRW = gamma^(t'-t) for the relabelled goal g = ag_{t'}, [B]."""
+    return gamma ** goal_offset.to(torch.float32)
+
+
+def exp_advantage_weight(advantage: torch.Tensor, K: float) -> torch.Tensor:
+    """GEAW = clip(exp(A), 0, K), [B]."""
+    return advantage.exp().clamp(0.0, K)
+
+
+def best_advantage_weight(advantage: torch.Tensor, threshold: float, eps_min: float) -> torch.Tensor:
+    """BAW = 1 if A >= A^ else eps_min, [B]."""
+    return torch.where(advantage >= threshold, 1.0, eps_min)
+
+
+def wgcsl_weight(
+    goal_offset: torch.Tensor, advantage: torch.Tensor, threshold: float, gamma: float, K: float, eps_min: float
+) -> torch.Tensor:
+    """Eq. A8: w = DRW * GEAW * BAW, [B]."""
+    return (
+        discounted_relabelling_weight(goal_offset, gamma)
+        * exp_advantage_weight(advantage, K)
+        * best_advantage_weight(advantage, threshold, eps_min)
+    )
+
+
+# -- the value ---------------------------------------------------------------------------------------------
+def value_target(batch: Batch, v_next: ValueFn, gamma: float) -> torch.Tensor:
+    """y = (r_0 + 1) + gamma * Q'(s_{t+1}, pi'(s_{t+1}, g), g): TD with rewards shifted to 0/1, [B]."""
+    r_0, s_1 = batch.rewards[:, 0], batch.next_obs[:, 0]
+    return (r_0 + 1) + gamma * v_next(s_1, batch.goal)
+
+
+def advantage(batch: Batch, v: ValueFn, gamma: float) -> torch.Tensor:
+    """A(s_t, a_t, g) = (r_0 + 1) + gamma * V(s_{t+1}, g) - V(s_t, g), V(s, g) = Q(s, pi(s, g), g), [B]."""
+    r_0, s_1 = batch.rewards[:, 0], batch.next_obs[:, 0]
+    return (r_0 + 1) + gamma * v(s_1, batch.goal) - v(batch.obs, batch.goal)
+
+
+class AdvantageQueue:
+    """The BAW threshold A^: a percentile of a FIFO of the last `capacity` advantages.
+
+    The percentile starts at 0 and rises by `step` with every batch up to `max_percentile`; each
+    batch's advantages enter the FIFO before its threshold is taken (as in the WGCSL code).
+    """
+
+    def __init__(self, capacity: int, step: float, max_percentile: float):
+        self.step, self.max_percentile = step, max_percentile
+        self.values = np.zeros(capacity)
+        self.size = 0
+        self.next_index = 0
+        self.percentile = 0.0
+
+    def update(self, advantages: np.ndarray) -> float:
+        """Adds a batch of advantages, raises the percentile, and returns the threshold A^."""
+        capacity = self.values.size
+        values = advantages.ravel()[-capacity:]
+        self.values[(self.next_index + np.arange(values.size)) % capacity] = values
+        self.next_index = (self.next_index + values.size) % capacity
+        self.size = min(self.size + values.size, capacity)
+        self.percentile = min(self.percentile + self.step, self.max_percentile)
+        return float(np.percentile(self.values[: self.size], self.percentile))
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"values": self.values[: self.size].copy(), "next_index": self.next_index, "percentile": self.percentile}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.size = len(state["values"])
+        self.values[: self.size] = state["values"]
+        self.next_index, self.percentile = int(state["next_index"]), float(state["percentile"])
+
+
+@dataclass
+class WGCSLConfig(AgentConfig):
+    """Table 1 where it applies (Sect. C.2: no TD3-specific settings), K from Sect. C.2, BAW from the WGCSL code."""
+
+    hidden_size: int | None = None  # None: 256 on robotics tasks, 512 on the grid
+    hidden_layers: int = 3
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    batch_size: int = 1024
+    buffer_size: int = 1_000_000  # transitions
+    tau: float = 0.005  # soft target update after every batch, polyak 0.995
+    random_eps: float = 0.3  # epsilon-greedy exploration
+    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
+    relabel_prob: float = 0.8  # "future" relabelling of the critic's transitions
+    policy_relabel_prob: float = 1.0  # the policy learns from fully relabelled transitions
+    clip_target: bool = True  # clip value targets to [0, 1 / (1 - gamma)]
+    norm_eps: float = 1e-4
+    norm_clip: float = 5.0
+    obs_clip: float = 200.0
+    adv_clip: float = 10.0  # K of GEAW (Sect. C.2)
+    eps_min: float = 0.05  # BAW below the threshold
+    baw_step: float = 0.15  # percentile rise per batch (the WGCSL code's baw_delta)
+    baw_max: float = 80.0  # the percentile's cap (baw_max)
+    advantage_queue: int = 50_000  # FIFO of recent advantages for the threshold
+
+
+class WGCSL(Agent):
+    name = "wgcsl"
+    Config = WGCSLConfig
+    max_u = 1.0  # every task's actions lie in [-1, 1]
+
+    def __init__(self, spec: TaskSpec, config: WGCSLConfig, seed: int):
+        super().__init__(spec, config, seed)
+        self.rng = np.random.default_rng(seed)
+        self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng, self.max_u)
+        torch.manual_seed(seed)  # network initialisation
+        self.gamma = spec.gamma
+        self.reward_fn = make(spec.name).compute_reward
+        hidden = config.hidden_size or (512 if spec.discrete else 256)
+        in_size = spec.obs_dim + spec.goal_dim
+        norm = dict(eps=config.norm_eps, clip=config.norm_clip, raw_clip=config.obs_clip)
+        self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
+        self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
+        self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)
+        self.critic = mlp(in_size + spec.action_dim, hidden, config.hidden_layers, 1)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        self.buffer = EpisodeBuffer(
+            spec.horizon, spec.obs_dim, spec.goal_dim, spec.action_dim, config.buffer_size
+        )
+        self.advantages = AdvantageQueue(config.advantage_queue, config.baw_step, config.baw_max)
+        self.updates = 0
+
+    # -- values ------------------------------------------------------------------------------------
+    def inputs(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """Normalized [obs, goal]; goal broadcasts over obs' extra leading dims."""
+        goal = goal.expand(*obs.shape[:-1], goal.shape[-1])
+        return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
+
+    @staticmethod
+    def _q(critic: nn.Module, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Q(s, a, g) for normalized inputs x and actions in [-1, 1], [...]."""
+        return critic(torch.cat([x, action], dim=-1)).squeeze(-1)
+
+    def value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """V(s, g) = Q(s, pi(s, g), g) with the current actor (greedy on discrete tasks) and critic."""
+        x = self.inputs(obs, goal)
+        return self._q(self.critic, x, self.actor(x) / self.max_u)
+
+    def target_value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """Q'(s, pi'(s, g), g) with the target networks."""
+        x = self.inputs(obs, goal)
+        return self._q(self.critic_target, x, self.actor_target(x) / self.max_u)
+
+    # -- the Agent interface -------------------------------------------------------------------------
+    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
+        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+        return self.exploration.act(self.actor, x, mode)
+
+    def store(self, episodes: Episodes) -> None:
+        self.buffer.add(episodes)
+        self.obs_norm.update(episodes.obs)
+        self.goal_norm.update(np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)]))
+
+    def sample(self, relabel_prob: float) -> Batch:
+        batch = sample_windows(self.buffer, self.config.batch_size, 1, relabel_prob, self.reward_fn, self.rng)
+        return Batch(*(torch.as_tensor(field) for field in batch))
+
+    def train(self, batches: int) -> dict[str, float]:
+        totals: dict[str, float] = {}
+        for _ in range(batches):
+            stats = self.update(self.sample(self.config.relabel_prob), self.sample(self.config.policy_relabel_prob))
+            for key, value in stats.items():
+                totals[key] = totals.get(key, 0.0) + value
+        return {key: value / max(batches, 1) for key, value in totals.items()}
+
+    def update(self, critic_batch: Batch, policy_batch: Batch) -> dict[str, float]:
+        """One weighted-regression policy step, one TD step of the critic, then the soft update."""
+        with torch.no_grad():
+            A = advantage(policy_batch, self.value, self.gamma)  # [B]
+            threshold = self.advantages.update(A.numpy())
+            c = self.config
+            w = wgcsl_weight(policy_batch.goal_offset, A, threshold, self.gamma, c.adv_clip, c.eps_min)  # [B]
+        x = self.inputs(policy_batch.obs, policy_batch.goal)
+        if self.spec.discrete:
+            per_sample = F.cross_entropy(self.actor.logits(x), policy_batch.action.argmax(-1), reduction="none")
+        else:
+            per_sample = (self.actor(x) - policy_batch.action).pow(2).mean(-1)
+        actor_loss = (w * per_sample).mean()
+        self.actor_optim.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_optim.step()
+
+        with torch.no_grad():
+            y = value_target(critic_batch, self.target_value, self.gamma)
+            if c.clip_target:
+                y = y.clamp(0.0, 1.0 / (1.0 - self.gamma))
+        q = self._q(self.critic, self.inputs(critic_batch.obs, critic_batch.goal), critic_batch.action / self.max_u)
+        critic_loss = F.mse_loss(q, y)
+        self.critic_optim.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_optim.step()
+
+        self.soft_update()
+        self.updates += 1
+        return {
+            "actor_loss": actor_loss.item(), "critic_loss": critic_loss.item(), "q": q.mean().item(),
+            "target": y.mean().item(), "advantage": A.mean().item(), "threshold": threshold,
+            "weight": w.mean().item(),
+        }  # fmt: skip
+
+    def soft_update(self) -> None:
+        tau = self.config.tau
+        with torch.no_grad():
+            for net, target in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
+                for p, p_target in zip(net.parameters(), target.parameters()):
+                    p_target.lerp_(p, tau)
+
+    def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Q(s, pi(s, g), g) - 1 / (1 - gamma): the critic's value on the task's -1/0 reward scale.
+
+        The critic learns the 0/1-shifted rewards, and a shift by 1 per step adds sum_t gamma^t =
+        1 / (1 - gamma) to every value; taking it off makes ISB and TSB comparable with TD3's.
+        """
+        with torch.no_grad():
+            v = self.value(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+        return v.numpy() - 1.0 / (1.0 - self.gamma)
+
+    # -- checkpoints ---------------------------------------------------------------------------------
+    _MODULES = ("actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim")
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **{name: getattr(self, name).state_dict() for name in self._MODULES},
+            "obs_norm": self.obs_norm.state_dict(),
+            "goal_norm": self.goal_norm.state_dict(),
+            "advantages": self.advantages.state_dict(),
+            "updates": self.updates,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for name in self._MODULES:
+            getattr(self, name).load_state_dict(state[name])
+        self.obs_norm.load_state_dict(state["obs_norm"])
+        self.goal_norm.load_state_dict(state["goal_norm"])
+        self.advantages.load_state_dict(state["advantages"])
+        self.updates = int(state["updates"])
+        self.rng.bit_generator.state = state["rng"]
+
+    def buffer_state(self) -> dict[str, Any]:
+        return self.buffer.state_dict()
+
+    def load_buffer_state(self, state: dict[str, Any]) -> None:
+        self.buffer.load_state_dict(state)
