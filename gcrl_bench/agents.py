@@ -1,37 +1,137 @@
-"""Finding agents by name: the built-in ones, or `package.module:Class` for any other."""
+"""Finding agents by name: entry points of the group `gcrl_bench.agents`, or `package.module:Class`.
+
+Every agent, built-in or plug-in, is an entry point: gcrl-bench declares its own in pyproject.toml
+([project.entry-points."gcrl_bench.agents"]), and any installed distribution can add more the same
+way, without an edit of gcrl-bench. `--agent package.module:Class` needs no installation at all:
+the module is imported from sys.path, with the current directory searched last.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import json
+import os
+import re
+import sys
+from importlib import metadata
 from typing import Any
 
 from gcrl_bench.envs import UnknownNameError
 
+GROUP = "gcrl_bench.agents"
+DISTRIBUTION = "gcrl-bench"  # the distribution whose entry points are the built-in agents
+
+
+class PluginError(RuntimeError):
+    """An agent plug-in that cannot be used: it fails to load, is not an Agent, or clashes."""
+
+
+def _normalize(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()  # PEP 503
+
+
+def _origin(entry: metadata.EntryPoint) -> str:
+    dist = entry.dist
+    where = f"distribution {dist.name} {dist.version}" if dist is not None else "no known distribution"
+    return f"entry point {entry.name!r} = {entry.value!r} (group {GROUP}, {where})"
+
+
+def is_builtin(entry: metadata.EntryPoint) -> bool:
+    return entry.dist is not None and _normalize(entry.dist.name) == _normalize(DISTRIBUTION)
+
+
+@functools.lru_cache(maxsize=1)
+def agent_entry_points() -> dict[str, metadata.EntryPoint]:
+    """Every agent entry point by name, the built-ins first; two agents of one name are an error.
+
+    Cached: call `agent_entry_points.cache_clear()` after installing a plug-in in this process.
+    """
+    found: dict[str, metadata.EntryPoint] = {}
+    for entry in sorted(metadata.entry_points(group=GROUP), key=lambda e: not is_builtin(e)):
+        other = found.get(entry.name)
+        if other is not None and other.value != entry.value:
+            raise PluginError(
+                f"two agents are named {entry.name!r}: {_origin(other)} and {_origin(entry)}; "
+                "agent names must be unique, so rename one of them in its distribution's "
+                "entry points (or uninstall one)"
+            )
+        found.setdefault(entry.name, entry)
+    return found
+
+
+def load_agent(entry: metadata.EntryPoint) -> type:
+    """The Agent class an entry point names, or a PluginError saying which one failed and how."""
+    try:
+        agent = entry.load()
+    except Exception as error:  # a plug-in can fail in any way while it is imported
+        raise PluginError(
+            f"the agent plug-in {_origin(entry)} failed to load: {type(error).__name__}: {error}; "
+            "fix that package or uninstall it"
+        ) from error
+    return _check_agent(agent, _origin(entry))
+
+
+def _check_agent(agent: Any, origin: str) -> type:
+    from gcrl_bench.baselines.agent import Agent
+
+    if not (isinstance(agent, type) and issubclass(agent, Agent)):
+        raise PluginError(
+            f"{origin} gives {agent!r}, which is not a subclass of "
+            "gcrl_bench.baselines.agent.Agent; point it at your Agent class"
+        )
+    return agent
+
 
 def builtin_agents() -> dict[str, type]:
-    from gcrl_bench.baselines.agents import AGENTS
+    """The agents gcrl-bench itself declares (its own entry points), sorted by name."""
+    builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
+    if not builtins:
+        raise PluginError(
+            f"no built-in agents found: the {DISTRIBUTION} distribution declares no entry points in "
+            f"group {GROUP}; reinstall it (pip install -e . in the repository) so they exist"
+        )
+    return {name: load_agent(entry) for name, entry in builtins.items()}
 
-    return dict(AGENTS)
+
+def plugin_agents() -> dict[str, metadata.EntryPoint]:
+    """The agent entry points of other distributions (not loaded)."""
+    return {name: e for name, e in agent_entry_points().items() if not is_builtin(e)}
 
 
 def agent_class(name: str) -> type:
-    """The agent class for a built-in name or a `package.module:Class` path."""
+    """The agent class for an entry-point name (built-in or plug-in) or a `package.module:Class`."""
     if ":" in name:
-        module_name, class_name = name.split(":", 1)
-        try:
-            return getattr(importlib.import_module(module_name), class_name)
-        except (ImportError, AttributeError) as error:
-            raise UnknownNameError("agent", name, list(builtin_agents())) from error
-    agents = builtin_agents()
-    if name not in agents:
-        raise UnknownNameError("agent", name, list(agents))
-    return agents[name]
+        return _import_path(name)
+    entries = agent_entry_points()
+    if name not in entries:
+        raise UnknownNameError("agent", name, list(entries))
+    return load_agent(entries[name])
+
+
+def _import_path(path: str) -> type:
+    module_name, _, class_name = path.partition(":")
+    if os.getcwd() not in sys.path:
+        sys.path.append(os.getcwd())  # last, so the directory never shadows an installed package
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise PluginError(
+            f"--agent {path}: cannot import module {module_name!r} ({error}); give "
+            "package.module:Class with the module importable (installed, on PYTHONPATH, or in "
+            "the current directory)"
+        ) from error
+    if not hasattr(module, class_name):
+        raise PluginError(
+            f"--agent {path}: module {module_name!r} ({module.__file__}) has no {class_name!r}; "
+            f"give package.module:Class with the name of your Agent class"
+        )
+    return _check_agent(getattr(module, class_name), f"--agent {path}")
 
 
 def resolve_agents(selection: str) -> list[str]:
-    """Agent names from `all`, a name, or a comma-separated list."""
+    """Agent names from `all` (the built-in agents), a name, or a comma-separated list."""
     names = []
     for part in (p.strip() for p in selection.split(",") if p.strip()):
         if part == "all":

@@ -23,11 +23,14 @@ def _list(args: argparse.Namespace) -> int:
     for suite, names in envs.suites().items():
         print(f"  {suite:<7} {', '.join(names)}")
     try:
-        from gcrl_bench.agents import builtin_agents
+        from gcrl_bench.agents import builtin_agents, plugin_agents
 
         print(f"\nagents: {', '.join(builtin_agents())}")
     except ImportError:  # an environments-only install has no torch
         print("\nagents: install the 'bench' extra to run agents")
+        return 0
+    plugins = [f"{name} ({entry.value})" for name, entry in plugin_agents().items()]
+    print(f"plug-in agents: {', '.join(plugins) or 'none installed'}")
     return 0
 
 
@@ -118,11 +121,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from gcrl_bench.agents import PluginError
     from gcrl_bench.records import RecordError
 
     try:
         return args.handler(args)
-    except (KeyError, ValueError, RecordError) as error:  # bad names, settings, records
+    except (KeyError, ValueError, RecordError, PluginError) as error:  # names, settings, records
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,116 @@
+"""Plug-in agents: entry-point discovery, `--agent module:Class`, and clear errors for broken ones."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from gcrl_bench import agents
+from gcrl_bench.agents import PluginError, agent_class, agent_entry_points, builtin_agents
+from gcrl_bench.cli import main
+from gcrl_bench.records import RunFolder
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "random_agent"
+
+
+@pytest.fixture
+def plugin_path(tmp_path, monkeypatch):
+    """A folder on sys.path holding the example agent and a fake installed distribution whose
+    entry points the test writes; sys.path and the entry-point cache are restored afterwards."""
+    monkeypatch.setattr(sys, "path", [str(tmp_path), str(EXAMPLE), *sys.path])
+    agent_entry_points.cache_clear()
+    yield tmp_path
+    agent_entry_points.cache_clear()
+
+
+def _install_fake(root: Path, entry_points: dict[str, str]) -> None:
+    """What pip leaves in site-packages for a distribution `fake-plugin` with these entry points."""
+    info = root / "fake_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-plugin\nVersion: 0.1\n")
+    lines = [f"{name} = {value}" for name, value in entry_points.items()]
+    (info / "entry_points.txt").write_text("[gcrl_bench.agents]\n" + "\n".join(lines) + "\n")
+
+
+def test_the_built_in_agents_are_found_through_their_entry_points():
+    from gcrl_bench.baselines.agents import AGENTS
+
+    found = builtin_agents()
+    assert found == AGENTS  # pyproject.toml declares exactly the agents baselines/agents registers
+    assert all(agents.is_builtin(agent_entry_points()[name]) for name in found)
+    assert set(agents.resolve_agents("all")) == set(AGENTS)
+    assert agent_class("mher-lambda") is AGENTS["mher-lambda"]
+
+
+def test_an_installed_plugin_is_found_by_its_entry_point_name(plugin_path, capsys):
+    from random_agent import RandomAgent
+
+    _install_fake(plugin_path, {"random": "random_agent:RandomAgent"})
+    assert agent_class("random") is RandomAgent
+    assert list(agents.plugin_agents()) == ["random"]
+    assert "random" not in agents.resolve_agents("all")  # `all` is the built-in agents
+    assert agents.resolve_agents("her,random") == ["her", "random"]
+    assert main(["list"]) == 0
+    assert "plug-in agents: random (random_agent:RandomAgent)" in capsys.readouterr().out
+
+
+def test_a_plugin_that_fails_to_import_names_its_entry_point_and_the_error(plugin_path, capsys):
+    (plugin_path / "broken_agent.py").write_text("import not_a_module_anywhere\n")
+    _install_fake(plugin_path, {"broken": "broken_agent:Agent"})
+    with pytest.raises(PluginError) as error:
+        agent_class("broken")
+    message = str(error.value)
+    assert "entry point 'broken' = 'broken_agent:Agent'" in message
+    assert "distribution fake-plugin 0.1" in message
+    assert "ModuleNotFoundError: No module named 'not_a_module_anywhere'" in message
+    assert main(["run", "--agent", "broken", "--budget", "smoke", "--out", str(plugin_path / "r")]) == 2
+    assert "failed to load" in capsys.readouterr().err
+
+
+def test_a_plugin_that_is_not_an_agent_is_refused(plugin_path):
+    _install_fake(plugin_path, {"notagent": "json:dumps"})
+    with pytest.raises(PluginError, match="'notagent'.*is not a subclass of gcrl_bench.baselines.agent.Agent"):
+        agent_class("notagent")
+
+
+def test_a_plugin_named_like_a_built_in_is_a_clash(plugin_path):
+    _install_fake(plugin_path, {"her": "random_agent:RandomAgent"})
+    with pytest.raises(PluginError) as error:
+        agent_class("mher")  # any lookup: the registry as a whole is ambiguous
+    message = str(error.value)
+    assert "two agents are named 'her'" in message
+    assert "'gcrl_bench.baselines.agents.her:HER' (group gcrl_bench.agents, distribution gcrl-bench" in message
+    assert "'random_agent:RandomAgent' (group gcrl_bench.agents, distribution fake-plugin 0.1)" in message
+    assert "rename one of them" in message
+
+
+@pytest.mark.parametrize(
+    "path, expected",
+    [
+        ("no_such_module:Agent", "cannot import module 'no_such_module'"),
+        ("random_agent:NoSuchClass", "module 'random_agent' (.*) has no 'NoSuchClass'"),
+    ],
+)
+def test_a_bad_module_class_path_says_what_is_wrong(plugin_path, path, expected):
+    with pytest.raises(PluginError, match=expected):
+        agent_class(path)
+
+
+def test_the_example_agent_runs_through_module_class_from_its_folder(tmp_path, monkeypatch):
+    """The guide's first command: `gcrl-bench run --agent random_agent:RandomAgent`, run from the
+    folder holding random_agent.py, which is found without an install (the current directory)."""
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    monkeypatch.delitem(sys.modules, "random_agent", raising=False)
+    monkeypatch.chdir(EXAMPLE)
+    out = tmp_path / "results"
+    argv = ["run", "--agent", "random_agent:RandomAgent", "--task", "FetchReach", "--seed", "111",
+            "--budget", "smoke", "--out", str(out), "--no-report"]  # fmt: skip
+    assert main(argv) == 0
+    folder = RunFolder(out, "FetchReach", "random_agent.RandomAgent", 111)
+    config = json.loads(folder.config.read_text())
+    assert config["agent"] == "random_agent:RandomAgent" and config["budget"]["name"] == "smoke"
+    assert len(folder.read_epochs()) == 2
+    final = folder.read_final()
+    assert final["bias"] == {}  # no Q function, so no ISB/TSB
+    assert 0.0 <= final["success_rate"] <= 1.0
