@@ -1,0 +1,507 @@
+"""`gcrl-bench report`: the Markdown report and its plots from a results folder.
+
+Reads the run records (gcrl_bench.records), hands numbers to gcrl_bench.scoring and the results
+to gcrl_bench.plots, and writes RESULTS/report.md with its PNGs under RESULTS/plots/.
+Finished runs are scored; unfinished ones are listed and never scored; a corrupt record of a
+finished run raises RecordError naming the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gcrl_bench import scoring
+from gcrl_bench.records import FORMAT, RecordError, RunFolder, read_json, write_atomic
+
+REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
+_SEED_DIR = re.compile(r"seed(-?\d+)")
+
+
+# -- loading --------------------------------------------------------------------------------------
+@dataclass
+class Run:
+    task: str
+    agent: str  # the run's label (gcrl_bench.runner.RunSpec.label), plus @budget when mixed
+    seed: int
+    budget: str  # the budget's name, plus the fields a --set changed
+    final: dict
+    epochs: list[dict]
+
+
+@dataclass
+class Unfinished:
+    task: str
+    agent: str
+    seed: int
+    note: str  # how far it got
+
+
+@dataclass
+class Results:
+    root: Path
+    runs: list[Run]
+    unfinished: list[Unfinished]
+
+
+def _describe_budget(budget: dict) -> str:
+    from gcrl_bench.budgets import BUDGETS
+
+    name = budget.get("name", "?")
+    known = BUDGETS.get(name)
+    registered = dataclasses.asdict(known) if known else {}
+    changed = [
+        f"{k}={v}" for k, v in sorted(budget.items()) if k != "name" and registered.get(k, v) != v
+    ]
+    return ",".join([name, *changed])
+
+
+def run_folders(root: Path) -> list[tuple[str, str, int]]:
+    """(task, agent label, seed) of every run folder under RESULTS/runs, sorted."""
+    found = []
+    for seed_dir in sorted((root / "runs").glob("*/*/seed*")):
+        match = _SEED_DIR.fullmatch(seed_dir.name)
+        if seed_dir.is_dir() and match:
+            found.append((seed_dir.parent.parent.name, seed_dir.parent.name, int(match.group(1))))
+    return found
+
+
+def load_results(root: Path) -> Results:
+    """Every run under `root`: finished runs with their records, and the unfinished ones."""
+    root = Path(root)
+    marker = root / "gcrl-bench.json"
+    if not marker.exists() and not (root / "runs").is_dir():
+        raise RecordError(
+            f"{root} is not a results folder (no gcrl-bench.json, no runs/); "
+            "give the --out folder of a gcrl-bench run"
+        )
+    if marker.exists():
+        found = read_json(marker, ("format",))["format"]
+        if found != FORMAT:
+            raise RecordError(
+                f"{root} holds results of format {found}; this gcrl-bench reads "
+                f"format {FORMAT}; report it with the gcrl-bench version that wrote it"
+            )
+    runs, unfinished = [], []
+    for task, label, seed in run_folders(root):
+        folder = RunFolder(root, task, label, seed)
+        if not folder.is_finished():
+            unfinished.append(Unfinished(task, label, seed, _progress(folder)))
+            continue
+        config = folder.read_json_config()
+        final = folder.read_final()  # checks epochs.json against it
+        epochs = folder.read_epochs()
+        _check_numbers(folder, final, epochs)
+        runs.append(Run(task, label, seed, _describe_budget(config["budget"]), final, epochs))
+    if len({run.budget for run in runs}) > 1:  # agents are compared within one budget only
+        for run in runs:
+            run.agent = f"{run.agent}@{run.budget}"
+    return Results(root, runs, unfinished)
+
+
+def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
+    """The fields the report reads are numbers (a success rate in [0, 1]), else RecordError."""
+
+    def number(value) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+    rate = final.get("success_rate")
+    if not number(rate) or not 0.0 <= rate <= 1.0:
+        raise RecordError(f"{folder.final}: success_rate {rate!r} is not a rate in [0, 1]")
+    for key in ("env_steps", "wall_time"):
+        if not number(final.get(key)):
+            raise RecordError(f"{folder.final}: {key} {final.get(key)!r} is not a number")
+    for record in epochs:
+        if not isinstance(record, dict) or not all(
+            number(record.get(key)) for key in ("success_rate", "env_steps")
+        ):
+            raise RecordError(f"{folder.epochs}: epoch record {record!r} lacks its numbers")
+
+
+def _progress(folder: RunFolder) -> str:
+    try:
+        done = len(folder.read_epochs())
+    except RecordError as error:
+        return f"epochs.json unreadable ({error})"
+    try:
+        planned = folder.read_json_config()["budget"]["epochs"]
+    except (RecordError, KeyError, TypeError):
+        planned = "?"
+    return f"{done} of {planned} epochs"
+
+
+# -- the numbers ----------------------------------------------------------------------------------
+def _bias(run: Run, key: str) -> float | None:
+    return (run.final.get("bias") or {}).get(key)
+
+
+def task_rows(runs: Sequence[Run]) -> list[dict]:
+    """One row per (task, agent): final success mean and CI over seeds, bias means, counts."""
+    rows = []
+    for task, agent in sorted({(r.task, r.agent) for r in runs}):
+        group = sorted(
+            (r for r in runs if (r.task, r.agent) == (task, agent)), key=lambda r: r.seed
+        )
+        row = {
+            "task": task,
+            "agent": agent,
+            "seeds": [r.seed for r in group],
+            "success": scoring.seed_interval([r.final["success_rate"] for r in group]),
+            "epochs": sorted({r.final["epochs"] for r in group}),
+            "env_steps": scoring.mean_or_nan([r.final["env_steps"] for r in group]),
+            "minutes": scoring.mean_or_nan([r.final["wall_time"] / 60 for r in group]),
+        }
+        for key in ("isb", "isb_abs", "tsb", "tsb_abs"):
+            row[key] = scoring.mean_or_nan([_bias(r, key) for r in group])
+        rows.append(row)
+    return rows
+
+
+def final_success(runs: Sequence[Run]) -> dict[tuple[str, str], dict[int, float]]:
+    """{(task, agent): {seed: final success}}, what scoring.final_scores takes."""
+    finals: dict[tuple[str, str], dict[int, float]] = {}
+    for run in runs:
+        finals.setdefault((run.task, run.agent), {})[run.seed] = run.final["success_rate"]
+    return finals
+
+
+def _epoch_values(group: Sequence[Run], length: int, get) -> np.ndarray:
+    """get(epoch record) for the first `length` epochs of each run: [runs, epochs], nan if None."""
+    values = [[get(e) for e in run.epochs[:length]] for run in group]
+    return np.array([[math.nan if v is None else v for v in row] for row in values], float)
+
+
+CURVES = {"success rate (test)": "success_rate", "ISB (mean)": "isb", "TSB (mean)": "tsb"}
+
+
+def task_curves(runs: Sequence[Run], task: str) -> dict[str, dict[str, tuple]]:
+    """{panel title: {agent: (x, mean, low, high)}} for a task's success, ISB and TSB curves;
+    x is the env steps, the others scoring.curve_band of the seeds ([epochs] each)."""
+    panels: dict[str, dict[str, tuple]] = {title: {} for title in CURVES}
+    for agent in sorted({r.agent for r in runs if r.task == task}):
+        group = [r for r in runs if (r.task, r.agent) == (task, agent)]
+        length = min(len(r.epochs) for r in group)  # the epochs every seed has
+        if length == 0:
+            continue
+        x = np.nanmean(_epoch_values(group, length, lambda e: e["env_steps"]), axis=0)  # [epochs]
+        for title, key in CURVES.items():
+            if key == "success_rate":
+                curves = _epoch_values(group, length, lambda e: e["success_rate"])
+            else:
+                curves = _epoch_values(group, length, lambda e, k=key: (e.get("bias") or {}).get(k))
+            if not np.isnan(curves).all():  # an agent without a Q function reports no bias
+                panels[title][agent] = (x, *scoring.curve_band(curves))
+    if not any(panels[title] for title in list(CURVES)[1:]):
+        return {"success rate (test)": panels["success rate (test)"]}
+    return panels
+
+
+# -- Markdown -------------------------------------------------------------------------------------
+def _num(x: float | None, digits: int = 2) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _ci(low: float, high: float, digits: int = 2) -> str:
+    return "[n/a]" if math.isnan(low) else f"[{low:.{digits}f}, {high:.{digits}f}]"
+
+
+def _table(
+    header: Sequence[str], rows: Sequence[Sequence[str]], right: Sequence[bool]
+) -> list[str]:
+    lines = [
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join("---:" if r else ":---" for r in right) + "|",
+    ]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text)
+
+
+class _Figures:
+    """Draws the report's PNGs under RESULTS/plots/ and gives their Markdown links; with
+    draw=False it draws and links nothing (the tests' fast path)."""
+
+    def __init__(self, folder: Path, draw: bool):
+        self.folder, self.draw = folder, draw
+
+    def __call__(self, name: str, alt: str, plot, *args) -> list[str]:
+        if not self.draw:
+            return []
+        plot(*args, self.folder / name)
+        return [f"![{alt}](plots/{name})", ""]
+
+
+def _header(results: Results) -> list[str]:
+    runs = results.runs
+    budgets = sorted({r.budget for r in runs})
+    return [
+        "# gcrl-bench report",
+        "",
+        f"Results folder `{results.root}`: {_count(len(runs), 'finished run')} "
+        f"({_count(len({r.agent for r in runs}), 'agent')} x "
+        f"{_count(len({r.task for r in runs}), 'task')}), "
+        f"{len(results.unfinished)} unfinished; budget {', '.join(budgets) or 'n/a'}"
+        + (" (each agent label carries its budget)" if len(budgets) > 1 else "")
+        + ".",
+        "",
+        "**Final success** is the success rate of the deterministic test episodes of a run's last "
+        "epoch (success at the episode's last step). ISB and TSB are the shooting and shifting "
+        'biases (DESIGN.md section 5) of those same episodes; "n/a" where an agent has no Q '
+        "function.",
+        "",
+    ] + (["No finished runs yet.", ""] if not runs else [])
+
+
+def _task_section(rows: list[dict]) -> list[str]:
+    if not rows:
+        return []
+    t_values = ", ".join(
+        f"t = {scoring.stats.t.ppf(0.975, n - 1):.2f} for {n} seeds"
+        for n in sorted({len(r["seeds"]) for r in rows})
+        if n > 1
+    )
+    md = [
+        "## Final success per task",
+        "",
+        "Mean over seeds and its 95% confidence interval: Student t, mean ± t·s/√n with s the "
+        f"standard deviation over the n seeds ({t_values or 'one seed: no interval'}), clipped to "
+        "[0, 1]. Few seeds give wide intervals; one seed gives none (n/a). ISB and TSB: the mean "
+        "over seeds of each run's final-epoch mean, and of its mean absolute value (|ISB|, |TSB|).",
+        "",
+    ]
+    md += _table(
+        [
+            "task",
+            "agent",
+            "seeds",
+            "final success",
+            "95% CI",
+            "ISB",
+            "\\|ISB\\|",
+            "TSB",
+            "\\|TSB\\|",
+            "epochs",
+            "env steps",
+            "min/run",
+        ],
+        [
+            [
+                r["task"],
+                r["agent"],
+                str(len(r["seeds"])),
+                _num(r["success"].mean),
+                _ci(r["success"].low, r["success"].high),
+                _num(r["isb"]),
+                _num(r["isb_abs"]),
+                _num(r["tsb"]),
+                _num(r["tsb_abs"]),
+                "/".join(map(str, r["epochs"])),
+                f"{r['env_steps']:.0f}",
+                _num(r["minutes"], 1),
+            ]
+            for r in rows
+        ],
+        [False, False] + [True] * 10,
+    )
+    return md + [""]
+
+
+def _aggregate_sections(
+    table: scoring.ScoreTable, figure: _Figures, colors: dict, reps: int, seed: int
+) -> list[str]:
+    from gcrl_bench import plots
+
+    md = ["## Aggregates across tasks", ""]
+    if not table.scores:
+        return md + ["None: no task has a finished run of every agent.", ""] + _left_out(table)
+    points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
+    ranked = sorted(table.scores, key=lambda a: (-points[a][0], a))
+    md += [
+        f"rliable over the final success of every run on the {len(table.tasks)} task(s) every "
+        f"agent has: {', '.join(table.tasks)}. 95% stratified-bootstrap intervals (percentile, "
+        f"{reps} resamples of the seeds within each task; numpy seeded with {seed}, so the same "
+        "records give the same intervals). Ranked by IQM; the optimality gap is the mean shortfall "
+        "from full success (lower is better)."
+        + _few_seeds_note(min(len(seeds) for seeds in table.seeds.values())),
+        "",
+    ]
+    md += _table(
+        [
+            "rank",
+            "agent",
+            "runs",
+            "IQM",
+            "95% CI",
+            "mean",
+            "95% CI",
+            "median",
+            "95% CI",
+            "optimality gap",
+            "95% CI",
+        ],
+        [
+            [str(i + 1), a, f"{len(table.seeds[a])}x{len(table.tasks)}"]
+            + [
+                cell
+                for m in range(4)
+                for cell in (
+                    _num(points[a][m]),
+                    _ci(*intervals[a][:, m]) if len(table.seeds[a]) > 1 else "[n/a]",
+                )
+            ]
+            for i, a in enumerate(ranked)
+        ],
+        [True, False] + [True] * 9,
+    )
+    md += [""] + _left_out(table)
+    md += figure(
+        "aggregates.png",
+        "aggregates",
+        plots.plot_aggregates,
+        points,
+        intervals,
+        scoring.METRICS,
+        ranked,
+        colors,
+    )
+
+    md += ["## Probability of improvement of BR-MHER", ""]
+    pairs = scoring.improvement_pairs(ranked)
+    if pairs:
+        p_points, p_intervals = scoring.improvement_intervals(table.scores, pairs, reps, seed)
+        md += [
+            "P(X > Y): the probability that a run of X on a task scores above a run of Y on it, "
+            "averaged over the tasks above; ties count half. 95% stratified independent-bootstrap "
+            "intervals. Above 0.5 favours X.",
+            "",
+        ]
+        md += _table(
+            ["X", "Y", "P(X > Y)", "95% CI"],
+            [[x, y, _num(p_points[(x, y)]), _ci(*p_intervals[(x, y)])] for x, y in pairs],
+            [False, False, True, True],
+        )
+        md += [""] + figure(
+            "improvement.png",
+            "probability of improvement",
+            plots.plot_improvement,
+            p_points,
+            p_intervals,
+        )
+    else:
+        md += [
+            "None: no BR-MHER runs (agent labels starting with `br-mher`) on these tasks, or no "
+            "other agent to compare them with.",
+            "",
+        ]
+
+    profiles, bands = scoring.performance_profiles(table.scores, reps, seed)
+    md += [
+        "## Performance profiles",
+        "",
+        "The fraction of runs (every seed on every task above) whose final success exceeds τ, with "
+        "95% stratified-bootstrap bands.",
+        "",
+    ]
+    return md + figure(
+        "profiles.png",
+        "performance profiles",
+        plots.plot_profiles,
+        scoring.TAUS,
+        profiles,
+        bands,
+        colors,
+    )
+
+
+def _few_seeds_note(fewest: int) -> str:
+    if fewest < 2:
+        return " One seed gives no interval (n/a)."
+    if fewest >= 5:
+        return ""
+    return (
+        f" With as few as {fewest} seeds per task these intervals are too narrow: a bootstrap "
+        "only resamples the scores it has, so read them next to the per-task t intervals."
+    )
+
+
+def _left_out(table: scoring.ScoreTable) -> list[str]:
+    if not table.left_out:
+        return []
+    return (
+        ["Left out of the aggregates, so that every agent is scored on the same tasks:", ""]
+        + [f"- {note}" for note in table.left_out]
+        + [""]
+    )
+
+
+def _curve_section(runs: list[Run], figure: _Figures, colors: dict) -> list[str]:
+    from gcrl_bench import plots
+
+    tasks = sorted({r.task for r in runs})
+    if not tasks or not figure.draw:
+        return []
+    md = [
+        "## Curves per task",
+        "",
+        "Test success rate and the mean ISB and TSB of the test episodes after each epoch, against "
+        "training env steps: the mean over seeds, with a band from the lowest to the highest seed.",
+        "",
+    ]
+    for task in tasks:
+        md += [f"### {task}", ""] + figure(
+            f"curves_{_slug(task)}.png",
+            f"{task} curves",
+            plots.plot_task_curves,
+            task,
+            task_curves(runs, task),
+            colors,
+        )
+    return md
+
+
+def _unfinished_section(unfinished: list[Unfinished]) -> list[str]:
+    md = ["## Unfinished runs", ""]
+    if not unfinished:
+        return md + ["None.", ""]
+    md += ["Not scored anywhere above; rerun the same `gcrl-bench run` command to finish them.", ""]
+    md += _table(
+        ["task", "agent", "seed", "progress"],
+        [[u.task, u.agent, str(u.seed), u.note] for u in unfinished],
+        [False, False, True, False],
+    )
+    return md + [""]
+
+
+def write_report(
+    root: Path, reps: int = REPORT_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
+) -> Path:
+    """Writes RESULTS/report.md (and, with `draw`, its PNGs under RESULTS/plots/); returns the
+    report's path. `reps` bootstrap resamples per interval, drawn from `seed`."""
+    from gcrl_bench import plots
+
+    results = load_results(Path(root))
+    runs = results.runs
+    figure = _Figures(results.root / "plots", draw)
+    colors = plots.agent_colors(sorted({r.agent for r in runs}))
+    md = _header(results) + _task_section(task_rows(runs))
+    if runs:
+        md += _aggregate_sections(
+            scoring.final_scores(final_success(runs)), figure, colors, reps, seed
+        )
+    md += _curve_section(runs, figure, colors) + _unfinished_section(results.unfinished)
+    path = results.root / "report.md"
+    write_atomic(path, "\n".join(md).encode())
+    return path

@@ -1,0 +1,271 @@
+"""The report on synthetic run records: its numbers against rliable's and by hand, its listing of
+unfinished and corrupt runs. No training: records are written with gcrl_bench.records."""
+
+from __future__ import annotations
+
+import math
+import re
+import warnings
+
+import numpy as np
+import pytest
+from rliable import library, metrics
+
+from gcrl_bench import scoring
+from gcrl_bench.records import FORMAT, RecordError, RunFolder, write_json
+from gcrl_bench.report import final_success, load_results, write_report
+
+REPS = 200  # bootstrap resamples: enough to compare numbers, fast
+AGENTS = ("her", "mher-n3", "br-mher-n3")
+TASKS = ("FetchReach", "GridEmpty25")
+SEEDS = (111, 222, 333)
+# final success per (agent, task), one value per seed
+SUCCESS = {
+    ("her", "FetchReach"): (0.5, 0.6, 0.7),
+    ("her", "GridEmpty25"): (0.1, 0.3, 0.2),
+    ("mher-n3", "FetchReach"): (0.8, 0.9, 0.7),
+    ("mher-n3", "GridEmpty25"): (0.4, 0.4, 0.5),
+    ("br-mher-n3", "FetchReach"): (1.0, 0.9, 1.0),
+    ("br-mher-n3", "GridEmpty25"): (0.6, 0.8, 0.7),
+}
+BUDGET = {
+    "name": "smoke",
+    "epochs": 2,
+    "cycles_per_epoch": 2,
+    "episodes_per_cycle": 2,
+    "batches_per_cycle": 2,
+    "test_episodes": 2,
+    "max_random_episodes": 2,
+}
+
+
+def bias(value: float) -> dict:
+    return {
+        f"{m}{a}{g}": (abs(value) if a else value) * (2 if m == "tsb" else 1)
+        for m in ("isb", "tsb")
+        for a in ("", "_abs")
+        for g in ("", "_success", "_failure")
+    }
+
+
+def write_run(root, task, agent, seed, curve, with_bias=True, finished=True) -> RunFolder:
+    """A run's records as gcrl_bench.runner writes them, with `curve` its success per epoch."""
+    folder = RunFolder(root, task, agent, seed)
+    write_json(
+        folder.config,
+        {
+            "agent": agent.split("-n")[0],
+            "label": agent,
+            "task": task,
+            "seed": seed,
+            "budget": BUDGET,
+            "config": {},
+            "versions": {},
+        },
+    )
+    epochs = [
+        {
+            "epoch": i + 1,
+            "success_rate": s,
+            "env_steps": 100 * (i + 1),
+            "updates": 4 * (i + 1),
+            "wall_time": 1.0 + i,
+            "bias": bias(-0.5 * (i + 1)) if with_bias else {},
+            "train": {},
+        }
+        for i, s in enumerate(curve)
+    ]
+    folder.write_epochs(epochs)
+    if finished:
+        last = epochs[-1]
+        write_json(
+            folder.final,
+            {
+                "success_rate": last["success_rate"],
+                "bias": last["bias"],
+                "epochs": len(epochs),
+                "env_steps": last["env_steps"],
+                "updates": last["updates"],
+                "wall_time": last["wall_time"],
+                "success_curve": curve,
+            },
+        )
+    return folder
+
+
+def write_suite(root, success=SUCCESS, no_bias=()) -> None:
+    write_json(root / "gcrl-bench.json", {"format": FORMAT, "written_by": "test"})
+    for (agent, task), values in success.items():
+        for seed, value in zip(SEEDS[: len(values)], values, strict=True):
+            write_run(root, task, agent, seed, [value / 2, value], with_bias=agent not in no_bias)
+
+
+def scores(agent: str) -> np.ndarray:
+    """The (runs, tasks) array of an agent, tasks sorted as the report sorts them."""
+    return np.array([[SUCCESS[(agent, t)][i] for t in sorted(TASKS)] for i in range(len(SEEDS))])
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory):
+    root = tmp_path_factory.mktemp("results")
+    write_suite(root)
+    return root, write_report(root, reps=REPS)
+
+
+def rliable_iqm(x: np.ndarray) -> tuple[float, np.ndarray]:
+    """IQM and its 95% CI straight from rliable, seeded as the report seeds it."""
+    np.random.seed(scoring.BOOTSTRAP_SEED)  # rliable 1.2.0 draws from the global generator
+    with warnings.catch_warnings():  # arch deprecates the random_state rliable hands it
+        warnings.simplefilter("ignore", FutureWarning)
+        point, interval = library.get_interval_estimates(
+            {"a": x},
+            lambda s: np.array([metrics.aggregate_iqm(s)]),
+            reps=REPS,
+            random_state=np.random.RandomState(scoring.BOOTSTRAP_SEED),
+        )
+    return float(point["a"][0]), interval["a"][:, 0]
+
+
+def test_iqm_and_ci_are_rliables(suite):
+    root, report = suite
+    table = scoring.final_scores(final_success(load_results(root).runs))
+    assert table.tasks == sorted(TASKS) and table.left_out == []
+    points, intervals = scoring.aggregate_intervals(table.scores, reps=REPS)
+    text = report.read_text()
+    for agent in AGENTS:
+        np.testing.assert_array_equal(table.scores[agent], scores(agent))
+        iqm, ci = rliable_iqm(scores(agent))
+        assert points[agent][0] == pytest.approx(iqm)
+        np.testing.assert_allclose(intervals[agent][:, 0], ci)
+        assert f"| {agent} | 3x2 | {iqm:.2f} | [{ci[0]:.2f}, {ci[1]:.2f}] |" in text
+        # and the other aggregates are rliable's point estimates
+        x = scores(agent)
+        assert points[agent][1:] == pytest.approx(
+            [
+                metrics.aggregate_mean(x),
+                metrics.aggregate_median(x),
+                metrics.aggregate_optimality_gap(x),
+            ]
+        )
+
+
+def test_ranked_by_iqm(suite):
+    text = suite[1].read_text()
+    assert (
+        text.index("| 1 | br-mher-n3 |") < text.index("| 2 | mher-n3 |") < text.index("| 3 | her |")
+    )
+
+
+def test_per_task_mean_and_t_interval_by_hand(suite):
+    # her on FetchReach: 0.5, 0.6, 0.7 -> mean 0.6, s = 0.1, t(0.975, 2) = 4.3027
+    half = 4.302652729911275 * 0.1 / math.sqrt(3)
+    interval = scoring.seed_interval([0.5, 0.6, 0.7])
+    assert interval.mean == pytest.approx(0.6)
+    assert (interval.low, interval.high) == pytest.approx((0.6 - half, 0.6 + half))
+    assert scoring.seed_interval([0.9, 1.0, 1.0]).high == 1.0  # clipped to a success rate's range
+    one = scoring.seed_interval([0.4])
+    assert one.mean == 0.4 and math.isnan(one.low)
+    text = suite[1].read_text()
+    assert "| FetchReach | her | 3 | 0.60 | [0.35, 0.85] |" in text
+    assert "| GridEmpty25 | mher-n3 | 3 | 0.43 | [0.29, 0.58] |" in text
+
+
+def test_report_has_every_row_and_plot(suite):
+    root, report = suite
+    assert report == root / "report.md"
+    text = report.read_text()
+    for agent, task in SUCCESS:
+        assert f"| {task} | {agent} | 3 |" in text
+    # final ISB/TSB: the last epoch's bias(-1.0): ISB -1, |ISB| 1, TSB -2, |TSB| 2
+    assert (
+        "| FetchReach | her | 3 | 0.60 | [0.35, 0.85] | -1.00 | 1.00 | -2.00 | 2.00 | 2 |" in text
+    )
+    for name in (
+        "aggregates",
+        "profiles",
+        "improvement",
+        "curves_FetchReach",
+        "curves_GridEmpty25",
+    ):
+        assert (root / "plots" / f"{name}.png").stat().st_size > 1000
+        assert f"(plots/{name}.png)" in text
+    assert "| br-mher-n3 | her |" in text and "| br-mher-n3 | mher-n3 |" in text
+
+
+def test_same_records_same_intervals(suite, tmp_path):
+    root, report = suite
+    state = np.random.get_state()
+    x = {"a": scores("her")}
+    first = scoring.aggregate_intervals(x, reps=REPS)
+    second = scoring.aggregate_intervals(x, reps=REPS)
+    np.testing.assert_array_equal(first[1]["a"], second[1]["a"])
+    after = np.random.get_state()
+    assert state[0] == after[0] and np.array_equal(state[1], after[1]) and state[2:] == after[2:]
+    write_suite(tmp_path)
+    first = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    assert write_report(tmp_path, reps=REPS, draw=False).read_text() == first
+    rows = lambda text: [line for line in text.splitlines() if line.startswith("|")]  # noqa: E731
+    assert rows(first) == rows(report.read_text())  # another folder, drawn: the same numbers
+
+
+def test_improvement_probability_is_rliables():
+    rng = np.random.default_rng(0)
+    for n_x, n_y in ((3, 3), (5, 2)):
+        x = rng.integers(0, 4, (n_x, 3)) / 4  # ties on purpose
+        y = rng.integers(0, 4, (n_y, 3)) / 4
+        assert scoring.improvement_probability(x, y) == pytest.approx(
+            metrics.probability_of_improvement(x, y)
+        )
+    assert scoring.improvement_probability(x, x) == 0.5
+    assert scoring.improvement_pairs(["br-mher-n3", "her", "mher-n3"]) == [
+        ("br-mher-n3", "her"),
+        ("br-mher-n3", "mher-n3"),
+    ]
+
+
+def test_unfinished_run_is_listed_not_scored(tmp_path):
+    write_suite(tmp_path)
+    write_run(tmp_path, "FetchReach", "her", 444, [0.9], finished=False)
+    results = load_results(tmp_path)
+    assert [(u.task, u.agent, u.seed) for u in results.unfinished] == [("FetchReach", "her", 444)]
+    assert all(r.seed != 444 for r in results.runs)
+    text = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    unfinished = text[text.index("## Unfinished runs") :]
+    assert "| FetchReach | her | 444 | 1 of 2 epochs |" in unfinished
+    assert "| FetchReach | her | 3 | 0.60 |" in text  # still three seeds
+
+
+def test_corrupt_final_record_names_the_file(tmp_path):
+    write_suite(tmp_path)
+    final = RunFolder(tmp_path, "GridEmpty25", "mher-n3", 222).final
+    final.write_text('{"success_rate": 0.4, "epo')
+    with pytest.raises(RecordError, match=re.escape(str(final))):
+        write_report(tmp_path, reps=REPS, draw=False)
+    final.write_text('{"success_rate": null, "epochs": 2, "success_curve": [0.2, 0.4]}')
+    with pytest.raises(RecordError, match=re.escape(f"{final}: success_rate None")):
+        write_report(tmp_path, reps=REPS, draw=False)
+
+
+def test_missing_task_single_agent_and_no_bias(tmp_path):
+    success = {k: v for k, v in SUCCESS.items() if k != ("her", "GridEmpty25")}
+    write_suite(tmp_path, success, no_bias=("mher-n3",))
+    text = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    assert "task GridEmpty25: no finished run of her" in text
+    assert "on the 1 task(s) every agent has: FetchReach" in text
+    assert "| GridEmpty25 | mher-n3 | 3 | 0.43 | [0.29, 0.58] | n/a | n/a | n/a | n/a |" in text
+    # seeds missing on one task leave those runs out of the arrays, and say so
+    table = scoring.final_scores({("A", "x"): {1: 0.1, 2: 0.2}, ("B", "x"): {1: 0.3}})
+    assert table.seeds == {"x": [1]} and table.scores["x"].shape == (1, 2)
+    assert table.left_out == ["x on A: seed(s) 2, not run on every other task"]
+
+    single = tmp_path / "single"
+    write_suite(single, {("her", "FetchReach"): (0.5,)})
+    text = write_report(single, reps=REPS, draw=False).read_text()
+    assert "| FetchReach | her | 1 | 0.50 | [n/a] |" in text
+    assert "| 1 | her | 1x1 | 0.50 | [n/a] |" in text
+    assert "None: no BR-MHER runs" in text
+
+
+def test_not_a_results_folder(tmp_path):
+    with pytest.raises(RecordError, match="not a results folder"):
+        write_report(tmp_path / "nothing")
