@@ -90,6 +90,75 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _authors(values: list[str]) -> list[str]:
+    return [name.strip() for value in values for name in value.split(",") if name.strip()]
+
+
+def _print_problems(where: str, problems: list) -> None:
+    print(f"{where}: {len(problems)} problem(s)")
+    for problem in problems:
+        print(f"  {problem}")
+
+
+def _submit(args: argparse.Namespace) -> int:
+    from gcrl_bench.records import write_json
+    from gcrl_bench.submission import bundle, validate
+
+    document, left_out = bundle(
+        Path(args.results), args.name, args.agent, _authors(args.authors), args.link or "",
+        args.description or "",
+    )  # fmt: skip
+    out = Path(args.out or f"leaderboard/submissions/{args.name}.json")
+    write_json(out, document)
+    print(f"submission: {out} ({len(document['runs'])} runs of {document['label']})")
+    if left_out:
+        print(f"left out, unfinished: {', '.join(left_out)}")
+    problems = validate(document)
+    if problems:
+        _print_problems(f"{out} is not (yet) a valid leaderboard submission", problems)
+        return 1
+    print(f"{out}: valid; add it to leaderboard/submissions/ in a pull request")
+    return 0
+
+
+def _leaderboard_validate(args: argparse.Namespace) -> int:
+    from gcrl_bench.submission import SubmissionError, read_submission, summary, validate
+
+    invalid = 0
+    for file in args.files:
+        try:
+            document = read_submission(Path(file))
+        except SubmissionError as error:
+            print(error)
+            invalid += 1
+            continue
+        problems = validate(document)
+        if problems:
+            _print_problems(file, problems)
+            invalid += 1
+        else:
+            print(f"{file}: valid, {summary(document)}")
+    return 1 if invalid else 0
+
+
+def _add_leaderboard_verbs(verbs) -> None:
+    submit = verbs.add_parser("submit", help="bundle one agent's runs into a leaderboard submission")
+    submit.add_argument("results", help="a results folder written by gcrl-bench run")
+    submit.add_argument("--name", required=True, help="the agent's name on the leaderboard")
+    submit.add_argument("--out", help="the file to write (default leaderboard/submissions/NAME.json)")
+    submit.add_argument("--agent", metavar="LABEL", help="which agent label to bundle, if several")
+    submit.add_argument("--authors", action="append", default=[], help="comma-separated names")
+    submit.add_argument("--link", help="the paper or the code (http or https)")
+    submit.add_argument("--description", help="a sentence or two about the agent")
+    submit.set_defaults(handler=_submit)
+
+    board = verbs.add_parser("leaderboard", help="validate submissions, build the leaderboard")
+    actions = board.add_subparsers(dest="action", required=True, metavar="ACTION")
+    check = actions.add_parser("validate", help="check submission files; exit 1 if any is invalid")
+    check.add_argument("files", nargs="+", metavar="FILE")
+    check.set_defaults(handler=_leaderboard_validate)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gcrl-bench",
@@ -116,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     report = verbs.add_parser("report", help="tables and plots from a results folder")
     report.add_argument("results", help="a results folder written by gcrl-bench run")
     report.set_defaults(handler=_report)
+    _add_leaderboard_verbs(verbs)
     return parser
 
 
