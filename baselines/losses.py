@@ -6,7 +6,9 @@ import torch
 from torch.nn import functional as F
 
 
-def expectile_huber_loss(q: torch.Tensor, y: torch.Tensor, rho: float, kappa: float) -> torch.Tensor:
+def expectile_huber_loss(
+    q: torch.Tensor, y: torch.Tensor, rho: float, kappa: float
+) -> torch.Tensor:
     """mean over the batch of |rho - 1{u < 0}| * Huber_kappa(u), with the error u = y - Q.
 
     The form implemented is the expectile-Huber loss (the original code's "quantile" loss):

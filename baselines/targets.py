@@ -16,7 +16,7 @@ Conventions, the same for every target built from these pieces:
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import torch
 

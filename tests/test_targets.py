@@ -1,4 +1,4 @@
-"""The multi-step targets on tiny hand-made episodes, their edge cases, and the agents that use them.
+"""The multi-step targets on tiny hand-made episodes, their edge cases, and the agents using them.
 
 The episodes have T = 4 steps and states s_0..s_4 whose id k is stored in the observation; the
 stub critic reads it: Q'(s_k) = V[k], Q'(s_k, a_k) = QA[k], log pi(a_k | s_k) = LOG_PI[k].
@@ -55,25 +55,22 @@ def window(episode_rewards, t, n):
     obs[0, 0] = t
     next_obs = torch.zeros(1, n, 3)
     next_obs[0, :, 0] = torch.as_tensor(step + 1, dtype=torch.float32)  # s_{t+i+1}
+    rewards = np.where(inside, np.take(episode_rewards, step), 0.0)  # r_i, 0 past the end
     return Batch(
         obs=obs, action=torch.zeros(1, 2), goal=torch.zeros(1, 2),
-        rewards=torch.tensor(np.where(inside, np.take(episode_rewards, step), 0.0), dtype=torch.float32)[None],
+        rewards=torch.tensor(rewards, dtype=torch.float32)[None],
         next_obs=next_obs, actions=torch.zeros(1, n, 2), log_mu=torch.full((1, n), LOG_MU),
         steps_left=torch.tensor([T - t]), goal_offset=torch.zeros(1, dtype=torch.long),
     )  # fmt: skip
 
 
 def concat(batches):
-    return Batch(*(torch.cat(fields) for fields in zip(*batches)))
+    return Batch(*(torch.cat(fields) for fields in zip(*batches, strict=True)))
 
 
 def mix(*y):
     """lam-weighted mean of y^(1), y^(2), y^(3) with lam = 0.5: weights 0.5, 0.25, 0.125."""
     return (0.5 * y[0] + 0.25 * y[1] + 0.125 * y[2]) / 0.875
-
-
-def value(target, batch):
-    return target(batch).item()
 
 
 # -- MHER (Eq. A4) ------------------------------------------------------------------------------
@@ -126,30 +123,38 @@ def test_mher_lambda_tends_to_the_one_step_target_as_lambda_goes_to_0():
 
 # -- truncation: TMHER(lambda) (Eq. A13) ----------------------------------------------------------
 def test_truncated_length():
-    rewards = torch.tensor([[-1.0, -1.0, -1.0], [-1.0, 0.0, -1.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
-    h = torch.tensor([3, 3, 3, 1])  # the last window has one step left: its padding never counts
+    rewards = torch.tensor([
+        [-1.0, -1.0, -1.0],  # never reached
+        [-1.0, 0.0, -1.0],  # reached at i = 1
+        [0.0, 0.0, -1.0],  # reached at once
+        [-1.0, 0.0, 0.0],  # one step left: the padding never counts
+    ])  # fmt: skip
+    h = torch.tensor([3, 3, 3, 1])
     assert truncated_length(rewards, h).tolist() == [3, 2, 1, 1]
 
 
 def test_truncation_changes_the_target_when_the_goal_is_reached_mid_window():
     # g first reached at s_2: y^(1) = -3; y^(2) = -1 + 0 + 0.25 * Q'(s_2) = -1.5; y^(3) = y^(2)
     batch = window(PASSES, 0, 3)
-    assert tmher_lambda_target(batch, q_next, GAMMA, LAM).item() == pytest.approx(mix(-3.0, -1.5, -1.5))
+    truncated = tmher_lambda_target(batch, q_next, GAMMA, LAM).item()
+    assert truncated == pytest.approx(mix(-3.0, -1.5, -1.5))
     # MHER(lambda) keeps going: y^(3) = -1 + 0 - 0.25 + 0.125 * Q'(s_3) = -1.375
-    assert mher_lambda_target(batch, q_next, GAMMA, LAM).item() == pytest.approx(mix(-3.0, -1.5, -1.375))
+    untruncated = mher_lambda_target(batch, q_next, GAMMA, LAM).item()
+    assert untruncated == pytest.approx(mix(-3.0, -1.5, -1.375))
 
 
 def test_truncation_at_the_first_step_is_the_one_step_target():
     # t = 1: r_0 = r(ag_2, g) = 0, so every y^(j) = 0 + 0.5 * Q'(s_2)
-    assert tmher_lambda_target(window(PASSES, 1, 3), q_next, GAMMA, LAM).item() == pytest.approx(-1.0)
+    y = tmher_lambda_target(window(PASSES, 1, 3), q_next, GAMMA, LAM).item()
+    assert y == pytest.approx(-1.0)
 
 
 def test_truncation_changes_nothing_when_the_goal_is_not_reached_early():
-    for rewards, t in ((NEVER, 0), (LAST, 0), (NEVER, 2)):  # LAST: g reached at the window's last step
-        batch = window(rewards, t, 3)
-        expected = mher_lambda_target(batch, q_next, GAMMA, LAM)
-        torch.testing.assert_close(tmher_lambda_target(batch, q_next, GAMMA, LAM), expected)
-    assert tmher_lambda_target(window(NEVER, 2, 3), q_next, GAMMA, LAM).item() == pytest.approx(mix(-1.5, -3.5, -3.5))
+    # LAST: g reached at the window's last step; (NEVER, 2): the window runs past the end
+    batch = concat([window(NEVER, 0, 3), window(LAST, 0, 3), window(NEVER, 2, 3)])
+    y = tmher_lambda_target(batch, q_next, GAMMA, LAM)
+    torch.testing.assert_close(y, mher_lambda_target(batch, q_next, GAMMA, LAM))
+    assert y[2].item() == pytest.approx(mix(-1.5, -3.5, -3.5))
 
 
 # -- IS-MHER: Retrace(lambda) (Eq. A9) ----------------------------------------------------------
@@ -191,8 +196,9 @@ def test_is_mher_with_lambda_0_is_the_one_step_target():
 def test_clipped_gaussian_density():
     mean = torch.tensor([0.1, -0.2])
     inside = torch.tensor([0.3, -0.6])  # noise 0.2, -0.4: inside the clip of 0.5
-    expected = sum(-0.5 * (z / 0.2) ** 2 - math.log(0.2 * math.sqrt(2 * math.pi)) for z in (0.2, -0.4))
-    assert clipped_gaussian_log_prob(inside, mean, 0.2, 0.5).item() == pytest.approx(expected, rel=1e-5)
+    log_normalizer = math.log(0.2 * math.sqrt(2 * math.pi))
+    expected = (-0.5 * 1.0**2 - log_normalizer) + (-0.5 * 2.0**2 - log_normalizer)  # z = 1, -2
+    assert clipped_gaussian_log_prob(inside, mean, 0.2, 0.5).item() == pytest.approx(expected)
     outside = torch.tensor([0.3, 0.35])  # noise 0.55 > 0.5 in the second dimension
     assert clipped_gaussian_log_prob(outside, mean, 0.2, 0.5).item() == -math.inf
 
@@ -209,7 +215,8 @@ TARGETS = {
 def random_batch(n, size=40, seed=0):
     """Windows from random episodes of the T = 4 step layout above, at random steps t."""
     rng = np.random.default_rng(seed)
-    return concat([window(-(rng.random(T) < 0.6).astype(float), int(rng.integers(T)), n) for _ in range(size)])
+    episodes = -(rng.random((size, T)) < 0.6).astype(float)  # rewards of 0 (g reached) or -1
+    return concat([window(rewards, int(rng.integers(T)), n) for rewards in episodes])
 
 
 @pytest.mark.parametrize("name", TARGETS)
@@ -221,7 +228,8 @@ def test_one_step_windows_give_her_target(name):
 @pytest.mark.parametrize("name", TARGETS)
 def test_batched_targets_equal_one_transition_at_a_time(name):
     batch = random_batch(n=3, seed=1)
-    one_at_a_time = torch.cat([TARGETS[name](Batch(*(f[b : b + 1] for f in batch))) for b in range(len(batch.obs))])
+    rows = [Batch(*(field[b : b + 1] for field in batch)) for b in range(len(batch.obs))]
+    one_at_a_time = torch.cat([TARGETS[name](row) for row in rows])
     torch.testing.assert_close(TARGETS[name](batch), one_at_a_time)
 
 
@@ -275,7 +283,8 @@ def test_every_agent_with_one_step_windows_has_her_target():
     her, *others = synthetic_agents(["her", *MULTI_STEP], n_steps=1)
     batch = her.sample()
     for agent in others:
-        torch.testing.assert_close(agent.clipped_target(batch), her.clipped_target(batch), msg=agent.name)
+        y, expected = agent.clipped_target(batch), her.clipped_target(batch)
+        torch.testing.assert_close(y, expected, msg=agent.name)
 
 
 def test_qr_and_br_use_the_asymmetric_loss_and_the_others_huber():
@@ -293,7 +302,8 @@ def test_is_mher_pi_is_the_target_actor_with_clipped_noise():
         mean = agent.actor_target(agent.inputs(obs, goal[:, None]))  # [5, 2, 4]
         at_mean = agent.target_log_prob(obs, goal, mean)
         far = agent.target_log_prob(obs, goal, mean + 0.6)
-    np.testing.assert_allclose(at_mean.numpy(), -4 * math.log(0.2 * math.sqrt(2 * math.pi)), rtol=1e-6)
+    peak = -4 * math.log(0.2 * math.sqrt(2 * math.pi))  # 4 action dimensions, noise 0
+    np.testing.assert_allclose(at_mean.numpy(), peak, rtol=1e-6)
     assert torch.all(far == -math.inf)
 
 

@@ -1,4 +1,4 @@
-"""IS-MHER: n-step hindsight targets corrected by Retrace(lambda) importance traces (Eq. A9).
+"""IS-MHER: n-step hindsight targets corrected by Retrace(lambda) importance traces (Sect. A.7).
 
 No public code of IS-MHER exists; this file defines it. With r_i = r(ag_{t+i+1}, g), the window
 cut at h = n' = min(n, T - t), and Q' the target critics (min of the two), the target is
@@ -8,14 +8,16 @@ cut at h = n' = min(n, T - t), and Q' the target critics (min of the two), the t
 
     c_i = lam * min(1, pi(a_{t+i} | s_{t+i}) / mu(a_{t+i} | s_{t+i}))  for 1 <= i < h,  c_h = 0,
 
-the y-form of Eq. A9 (its c_n = 0 is c_h = 0 here: the trace stops where the window is cut). It
-equals Munos et al.'s sum of corrected TD errors with Q' throughout,
+the target of Sect. A.7 with the c_i of Eq. A9 (its c_n = 0 is c_h = 0 here: the trace stops
+where the window is cut at the episode's end). It equals Munos et al.'s sum of corrected TD
+errors with Q' throughout,
     y = Q'(s_t, a_t) + sum_{i=0..h-1} gamma^i (prod_{k=1..i} c_k) delta_i,
     delta_i = r_i + gamma Q'(s_{t+i+1}) - Q'(s_{t+i}, a_{t+i}),
 in which Q'(s_t, a_t) cancels, so it is never evaluated. The terms:
 - Q'(s) = min(Q1', Q2')(s, pi'(s, g), g), the bootstrap every agent uses, stands for
   E_{a ~ pi}[Q'(s, a)]: the value at pi's mean action (continuous; pi's clipped noise is
-  symmetric and zero-mean) or at its mode (discrete). It is not a sampled or summed expectation.
+  symmetric and zero-mean) or at its mode (discrete). It is not a sampled or summed expectation:
+  so IS-MHER bootstraps exactly as HER and MHER do and differs from them only by its traces.
 - Q'(s, a) = min(Q1', Q2')(s, a, g) at the stored action a.
 - mu: the behaviour density recorded when the action was taken (GoalTD3.act).
 - pi, the target actor made stochastic (Sect. C.2):
@@ -31,8 +33,8 @@ With n = 1, or lam = 0, y is HER's target; with all c_i = 1 and Q'(s, a) = Q'(s)
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import torch
 from torch.nn import functional as F
@@ -56,7 +58,7 @@ class ISMHERConfig(MHERConfig):
 def is_mher_target(
     batch: Batch, q_next: ValueFn, q_taken: ActionFn, log_pi: ActionFn, gamma: float, lam: float
 ) -> torch.Tensor:
-    """Retrace(lambda) (Eq. A9, in the module docstring), [B].
+    """Retrace(lambda) (Sect. A.7, Eq. A9; written out in the module docstring), [B].
 
     q_next: Q'(s) for the states s_{t+1..t+n}; q_taken: Q'(s, a) and log_pi: log pi(a | s) for
     the stored actions a_{t+1..t+n-1} (a_{t+n} is outside the window; c_n = 0 makes it unneeded).
@@ -96,11 +98,15 @@ class ISMHER(GoalTD3):
             self.gamma, self.config.lam,
         )  # fmt: skip
 
-    def taken_value(self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def taken_value(
+        self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
         """Q'(s, a) = min(Q1', Q2')(s, a, g) for obs [B, k, obs_dim], action [B, k, action_dim]."""
         return self.critic_target.min_q(self.inputs(obs, goal[:, None]), action / self.max_u)
 
-    def target_log_prob(self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def target_log_prob(
+        self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
         """log pi(a | s, g) of the stochastic target policy of the module docstring, [B, k]."""
         x = self.inputs(obs, goal[:, None])
         if self.spec.discrete:  # actions are stored one-hot
