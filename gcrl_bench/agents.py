@@ -34,7 +34,9 @@ def _normalize(name: str) -> str:
 
 def _origin(entry: metadata.EntryPoint) -> str:
     dist = entry.dist
-    where = f"distribution {dist.name} {dist.version}" if dist is not None else "no known distribution"
+    where = (
+        f"distribution {dist.name} {dist.version}" if dist is not None else "no known distribution"
+    )
     return f"entry point {entry.name!r} = {entry.value!r} (group {GROUP}, {where})"
 
 
@@ -89,8 +91,8 @@ def builtin_agents() -> dict[str, type]:
     builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
     if not builtins:
         raise PluginError(
-            f"no built-in agents found: the {DISTRIBUTION} distribution declares no entry points in "
-            f"group {GROUP}; reinstall it (pip install -e . in the repository) so they exist"
+            f"no built-in agents found: the {DISTRIBUTION} distribution declares no entry points "
+            f"in group {GROUP}; reinstall it (pip install -e . in the repository) so they exist"
         )
     return {name: load_agent(entry) for name, entry in builtins.items()}
 

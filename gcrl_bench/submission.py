@@ -62,10 +62,14 @@ def choose_label(results: Path, label: str | None) -> str:
         )
     if label is None:
         if len(found) > 1:
-            raise SubmissionError(f"{results} holds several agents: {listing}; choose one with --agent LABEL")
+            raise SubmissionError(
+                f"{results} holds several agents: {listing}; choose one with --agent LABEL"
+            )
         return next(iter(found))
     if label not in found:
-        raise SubmissionError(f"{results} has no finished run of agent {label!r}; it holds {listing}")
+        raise SubmissionError(
+            f"{results} has no finished run of agent {label!r}; it holds {listing}"
+        )
     return label
 
 
@@ -93,10 +97,15 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
 
 
 def bundle(
-    results: Path, name: str, label: str | None = None, authors: Sequence[str] = (),
-    link: str = "", description: str = "",
+    results: Path,
+    name: str,
+    label: str | None = None,
+    authors: Sequence[str] = (),
+    link: str = "",
+    description: str = "",
 ) -> tuple[dict[str, Any], list[str]]:
-    """The submission of one agent's finished runs in `results`, and the unfinished runs left out."""  # fmt: skip
+    """The submission of one agent's finished runs in `results`, and the unfinished runs left
+    out."""
     results = Path(results)
     if not re.fullmatch(NAME_PATTERN, name):
         raise SubmissionError(
@@ -130,7 +139,7 @@ def glob_escape(text: str) -> str:
     return re.sub(r"([*?\[])", r"[\1]", text)
 
 
-# -- reading and checking a submission ---------------------------------------------------------------
+# -- reading and checking a submission -------------------------------------------------------------
 def read_submission(path: Path) -> Any:
     """The parsed file; strict JSON (NaN and Infinity are refused)."""
 
@@ -181,7 +190,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
 
 
 def _natural(path: str) -> list:
-    """"runs[10]" after "runs[9]"; the whole document first."""
+    """ "runs[10]" after "runs[9]"; the whole document first."""
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path)]
 
 
@@ -219,14 +228,15 @@ def budget_problems(i: int, budget: Any) -> list[Problem]:
 
 
 def run_consistency(i: int, run: dict) -> list[Problem]:
-    """A run's numbers must agree with each other: one success rate per epoch, the final one last."""
+    """A run's numbers agree with each other: one success rate per epoch, the final one last."""
     problems = []
     curve, epochs = run.get("success_curve"), run.get("epochs")
     budget = run.get("budget") if isinstance(run.get("budget"), dict) else {}
     if isinstance(curve, list) and _is_int(epochs) and len(curve) != epochs:
         problems.append(Problem(
             f"runs[{i}].success_curve",
-            f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per epoch",
+            f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per "
+            "epoch",
         ))  # fmt: skip
     if _is_int(epochs) and _is_int(budget.get("epochs")) and epochs != budget["epochs"]:
         problems.append(Problem(
@@ -237,13 +247,15 @@ def run_consistency(i: int, run: dict) -> list[Problem]:
     if isinstance(curve, list) and curve and isinstance(final, (int, float)) and curve[-1] != final:
         problems.append(Problem(
             f"runs[{i}].success_rate",
-            f"{final}, but the success curve ends at {curve[-1]}; the final success is the last epoch's",
+            f"{final}, but the success curve ends at {curve[-1]}; the final success is the last "
+            "epoch's",
         ))  # fmt: skip
     bias = run.get("bias") if isinstance(run.get("bias"), dict) else {}
     for key in ("isb", "tsb"):
         if key in run and run[key] != bias.get(key):
             problems.append(Problem(
-                f"runs[{i}].{key}", f"{run[key]!r}, but bias.{key} is {bias.get(key)!r}; they are the same number",
+                f"runs[{i}].{key}",
+                f"{run[key]!r}, but bias.{key} is {bias.get(key)!r}; they are the same number",
             ))  # fmt: skip
     return problems
 
@@ -268,13 +280,15 @@ def coverage_problems(runs: list) -> list[Problem]:
     for i, task, seed in _runs_by_key(runs):
         if task not in seeds:
             problems.append(Problem(
-                f"runs[{i}].task", f"{task!r} is not a task of the suite; the suite is {', '.join(tasks)}",
+                f"runs[{i}].task",
+                f"{task!r} is not a task of the suite; the suite is {', '.join(tasks)}",
             ))  # fmt: skip
             continue
         if (task, seed) in seen:
             problems.append(Problem(
                 f"runs[{i}]",
-                f"duplicates runs[{seen[task, seed]}] ({task}, seed {seed}); keep one run per task and seed",
+                f"duplicates runs[{seen[task, seed]}] ({task}, seed {seed}); keep one run per "
+                "task and seed",
             ))  # fmt: skip
             continue
         seen[task, seed] = i
@@ -283,12 +297,15 @@ def coverage_problems(runs: list) -> list[Problem]:
     for task in tasks:
         missing = [s for s in STUDY_SEEDS if s not in seeds[task]]
         if len(missing) == len(STUDY_SEEDS) and not seeds[task]:
-            problems.append(Problem("runs", f"no run on task {task}; every suite task needs seeds {wanted}"))
+            problems.append(
+                Problem("runs", f"no run on task {task}; every suite task needs seeds {wanted}")
+            )
         elif missing:
             problems.append(Problem(
                 "runs",
                 f"task {task} lacks study seed(s) {', '.join(map(str, missing))} (it has "
-                f"{', '.join(map(str, sorted(seeds[task])))}); every suite task needs at least {wanted}",
+                f"{', '.join(map(str, sorted(seeds[task])))}); every suite task needs at least "
+                f"{wanted}",
             ))  # fmt: skip
     return problems
 

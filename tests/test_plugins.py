@@ -1,4 +1,4 @@
-"""Plug-in agents: entry-point discovery, `--agent module:Class`, and clear errors for broken ones."""
+"""Plug-in agents: entry-point discovery, `--agent module:Class`, clear errors for broken ones."""
 
 import json
 import sys
@@ -64,13 +64,18 @@ def test_a_plugin_that_fails_to_import_names_its_entry_point_and_the_error(plugi
     assert "entry point 'broken' = 'broken_agent:Agent'" in message
     assert "distribution fake-plugin 0.1" in message
     assert "ModuleNotFoundError: No module named 'not_a_module_anywhere'" in message
-    assert main(["run", "--agent", "broken", "--budget", "smoke", "--out", str(plugin_path / "r")]) == 2
+    assert (
+        main(["run", "--agent", "broken", "--budget", "smoke", "--out", str(plugin_path / "r")])
+        == 2
+    )
     assert "failed to load" in capsys.readouterr().err
 
 
 def test_a_plugin_that_is_not_an_agent_is_refused(plugin_path):
     _install_fake(plugin_path, {"notagent": "json:dumps"})
-    with pytest.raises(PluginError, match="'notagent'.*is not a subclass of gcrl_bench.baselines.agent.Agent"):
+    with pytest.raises(
+        PluginError, match="'notagent'.*is not a subclass of gcrl_bench.baselines.agent.Agent"
+    ):
         agent_class("notagent")
 
 
@@ -80,8 +85,14 @@ def test_a_plugin_named_like_a_built_in_is_a_clash(plugin_path):
         agent_class("mher")  # any lookup: the registry as a whole is ambiguous
     message = str(error.value)
     assert "two agents are named 'her'" in message
-    assert "'gcrl_bench.baselines.agents.her:HER' (group gcrl_bench.agents, distribution gcrl-bench" in message
-    assert "'random_agent:RandomAgent' (group gcrl_bench.agents, distribution fake-plugin 0.1)" in message
+    assert (
+        "'gcrl_bench.baselines.agents.her:HER' (group gcrl_bench.agents, distribution gcrl-bench"
+        in message
+    )
+    assert (
+        "'random_agent:RandomAgent' (group gcrl_bench.agents, distribution fake-plugin 0.1)"
+        in message
+    )
     assert "rename one of them" in message
 
 

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
 from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.envs import TaskSpec
@@ -35,10 +34,14 @@ class RandomAgent(Agent):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
 
-    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
+    def act(
+        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
+    ) -> tuple[np.ndarray, np.ndarray]:
         count, d = obs.shape[0], self.spec.action_dim
         if self.spec.discrete:
-            actions = np.eye(d, dtype=np.float32)[self.rng.integers(d, size=count)]  # [E, d] one-hot
+            actions = np.eye(d, dtype=np.float32)[
+                self.rng.integers(d, size=count)
+            ]  # [E, d] one-hot
             log_mu = -np.log(d)
         else:
             actions = self.rng.uniform(-MAX_U, MAX_U, (count, d)).astype(np.float32)  # [E, d]
