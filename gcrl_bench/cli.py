@@ -141,11 +141,19 @@ def _leaderboard_validate(args: argparse.Namespace) -> int:
     return 1 if invalid else 0
 
 
+def _leaderboard_build(args: argparse.Namespace) -> int:
+    from gcrl_bench.leaderboard import build
+
+    for path in build(Path(args.dir), reps=args.reps):
+        print(f"wrote {path}")
+    return 0
+
+
 def _add_leaderboard_verbs(verbs) -> None:
-    submit = verbs.add_parser("submit", help="bundle one agent's runs into a leaderboard submission")
+    submit = verbs.add_parser("submit", help="bundle one agent's runs into a submission file")
     submit.add_argument("results", help="a results folder written by gcrl-bench run")
     submit.add_argument("--name", required=True, help="the agent's name on the leaderboard")
-    submit.add_argument("--out", help="the file to write (default leaderboard/submissions/NAME.json)")
+    submit.add_argument("--out", help="the file (default leaderboard/submissions/NAME.json)")
     submit.add_argument("--agent", metavar="LABEL", help="which agent label to bundle, if several")
     submit.add_argument("--authors", action="append", default=[], help="comma-separated names")
     submit.add_argument("--link", help="the paper or the code (http or https)")
@@ -157,6 +165,10 @@ def _add_leaderboard_verbs(verbs) -> None:
     check = actions.add_parser("validate", help="check submission files; exit 1 if any is invalid")
     check.add_argument("files", nargs="+", metavar="FILE")
     check.set_defaults(handler=_leaderboard_validate)
+    build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
+    build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
+    build.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per interval")
+    build.set_defaults(handler=_leaderboard_build)
 
 
 def build_parser() -> argparse.ArgumentParser:
