@@ -39,7 +39,7 @@ def test_the_built_in_agents_are_found_through_their_entry_points():
     found = builtin_agents()
     assert found == AGENTS  # pyproject.toml declares exactly the agents baselines/agents registers
     assert all(agents.is_builtin(agent_entry_points()[name]) for name in found)
-    assert set(agents.resolve_agents("all")) == set(AGENTS)
+    assert agents.resolve_agents("all") == list(AGENTS)  # in the study's order, HER first
     assert agent_class("mher-lambda") is AGENTS["mher-lambda"]
 
 
