@@ -75,7 +75,7 @@ _STUDY_SUITE = (
 
 SUITES: dict[str, tuple[str, ...]] = {
     "suite": _STUDY_SUITE,  # the eight tasks of the study
-    "quick": ("FetchReach", "GridEmpty25"),  # each learns in minutes on a laptop CPU
+    "quick": ("FetchReach", "SawyerReachXYZ"),  # HER learns each in minutes on two cores
     "all": tuple(_BY_NAME),
     **{
         family: tuple(spec.name for spec in TASKS if spec.family == family)

@@ -25,8 +25,8 @@ BUDGETS = {
     # the study's protocol (Table 1)
     "paper": Budget("paper", epochs=50, cycles_per_epoch=None, episodes_per_cycle=12,
                     batches_per_cycle=40, test_episodes=120),
-    # learns the easy tasks (FetchReach, GridEmpty25) in minutes on two cores
-    "quick": Budget("quick", epochs=10, cycles_per_epoch=10, episodes_per_cycle=12,
+    # learns the quick suite's tasks (FetchReach, SawyerReachXYZ) in minutes on two cores
+    "quick": Budget("quick", epochs=5, cycles_per_epoch=5, episodes_per_cycle=12,
                     batches_per_cycle=40, test_episodes=30),
     # seconds: exercises every code path, learns nothing
     "smoke": Budget("smoke", epochs=2, cycles_per_epoch=2, episodes_per_cycle=2,
