@@ -35,7 +35,7 @@ class TD3Config(AgentConfig):
     buffer_size: int = 1_000_000  # transitions
     tau: float = 0.005  # soft target update, polyak 0.995
     actor_delay: int = 2  # actor and target updates every k critic steps
-    action_l2: float = 1.0  # quadratic penalty on actions (continuous actions only)
+    action_l2: float = 1.0  # quadratic penalty on actions
     random_eps: float = 0.3  # epsilon-greedy exploration
     noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
     relabel_prob: float = 0.8  # "future" relabelling probability p_h
@@ -162,8 +162,9 @@ class GoalTD3(Agent):
         if self.critic_updates % self.config.actor_delay == 0:
             pi = self.actor(x, hard_sample=True)
             actor_loss = -self.critic.q1(torch.cat([x, pi / self.max_u], -1)).mean()
-            if not self.spec.discrete:  # a penalty on one-hot actions is meaningless
-                actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
+            # on a straight-through one-hot sample the penalty's gradient lowers the sampled
+            # action's probability, which keeps the Gumbel-softmax logits from saturating
+            actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
             self.actor_optim.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_optim.step()
