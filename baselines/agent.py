@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.envs import TaskSpec
 
@@ -38,7 +37,9 @@ class Agent(ABC):
         self.spec, self.config, self.seed = spec, config, seed
 
     @abstractmethod
-    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
+    def act(
+        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Actions for E states: ([E, action_dim] float32, one-hot if discrete; [E] log mu(a|s))."""
 
     @abstractmethod

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
-
 from gcrl_bench.baselines.buffer import EpisodeBuffer
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (ag [..., d], g [..., d]) -> r [...]

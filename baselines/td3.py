@@ -1,4 +1,4 @@
-"""Goal-conditioned TD3 over hindsight-relabelled episodes: the learner every agent but WGCSL shares.
+"""Goal-conditioned TD3 over hindsight-relabelled episodes: the learner all agents but WGCSL share.
 
 An agent is this learner plus its critic target (`target`) and, for QR/BR, its critic loss
 (`critic_loss`). Everything else, from exploration to the delayed actor update, is common.
@@ -12,8 +12,6 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch.nn import functional as F
-
 from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
@@ -21,6 +19,7 @@ from gcrl_bench.baselines.networks import Actor, TwinCritic
 from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.envs import TaskSpec, make
+from torch.nn import functional as F
 
 
 @dataclass
@@ -63,7 +62,9 @@ class GoalTD3(Agent):
     def __init__(self, spec: TaskSpec, config: TD3Config, seed: int):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
-        self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng, self.max_u)
+        self.exploration = Exploration(
+            spec, config.random_eps, config.noise_eps, self.rng, self.max_u
+        )
         self.torch_generator = torch.Generator().manual_seed(seed)
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
@@ -84,7 +85,7 @@ class GoalTD3(Agent):
         )
         self.critic_updates = 0
 
-    # -- the pluggable pieces -------------------------------------------------------------------
+    # -- the pluggable pieces ----------------------------------------------------------------------
     def target(self, batch: Batch) -> torch.Tensor:
         """The critic target y for each transition of the batch, [B]."""
         raise NotImplementedError
@@ -123,15 +124,21 @@ class GoalTD3(Agent):
         x = self.inputs(obs, goal)
         return self.critic_target.min_q(x, self.target_action(obs, goal) / self.max_u)
 
-    # -- the Agent interface -------------------------------------------------------------------------
-    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
-        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+    # -- the Agent interface -----------------------------------------------------------------------
+    def act(
+        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
+    ) -> tuple[np.ndarray, np.ndarray]:
+        x = self.inputs(
+            torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)
+        )
         return self.exploration.act(self.actor, x, mode)
 
     def store(self, episodes: Episodes) -> None:
         self.buffer.add(episodes)
         self.obs_norm.update(episodes.obs)
-        self.goal_norm.update(np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)]))
+        self.goal_norm.update(
+            np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)])
+        )
 
     def sample(self) -> Batch:
         batch = sample_windows(
@@ -157,7 +164,11 @@ class GoalTD3(Agent):
         critic_loss.backward()
         self.critic_optim.step()
         self.critic_updates += 1
-        stats = {"critic_loss": critic_loss.item(), "q": q1.mean().item(), "target": y.mean().item()}
+        stats = {
+            "critic_loss": critic_loss.item(),
+            "q": q1.mean().item(),
+            "target": y.mean().item(),
+        }
 
         if self.critic_updates % self.config.actor_delay == 0:
             pi = self.actor(x, hard_sample=True)
@@ -181,10 +192,13 @@ class GoalTD3(Agent):
 
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+            x = self.inputs(
+                torch.as_tensor(obs, dtype=torch.float32),
+                torch.as_tensor(goal, dtype=torch.float32),
+            )
             return self.critic.min_q(x, self.actor(x) / self.max_u).numpy()
 
-    # -- checkpoints ---------------------------------------------------------------------------------
+    # -- checkpoints -------------------------------------------------------------------------------
     _MODULES = ("actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim")
 
     def state_dict(self) -> dict[str, Any]:

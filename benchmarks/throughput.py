@@ -15,10 +15,10 @@ import time
 
 import numpy as np
 import torch
+from gcrl_bench.envs import make, task_spec
 
 from gcrl_bench.agents import agent_class
 from gcrl_bench.collect import collect
-from gcrl_bench.envs import make, task_spec
 
 
 def raw_env_rate(task: str, steps: int) -> float:
@@ -27,7 +27,9 @@ def raw_env_rate(task: str, steps: int) -> float:
     env.reset()
     start = time.perf_counter()
     for step in range(1, steps + 1):
-        action = rng.integers(spec.action_dim) if spec.discrete else rng.uniform(-1, 1, spec.action_dim)
+        action = (
+            rng.integers(spec.action_dim) if spec.discrete else rng.uniform(-1, 1, spec.action_dim)
+        )
         env.step(action)
         if step % spec.horizon == 0:
             env.reset()
@@ -101,8 +103,14 @@ def main() -> None:
     bare = bare_update_rate(agent, args.updates)
     harness = harness_update_rate(agent, args.updates)
     print(f"{args.agent} on {args.task}, torch threads {torch.get_num_threads()}")
-    print(f"  env steps/s   raw {raw:8.0f}   collecting {collecting:8.0f}   overhead {raw / collecting - 1:+.0%}")
-    print(f"  updates/s     bare {bare:7.1f}   harness {harness:10.1f}   overhead {bare / harness - 1:+.0%}")
+    print(
+        f"  env steps/s   raw {raw:8.0f}   collecting {collecting:8.0f}   "
+        f"overhead {raw / collecting - 1:+.0%}"
+    )
+    print(
+        f"  updates/s     bare {bare:7.1f}   harness {harness:10.1f}   "
+        f"overhead {bare / harness - 1:+.0%}"
+    )
     print(f"  ms per update bare {1000 / bare:7.1f}   harness {1000 / harness:10.1f}")
 
 

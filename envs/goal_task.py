@@ -6,7 +6,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 from gcrl_bench.envs.spec import TaskSpec
 
 
@@ -50,7 +49,7 @@ class GoalTask(gym.Wrapper):
 
     # -- rewards -------------------------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info: Any = None) -> np.ndarray:
-        """Sparse reward r(ag, g) in {-1, 0}, float32, over any leading batch shape [..., goal_dim]."""
+        """Sparse reward r(ag, g) in {-1, 0}, float32, over any batch shape [..., goal_dim]."""
         achieved_goal = np.asarray(achieved_goal, dtype=np.float64)
         desired_goal = np.asarray(desired_goal, dtype=np.float64)
         achieved_goal, desired_goal = np.broadcast_arrays(achieved_goal, desired_goal)
@@ -58,7 +57,8 @@ class GoalTask(gym.Wrapper):
         goal_dim = self.task.goal_dim
         if achieved_goal.shape[-1] != goal_dim:
             raise ValueError(
-                f"{self.task.name}: goals have {goal_dim} components, got shape {achieved_goal.shape}"
+                f"{self.task.name}: goals have {goal_dim} components, "
+                f"got shape {achieved_goal.shape}"
             )
         # Some underlying envs (Hand's quaternion maths) only accept [batch, goal_dim].
         flat = self._goal_env.compute_reward(
@@ -88,4 +88,3 @@ class GoalTask(gym.Wrapper):
                 f"got shape {action.shape}"
             )
         return action
-

@@ -23,7 +23,7 @@ def shifting_bias(q: np.ndarray, rewards: np.ndarray, gamma: float) -> np.ndarra
 def bias_summary(
     q: np.ndarray, rewards: np.ndarray, success: np.ndarray, gamma: float
 ) -> dict[str, float | None]:
-    """Mean and mean absolute ISB and TSB over all, successful and failed episodes (None if none)."""
+    """Mean and mean |.| of ISB and TSB over all, successful and failed episodes (None if none)."""
     metrics = {"isb": shooting_bias(q, rewards, gamma), "tsb": shifting_bias(q, rewards, gamma)}
     groups = {"": np.ones_like(success, bool), "_success": success > 0, "_failure": success <= 0}
     summary = {}

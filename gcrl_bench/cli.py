@@ -10,7 +10,9 @@ from pathlib import Path
 def _list(args: argparse.Namespace) -> int:
     from gcrl_bench import envs
 
-    header = f"{'task':<30} {'family':<7} {'obs':>4} {'goal':>4} {'action':>12} {'T':>4} {'gamma':>7}"
+    header = (
+        f"{'task':<30} {'family':<7} {'obs':>4} {'goal':>4} {'action':>12} {'T':>4} {'gamma':>7}"
+    )
     print(header)
     print("-" * len(header))
     for spec in envs.TASKS:
@@ -63,7 +65,9 @@ def _run(args: argparse.Namespace) -> int:
         spec.resolve()  # bad --set keys fail before anything starts
     root = open_results(Path(args.out))
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
-    minutes = sum(estimate_seconds(spec) for spec in specs) / 60 / max(1, min(args.jobs, len(specs)))
+    minutes = (
+        sum(estimate_seconds(spec) for spec in specs) / 60 / max(1, min(args.jobs, len(specs)))
+    )
     print(
         f"plan: {len(specs)} runs ({len({s.agent for s in specs})} agents x "
         f"{len({s.task for s in specs})} tasks x {len(seeds)} seeds), budget {args.budget}, "
@@ -181,9 +185,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = verbs.add_parser("run", help="train agents on tasks and write records and a report")
     run.add_argument("--agent", default="her", help="an agent, 'all', a,b,c, or module:Class")
-    run.add_argument("--task", default="quick", help="a task, a suite (suite, quick, <family>), or a,b")
+    run.add_argument(
+        "--task", default="quick", help="a task, a suite (suite, quick, <family>), or a,b"
+    )
     seeds = run.add_mutually_exclusive_group()
-    seeds.add_argument("--seeds", default="5", help="a count of study seeds (111, 222, ...) or a list")
+    seeds.add_argument(
+        "--seeds", default="5", help="a count of study seeds (111, 222, ...) or a list"
+    )
     seeds.add_argument("--seed", type=int, help="one seed")
     run.add_argument("--steps", type=int, help="n, the window of the multi-step agents")
     run.add_argument("--budget", default="quick", choices=("smoke", "quick", "paper"))

@@ -1,4 +1,4 @@
-"""Collecting whole episodes from E env copies in lockstep, with one batched policy call per step."""
+"""Whole episodes from E env copies in lockstep, with one batched policy call per step."""
 
 from __future__ import annotations
 

@@ -32,7 +32,10 @@ class ProgressDisplay:
         run, kind = event["run"], event["kind"]
         if kind == "start":
             self.lines[run] = self.progress.add_task(
-                run, total=event["epochs"], completed=event["done"], status="resumed" if event["done"] else ""
+                run,
+                total=event["epochs"],
+                completed=event["done"],
+                status="resumed" if event["done"] else "",
             )
             self.progress.advance(self.overall, event["done"])
         elif kind == "epoch":

@@ -1,12 +1,12 @@
 """Run records on disk: one folder per run, every file written atomically (write, then rename).
 
-    RESULTS/gcrl-bench.json                      the results format this folder was written with
-    RESULTS/runs/<task>/<agent>/seed<seed>/
-        config.json        the resolved run: agent config, budget, seed, versions
-        epochs.json        one record per finished epoch
-        progress.csv       the same records as a flat CSV log
-        checkpoint.pkl     everything needed to resume after the last finished epoch
-        final.json         written last: the run is complete
+RESULTS/gcrl-bench.json                      the results format this folder was written with
+RESULTS/runs/<task>/<agent>/seed<seed>/
+    config.json        the resolved run: agent config, budget, seed, versions
+    epochs.json        one record per finished epoch
+    progress.csv       the same records as a flat CSV log
+    checkpoint.pkl     everything needed to resume after the last finished epoch
+    final.json         written last: the run is complete
 """
 
 from __future__ import annotations
@@ -69,7 +69,9 @@ def read_json(path: Path, required: tuple[str, ...] = ()) -> Any:
         raise RecordError(f"{path}: unreadable record ({error}); delete it to recompute") from None
     missing = [key for key in required if not isinstance(value, dict) or key not in value]
     if missing:
-        raise RecordError(f"{path}: partial record, missing {', '.join(missing)}; delete it to recompute")
+        raise RecordError(
+            f"{path}: partial record, missing {', '.join(missing)}; delete it to recompute"
+        )
     return value
 
 
@@ -135,7 +137,9 @@ class RunFolder:
                 f"{self.checkpoint}: unreadable checkpoint ({error}); delete it to restart the run"
             ) from None
         if not isinstance(state, dict) or {"trainer", "records"} - state.keys():
-            raise RecordError(f"{self.checkpoint}: partial checkpoint; delete it to restart the run")
+            raise RecordError(
+                f"{self.checkpoint}: partial checkpoint; delete it to restart the run"
+            )
         return state
 
 

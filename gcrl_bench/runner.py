@@ -6,9 +6,10 @@ import dataclasses
 import json
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from gcrl_bench.agents import agent_class, build_config, is_multi_step
 from gcrl_bench.budgets import Budget, get_budget
@@ -101,7 +102,9 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
         trainer.load_state_dict(checkpoint["trainer"])
         records = checkpoint["records"]
         folder.write_epochs(records)  # the checkpoint is the source of truth after a kill
-    report({"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch})
+    report(
+        {"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch}
+    )
     while not trainer.done:
         record = trainer.run_epoch().to_dict()
         records.append(record)
@@ -176,7 +179,9 @@ def estimate_seconds(spec: RunSpec) -> float:
     """A rough single-core-pair estimate of one run's wall time, for the plan."""
     budget, config = spec.resolve()
     task = task_spec(spec.task)
-    episodes = budget.epochs * (budget.cycles(task) * budget.episodes_per_cycle + budget.test_episodes)
+    episodes = budget.epochs * (
+        budget.cycles(task) * budget.episodes_per_cycle + budget.test_episodes
+    )
     env_seconds = episodes * task.horizon / _STEPS_PER_SECOND[task.family]
     n = getattr(config, "n_steps", 1)
     updates = budget.epochs * budget.cycles(task) * budget.batches_per_cycle

@@ -109,7 +109,7 @@ class Trainer:
         self.agent.store(rollout.episodes)
         self.env_steps += rollout.episodes.count * self.spec.horizon
 
-    # -- checkpoints ---------------------------------------------------------------------------------
+    # -- checkpoints -------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         envs = self.train_envs + self.test_envs
         return {
@@ -120,7 +120,11 @@ class Trainer:
         }  # fmt: skip
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.epoch, self.env_steps, self.updates = state["epoch"], state["env_steps"], state["updates"]
+        self.epoch, self.env_steps, self.updates = (
+            state["epoch"],
+            state["env_steps"],
+            state["updates"],
+        )
         self.wall_time, self.random_done = state["wall_time"], state["random_done"]
         for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"]):
             env.reset()  # consumes the pending first-reset seed, then the generator is replaced

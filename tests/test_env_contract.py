@@ -67,7 +67,9 @@ def test_episode_truncates_exactly_at_the_horizon_and_never_terminates(env):
         assert (info["is_success"] == 1.0) == (reward == 0.0)
         # the step's reward is the reward function of the step's goals
         assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
-        np.testing.assert_array_equal(env.task.obs_to_goal(obs["observation"]), obs["achieved_goal"])
+        np.testing.assert_array_equal(
+            env.task.obs_to_goal(obs["observation"]), obs["achieved_goal"]
+        )
 
 
 def test_compute_reward_is_vectorized_over_any_batch_shape(env):
@@ -137,5 +139,7 @@ def test_gym_make_builds_the_registered_ids():
 
 def test_importing_the_envs_does_not_import_torch():
     code = "import sys, gcrl_bench.envs; print('torch' in sys.modules)"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
     assert result.stdout.strip() == "False"

@@ -2,7 +2,6 @@
 
 import pytest
 import torch
-
 from gcrl_bench.baselines.losses import expectile_huber_loss
 
 

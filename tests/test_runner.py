@@ -22,7 +22,10 @@ def test_records_round_trip_and_corruption_is_reported(tmp_path):
     records = [{"epoch": 1, "success_rate": 0.5, "bias": {"isb": 1.0, "isb_success": None}}]
     folder.write_epochs(records)
     assert folder.read_epochs() == records
-    assert folder.csv.read_text().splitlines() == ["epoch,success_rate,bias.isb,bias.isb_success", "1,0.5,1.0,"]
+    assert folder.csv.read_text().splitlines() == [
+        "epoch,success_rate,bias.isb,bias.isb_success",
+        "1,0.5,1.0,",
+    ]
     folder.save_checkpoint({"trainer": {"epoch": 1}, "records": records})
     assert folder.load_checkpoint()["records"] == records
 
@@ -95,7 +98,9 @@ def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path
     interrupted = None
     while time.monotonic() < deadline and process.poll() is None:
         unfinished = [
-            p.parent for p in out.glob("runs/*/*/*/epochs.json") if not (p.parent / "final.json").exists()
+            p.parent
+            for p in out.glob("runs/*/*/*/epochs.json")
+            if not (p.parent / "final.json").exists()
         ]
         if len(_finals(out)) >= 2 and unfinished:
             epochs = json.loads((unfinished[0] / "epochs.json").read_text())["epochs"]

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.sampler import sample_windows
 
@@ -58,7 +57,9 @@ def test_window_rewards_are_the_reward_function_of_the_pair(buffer):
         achieved = buffer.achieved_goals[episode, step]
         expected = np.where(inside, threshold_reward(achieved, batch.goal), 0.0)
         np.testing.assert_array_equal(batch.rewards[:, i], expected)
-        np.testing.assert_array_equal(batch.next_obs[:, i, 1], step)  # s_{t+i+1}, repeated at the end
+        np.testing.assert_array_equal(
+            batch.next_obs[:, i, 1], step
+        )  # s_{t+i+1}, repeated at the end
         np.testing.assert_array_equal(batch.actions[:, i, 0], episode)
         np.testing.assert_array_equal(batch.log_mu[:, i], -np.minimum(t + i, T - 1))
     # a relabelled goal is reached at its own step, so some in-window rewards are 0

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import torch
-
 from gcrl_bench.baselines.agents.her import HER, her_target
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.envs import task_spec
@@ -93,7 +92,9 @@ def test_actor_and_targets_update_every_second_critic_step_by_tau(agent):
     tau = agent.config.tau
     for old, new, target in zip(actor_target_0, _params(agent.actor), _params(agent.actor_target)):
         torch.testing.assert_close(target, (1 - tau) * old + tau * new)
-    for old, new, target in zip(critic_target_0, _params(agent.critic), _params(agent.critic_target)):
+    for old, new, target in zip(
+        critic_target_0, _params(agent.critic), _params(agent.critic_target)
+    ):
         torch.testing.assert_close(target, (1 - tau) * old + tau * new)
 
 
@@ -102,10 +103,17 @@ def test_save_and_load_round_trip(agent):
     state = agent.state_dict()
     clone = HER(agent.spec, agent.config, seed=123)
     clone.load_state_dict(state)
-    obs, goal = np.random.default_rng(5).normal(size=(2, 6, 10)).astype(np.float32)[0], np.zeros((6, 3), np.float32)
-    np.testing.assert_array_equal(agent.act(obs, goal, "greedy")[0], clone.act(obs, goal, "greedy")[0])
+    obs, goal = (
+        np.random.default_rng(5).normal(size=(2, 6, 10)).astype(np.float32)[0],
+        np.zeros((6, 3), np.float32),
+    )
+    np.testing.assert_array_equal(
+        agent.act(obs, goal, "greedy")[0], clone.act(obs, goal, "greedy")[0]
+    )
     # the exploration RNG travels too, so exploring actions also agree
-    np.testing.assert_array_equal(agent.act(obs, goal, "explore")[0], clone.act(obs, goal, "explore")[0])
+    np.testing.assert_array_equal(
+        agent.act(obs, goal, "explore")[0], clone.act(obs, goal, "explore")[0]
+    )
     np.testing.assert_array_equal(agent.q_value(obs, goal), clone.q_value(obs, goal))
 
 

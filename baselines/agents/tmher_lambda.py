@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import torch
-
 from gcrl_bench.baselines.agents.mher_lambda import MHERLambdaConfig
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import (
-    ValueFn, lambda_mixture, n_step_targets, truncated_length, window_length,
+    ValueFn,
+    lambda_mixture,
+    n_step_targets,
+    truncated_length,
+    window_length,
 )  # fmt: skip
 from gcrl_bench.baselines.td3 import GoalTD3
 
