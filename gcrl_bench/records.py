@@ -75,18 +75,26 @@ def read_json(path: Path, required: tuple[str, ...] = ()) -> Any:
     return value
 
 
+def check_format(root: Path, advice: str) -> bool:
+    """Whether `root` has a format marker; a marker of another format is a RecordError."""
+    marker = root / "gcrl-bench.json"
+    if not marker.exists():
+        return False
+    found = read_json(marker, ("format",))["format"]
+    if found != FORMAT:
+        raise RecordError(
+            f"{root} holds results of format {found}, but this gcrl-bench handles format "
+            f"{FORMAT}; {advice}"
+        )
+    return True
+
+
 def open_results(root: Path) -> Path:
     """Creates or checks a results folder; refuses one written by an incompatible format."""
-    marker = root / "gcrl-bench.json"
-    if marker.exists():
-        found = read_json(marker, ("format",))["format"]
-        if found != FORMAT:
-            raise RecordError(
-                f"{root} holds results of format {found}, but this gcrl-bench writes format "
-                f"{FORMAT}; use another --out folder or the gcrl-bench version that wrote it"
-            )
-    else:
-        write_json(marker, {"format": FORMAT, "written_by": versions()["gcrl-bench"]})
+    if not check_format(root, "use another --out folder or the gcrl-bench version that wrote it"):
+        write_json(
+            root / "gcrl-bench.json", {"format": FORMAT, "written_by": versions()["gcrl-bench"]}
+        )
     return root
 
 

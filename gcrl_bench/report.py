@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from gcrl_bench import scoring
-from gcrl_bench.records import FORMAT, RecordError, RunFolder, read_json, write_atomic
+from gcrl_bench.records import RecordError, RunFolder, check_format, write_atomic
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
 _SEED_DIR = re.compile(r"seed(-?\d+)")
@@ -75,19 +75,12 @@ def run_folders(root: Path) -> list[tuple[str, str, int]]:
 def load_results(root: Path) -> Results:
     """Every run under `root`: finished runs with their records, and the unfinished ones."""
     root = Path(root)
-    marker = root / "gcrl-bench.json"
-    if not marker.exists() and not (root / "runs").is_dir():
+    has_marker = check_format(root, "report it with the gcrl-bench version that wrote it")
+    if not has_marker and not (root / "runs").is_dir():
         raise RecordError(
             f"{root} is not a results folder (no gcrl-bench.json, no runs/); "
             "give the --out folder of a gcrl-bench run"
         )
-    if marker.exists():
-        found = read_json(marker, ("format",))["format"]
-        if found != FORMAT:
-            raise RecordError(
-                f"{root} holds results of format {found}; this gcrl-bench reads "
-                f"format {FORMAT}; report it with the gcrl-bench version that wrote it"
-            )
     runs, unfinished = [], []
     for task, label, seed in run_folders(root):
         folder = RunFolder(root, task, label, seed)
