@@ -91,11 +91,10 @@ def load_submissions(folder: Path) -> list[dict]:
 
 def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
     """The built-in agents (gcrl-bench's entry points) that no submission was run with."""
-    from gcrl_bench.agents import agent_entry_points, is_builtin
+    from gcrl_bench.agents import builtin_agents
 
     submitted = {d["agent"] for d in documents}
-    builtins = [name for name, entry in agent_entry_points().items() if is_builtin(entry)]
-    return tuple(name for name in builtins if name not in submitted)
+    return tuple(name for name in builtin_agents() if name not in submitted)
 
 
 # -- the numbers -----------------------------------------------------------------------------------

@@ -100,8 +100,9 @@ def test_a_wrong_budget_is_reported_per_run(valid):
         "runs[3].budget.name: 'quick', but the leaderboard takes the paper budget only (epochs 50, "
     )
     assert messages[0].endswith("rerun with gcrl-bench run --budget paper")
-    assert (
-        messages[1] == "runs[3].epochs: 50, but its budget has 10 epochs; submit finished runs only"
+    quick_epochs = BUDGETS["quick"].epochs
+    assert messages[1] == (
+        f"runs[3].epochs: 50, but its budget has {quick_epochs} epochs; submit finished runs only"
     )
     assert messages[2] == (
         "runs[4].budget.test_episodes: 30, but the paper budget has 120 (changed with --set?); "
@@ -311,7 +312,7 @@ def test_build_ranks_by_iqm_and_writes_the_tables_and_plots(board_folder):
     assert rows[1].startswith("| 2 | [mean-heavy](https://example.org/paper) | 0.25 [")
     assert "| 0.38 [" in rows[1] and "| 1.00 | -1.00 |" in rows[1] and "| n/a | n/a |" in rows[0]
     assert "![aggregates](plots/aggregates.png)" in readme
-    assert "do not exist yet for: br-mher, is-mher" in readme
+    assert "do not exist yet for: mher, mher-lambda, mmher, is-mher, tmher-lambda, qr-mher, br-mher, wgcsl." in readme
     page = (board_folder / "index.html").read_text()
     assert page.index('data-name="steady"') < page.index('data-name="mean-heavy"')
     assert "http" not in page.replace("https://example.org/paper", "")  # nothing from the network
