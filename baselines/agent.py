@@ -20,6 +20,32 @@ class AgentConfig:
     random_episodes: int = 100  # Table 1: random init episodes before learning
 
 
+@dataclass
+class LearnerConfig(AgentConfig):
+    """The settings of Table 1 that every built-in learner shares, with the study's values."""
+
+    hidden_size: int | None = None  # None: 256 on robotics tasks, 512 on the grid
+    hidden_layers: int = 3
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    batch_size: int = 1024
+    buffer_size: int = 1_000_000  # transitions
+    tau: float = 0.005  # soft target update, polyak 0.995
+    random_eps: float = 0.3  # epsilon-greedy exploration
+    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
+    relabel_prob: float = 0.8  # "future" relabelling probability p_h
+    clip_target: bool = True  # clip targets to the range of returns
+    norm_eps: float = 1e-4
+    norm_clip: float = 5.0
+    obs_clip: float = 200.0
+
+    def hidden_for(self, spec: TaskSpec) -> int:
+        return self.hidden_size or (512 if spec.discrete else 256)
+
+    def normalizer_settings(self) -> dict[str, float]:
+        return {"eps": self.norm_eps, "clip": self.norm_clip, "raw_clip": self.obs_clip}
+
+
 class Agent(ABC):
     """A goal-conditioned agent.
 

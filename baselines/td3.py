@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
+from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
 from gcrl_bench.baselines.networks import Actor, TwinCritic
@@ -23,28 +23,14 @@ from torch.nn import functional as F
 
 
 @dataclass
-class TD3Config(AgentConfig):
-    """Table 1 of the study; the defaults are its values."""
+class TD3Config(LearnerConfig):
+    """Table 1 of the study: the shared settings and TD3's own; the defaults are its values."""
 
-    hidden_size: int | None = None  # None: 256 on robotics tasks, 512 on the grid
-    hidden_layers: int = 3
-    actor_lr: float = 1e-3
-    critic_lr: float = 1e-3
-    batch_size: int = 1024
-    buffer_size: int = 1_000_000  # transitions
-    tau: float = 0.005  # soft target update, polyak 0.995
     actor_delay: int = 2  # actor and target updates every k critic steps
     action_l2: float = 1.0  # quadratic penalty on actions
-    random_eps: float = 0.3  # epsilon-greedy exploration
-    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
-    relabel_prob: float = 0.8  # "future" relabelling probability p_h
     huber_delta: float = 10.0  # critic loss; squared error at these reward scales
-    clip_target: bool = True  # clip targets to [-1 / (1 - gamma), 0]
     target_noise: float = 0.0  # TD3 target policy smoothing, off as in the study
     target_noise_clip: float = 0.5
-    norm_eps: float = 1e-4
-    norm_clip: float = 5.0
-    obs_clip: float = 200.0
     n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
 
 
@@ -69,9 +55,9 @@ class GoalTD3(Agent):
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
         self.reward_fn = make(spec.name).compute_reward
-        hidden = config.hidden_size or (512 if spec.discrete else 256)
+        hidden = config.hidden_for(spec)
         in_size = spec.obs_dim + spec.goal_dim
-        norm = dict(eps=config.norm_eps, clip=config.norm_clip, raw_clip=config.obs_clip)
+        norm = config.normalizer_settings()
         self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
         self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
         self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)

@@ -28,10 +28,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch import nn
-from torch.nn import functional as F
-
-from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
+from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
 from gcrl_bench.baselines.networks import Actor, mlp
@@ -39,6 +36,8 @@ from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g), g)
 from gcrl_bench.envs import TaskSpec, make
+from torch import nn
+from torch.nn import functional as F
 
 
 # -- the weights of Eq. A8 -----------------------------------------------------------------------------
@@ -52,13 +51,20 @@ def exp_advantage_weight(advantage: torch.Tensor, K: float) -> torch.Tensor:
     return advantage.exp().clamp(0.0, K)
 
 
-def best_advantage_weight(advantage: torch.Tensor, threshold: float, eps_min: float) -> torch.Tensor:
+def best_advantage_weight(
+    advantage: torch.Tensor, threshold: float, eps_min: float
+) -> torch.Tensor:
     """BAW = 1 if A >= A^ else eps_min, [B]."""
     return torch.where(advantage >= threshold, 1.0, eps_min)
 
 
 def wgcsl_weight(
-    goal_offset: torch.Tensor, advantage: torch.Tensor, threshold: float, gamma: float, K: float, eps_min: float
+    goal_offset: torch.Tensor,
+    advantage: torch.Tensor,
+    threshold: float,
+    gamma: float,
+    K: float,
+    eps_min: float,
 ) -> torch.Tensor:
     """Eq. A8: w = DRW * GEAW * BAW, [B]."""
     return (
@@ -106,7 +112,11 @@ class AdvantageQueue:
         return float(np.percentile(self.values[: self.size], self.percentile))
 
     def state_dict(self) -> dict[str, Any]:
-        return {"values": self.values[: self.size].copy(), "next_index": self.next_index, "percentile": self.percentile}
+        return {
+            "values": self.values[: self.size].copy(),
+            "next_index": self.next_index,
+            "percentile": self.percentile,
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.size = len(state["values"])
@@ -115,24 +125,12 @@ class AdvantageQueue:
 
 
 @dataclass
-class WGCSLConfig(AgentConfig):
-    """Table 1 where it applies (Sect. C.2: no TD3-specific settings), K from Sect. C.2, BAW from the WGCSL code."""
+class WGCSLConfig(LearnerConfig):
+    """Table 1 where it applies (Sect. C.2: no TD3-specific settings; the critic's relabelling
+    and target clipping, to [0, 1 / (1 - gamma)], come from it), K from Sect. C.2, BAW from the
+    WGCSL code. tau is applied after every batch."""
 
-    hidden_size: int | None = None  # None: 256 on robotics tasks, 512 on the grid
-    hidden_layers: int = 3
-    actor_lr: float = 1e-3
-    critic_lr: float = 1e-3
-    batch_size: int = 1024
-    buffer_size: int = 1_000_000  # transitions
-    tau: float = 0.005  # soft target update after every batch, polyak 0.995
-    random_eps: float = 0.3  # epsilon-greedy exploration
-    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
-    relabel_prob: float = 0.8  # "future" relabelling of the critic's transitions
     policy_relabel_prob: float = 1.0  # the policy learns from fully relabelled transitions
-    clip_target: bool = True  # clip value targets to [0, 1 / (1 - gamma)]
-    norm_eps: float = 1e-4
-    norm_clip: float = 5.0
-    obs_clip: float = 200.0
     adv_clip: float = 10.0  # K of GEAW (Sect. C.2)
     eps_min: float = 0.05  # BAW below the threshold
     baw_step: float = 0.15  # percentile rise per batch (the WGCSL code's baw_delta)
@@ -148,13 +146,15 @@ class WGCSL(Agent):
     def __init__(self, spec: TaskSpec, config: WGCSLConfig, seed: int):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
-        self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng, self.max_u)
+        self.exploration = Exploration(
+            spec, config.random_eps, config.noise_eps, self.rng, self.max_u
+        )
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
         self.reward_fn = make(spec.name).compute_reward
-        hidden = config.hidden_size or (512 if spec.discrete else 256)
+        hidden = config.hidden_for(spec)
         in_size = spec.obs_dim + spec.goal_dim
-        norm = dict(eps=config.norm_eps, clip=config.norm_clip, raw_clip=config.obs_clip)
+        norm = config.normalizer_settings()
         self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
         self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
         self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)
@@ -191,23 +191,33 @@ class WGCSL(Agent):
         return self._q(self.critic_target, x, self.actor_target(x) / self.max_u)
 
     # -- the Agent interface -------------------------------------------------------------------------
-    def act(self, obs: np.ndarray, goal: np.ndarray, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
-        x = self.inputs(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+    def act(
+        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
+    ) -> tuple[np.ndarray, np.ndarray]:
+        x = self.inputs(
+            torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)
+        )
         return self.exploration.act(self.actor, x, mode)
 
     def store(self, episodes: Episodes) -> None:
         self.buffer.add(episodes)
         self.obs_norm.update(episodes.obs)
-        self.goal_norm.update(np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)]))
+        self.goal_norm.update(
+            np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)])
+        )
 
     def sample(self, relabel_prob: float) -> Batch:
-        batch = sample_windows(self.buffer, self.config.batch_size, 1, relabel_prob, self.reward_fn, self.rng)
+        batch = sample_windows(
+            self.buffer, self.config.batch_size, 1, relabel_prob, self.reward_fn, self.rng
+        )
         return Batch(*(torch.as_tensor(field) for field in batch))
 
     def train(self, batches: int) -> dict[str, float]:
         totals: dict[str, float] = {}
         for _ in range(batches):
-            stats = self.update(self.sample(self.config.relabel_prob), self.sample(self.config.policy_relabel_prob))
+            stats = self.update(
+                self.sample(self.config.relabel_prob), self.sample(self.config.policy_relabel_prob)
+            )
             for key, value in stats.items():
                 totals[key] = totals.get(key, 0.0) + value
         return {key: value / max(batches, 1) for key, value in totals.items()}
@@ -218,10 +228,14 @@ class WGCSL(Agent):
             A = advantage(policy_batch, self.value, self.gamma)  # [B]
             threshold = self.advantages.update(A.numpy())
             c = self.config
-            w = wgcsl_weight(policy_batch.goal_offset, A, threshold, self.gamma, c.adv_clip, c.eps_min)  # [B]
+            w = wgcsl_weight(
+                policy_batch.goal_offset, A, threshold, self.gamma, c.adv_clip, c.eps_min
+            )  # [B]
         x = self.inputs(policy_batch.obs, policy_batch.goal)
         if self.spec.discrete:
-            per_sample = F.cross_entropy(self.actor.logits(x), policy_batch.action.argmax(-1), reduction="none")
+            per_sample = F.cross_entropy(
+                self.actor.logits(x), policy_batch.action.argmax(-1), reduction="none"
+            )
         else:
             per_sample = (self.actor(x) - policy_batch.action).pow(2).mean(-1)
         actor_loss = (w * per_sample).mean()
@@ -233,7 +247,11 @@ class WGCSL(Agent):
             y = value_target(critic_batch, self.target_value, self.gamma)
             if c.clip_target:
                 y = y.clamp(0.0, 1.0 / (1.0 - self.gamma))
-        q = self._q(self.critic, self.inputs(critic_batch.obs, critic_batch.goal), critic_batch.action / self.max_u)
+        q = self._q(
+            self.critic,
+            self.inputs(critic_batch.obs, critic_batch.goal),
+            critic_batch.action / self.max_u,
+        )
         critic_loss = F.mse_loss(q, y)
         self.critic_optim.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -261,7 +279,10 @@ class WGCSL(Agent):
         1 / (1 - gamma) to every value; taking it off makes ISB and TSB comparable with TD3's.
         """
         with torch.no_grad():
-            v = self.value(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32))
+            v = self.value(
+                torch.as_tensor(obs, dtype=torch.float32),
+                torch.as_tensor(goal, dtype=torch.float32),
+            )
         return v.numpy() - 1.0 / (1.0 - self.gamma)
 
     # -- checkpoints ---------------------------------------------------------------------------------
