@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-
 from gcrl_bench.baselines.agent import ActMode
 from gcrl_bench.baselines.networks import Actor
 from gcrl_bench.envs import TaskSpec
@@ -23,8 +22,21 @@ class Exploration:
     Draws come from `rng`, the agent's generator, so checkpoints of it cover exploration too.
     """
 
-    def __init__(self, spec: TaskSpec, random_eps: float, noise_eps: float, rng: np.random.Generator, max_u: float = 1.0):
-        self.spec, self.random_eps, self.noise_eps, self.rng, self.max_u = spec, random_eps, noise_eps, rng, max_u
+    def __init__(
+        self,
+        spec: TaskSpec,
+        random_eps: float,
+        noise_eps: float,
+        rng: np.random.Generator,
+        max_u: float = 1.0,
+    ):
+        self.spec, self.random_eps, self.noise_eps, self.rng, self.max_u = (
+            spec,
+            random_eps,
+            noise_eps,
+            rng,
+            max_u,
+        )
 
     def act(self, actor: Actor, x: torch.Tensor, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
         """Actions for the normalized inputs x [E, in_size]: ([E, action_dim], [E] log mu)."""
@@ -35,7 +47,9 @@ class Exploration:
             if self.spec.discrete:
                 logits = actor.logits(x)  # [E, d]
                 if mode == "greedy":
-                    return np.eye(d, dtype=np.float32)[logits.argmax(-1).numpy()], np.zeros(count, np.float32)
+                    return np.eye(d, dtype=np.float32)[logits.argmax(-1).numpy()], np.zeros(
+                        count, np.float32
+                    )
                 probs = torch.softmax(logits, -1).numpy().astype(np.float64)
             else:
                 pi = actor(x).numpy()  # [E, d]
@@ -53,7 +67,9 @@ class Exploration:
         sigma = self.noise_eps * self.max_u
         noisy = np.clip(pi + sigma * self.rng.standard_normal(pi.shape), -self.max_u, self.max_u)
         actions = np.where(random[:, None], self._random_actions(count), noisy).astype(np.float32)
-        log_gauss = (-0.5 * np.square((actions - pi) / sigma) - np.log(sigma * np.sqrt(2 * np.pi))).sum(-1)
+        log_gauss = (
+            -0.5 * np.square((actions - pi) / sigma) - np.log(sigma * np.sqrt(2 * np.pi))
+        ).sum(-1)
         log_mu = np.logaddexp(np.log(eps) + self._log_uniform, np.log1p(-eps) + log_gauss)
         return actions, log_mu.astype(np.float32)
 

@@ -14,11 +14,10 @@ clips. Its inputs are the normalized observation norm(s) and the action as the a
 from __future__ import annotations
 
 import torch
-from torch import nn
-from torch.nn import functional as F
-
 from gcrl_bench.baselines.networks import mlp
 from gcrl_bench.baselines.normalizer import RunningNormalizer
+from torch import nn
+from torch.nn import functional as F
 
 
 class WorldModel(nn.Module):

@@ -20,15 +20,15 @@ import dataclasses
 import json
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import torch
-
 from gcrl_bench.baselines.agents import AGENTS
+from gcrl_bench.envs import task_spec
+
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.collect import collect
-from gcrl_bench.envs import task_spec
 from gcrl_bench.trainer import Trainer, seeded_envs
 
 SEEDS = [111, 222, 333, 444, 555]  # the study's seeds
@@ -61,14 +61,26 @@ def learn(args: argparse.Namespace) -> None:
 
 def write_curves(runs_dir: Path, path: Path) -> None:
     """One row per (run, epoch) of every run, finished or not."""
-    fields = ["agent", "task", "seed", "budget", "epoch", "success_rate", "env_steps", "updates", "wall_time"]
+    fields = [
+        "agent",
+        "task",
+        "seed",
+        "budget",
+        "epoch",
+        "success_rate",
+        "env_steps",
+        "updates",
+        "wall_time",
+    ]
     with path.open("w", newline="") as file:
         writer = csv.DictWriter(file, fields)
         writer.writeheader()
         for run_path in sorted(runs_dir.glob("*.json")):
             run = json.loads(run_path.read_text())
             for record in run["epochs"]:
-                writer.writerow({**{k: run[k] for k in fields[:4]}, **{k: record[k] for k in fields[4:]}})
+                writer.writerow(
+                    {**{k: run[k] for k in fields[:4]}, **{k: record[k] for k in fields[4:]}}
+                )
     print(f"wrote {path}")
 
 
@@ -126,12 +138,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("mode", choices=["learn", "cost"])
     parser.add_argument("--tasks", nargs="+", default=["FetchReach", "GridEmpty25"])
-    parser.add_argument("--agents", nargs="+", default=["her", "mmher", "wgcsl"], choices=list(AGENTS))
+    parser.add_argument(
+        "--agents", nargs="+", default=["her", "mmher", "wgcsl"], choices=list(AGENTS)
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=SEEDS[:1])
     parser.add_argument("--budget", default="quick")
-    parser.add_argument("--epochs", type=int, default=None, help="stop after this many epochs of the budget")
+    parser.add_argument(
+        "--epochs", type=int, default=None, help="stop after this many epochs of the budget"
+    )
     parser.add_argument("--repeats", type=int, default=20, help="timed rounds, even (cost)")
-    parser.add_argument("--threads", type=int, default=None, help="torch threads (1 on a shared machine)")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="torch threads (1 on a shared machine)"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/mmher_wgcsl"))
     args = parser.parse_args()
     if args.threads:

@@ -3,15 +3,20 @@
 import numpy as np
 import pytest
 import torch
-
-from gcrl_bench import envs
 from gcrl_bench.baselines.agents.her import HER, her_target
-from gcrl_bench.baselines.agents.mmher import MMHER, imagined_return, mmher_target, observation_reward
+from gcrl_bench.baselines.agents.mmher import (
+    MMHER,
+    imagined_return,
+    mmher_target,
+    observation_reward,
+)
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.world_model import WorldModel
 from gcrl_bench.envs.spec import GoalSlice
+
+from gcrl_bench import envs
 
 GAMMA = 0.9
 
@@ -79,7 +84,9 @@ def test_with_the_true_dynamics_the_model_target_is_the_on_policy_n_step_return(
     y_M = targets(batch, n)
     expected = [
         on_policy_return_by_hand(s_1, g, r_0, n)
-        for s_1, g, r_0 in zip(batch.next_obs[:, 0].numpy(), batch.goal.numpy(), batch.rewards[:, 0].numpy())
+        for s_1, g, r_0 in zip(
+            batch.next_obs[:, 0].numpy(), batch.goal.numpy(), batch.rewards[:, 0].numpy()
+        )
     ]
     np.testing.assert_allclose(y_M.numpy(), expected, rtol=1e-6)
 
@@ -94,7 +101,9 @@ def test_on_policy_return_by_hand_for_one_path():
 def test_mixture_with_hers_target_eq_a7():
     batch = point_batch()
     y_1 = her_target(batch, torch_fn(PointEnv.value), GAMMA)
-    torch.testing.assert_close(targets(batch, n=3, alpha=0.0), y_1, rtol=0, atol=0)  # alpha = 0: HER
+    torch.testing.assert_close(
+        targets(batch, n=3, alpha=0.0), y_1, rtol=0, atol=0
+    )  # alpha = 0: HER
     y = targets(batch, n=3, alpha=0.5)
     torch.testing.assert_close(y, (0.5 * targets(batch, n=3) + y_1) / 1.5)
 
@@ -104,10 +113,14 @@ def test_world_model_loss_falls_on_a_fixed_dataset():
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(512, 4)).astype(np.float32) * [1.0, 2.0, 0.1, 5.0]
     action = rng.uniform(-1, 1, size=(512, 2)).astype(np.float32)
-    next_obs = obs + 0.1 * np.concatenate([action, action[:, :1] * obs[:, :1], np.ones((512, 1))], -1)
+    next_obs = obs + 0.1 * np.concatenate(
+        [action, action[:, :1] * obs[:, :1], np.ones((512, 1))], -1
+    )
     norm = RunningNormalizer(4)
     norm.update(np.concatenate([obs, next_obs]))
-    model = WorldModel(norm, obs_dim=4, action_dim=2, hidden_size=64, hidden_layers=3)  # small, for speed
+    model = WorldModel(
+        norm, obs_dim=4, action_dim=2, hidden_size=64, hidden_layers=3
+    )  # small, for speed
     optim = torch.optim.Adam(model.parameters(), lr=1e-3)
     s, a, s_next = (torch.as_tensor(x, dtype=torch.float32) for x in (obs, action, next_obs))
     losses = []
@@ -133,13 +146,19 @@ def test_obs_to_goal_gives_the_envs_achieved_goals_and_rewards_on_tensors(task):
     first, _ = env.reset()
     observations, achieved, rewards = [], [], []
     for _ in range(4):
-        action = int(rng.integers(spec.action_dim)) if spec.discrete else rng.uniform(-1, 1, spec.action_dim)
+        action = (
+            int(rng.integers(spec.action_dim))
+            if spec.discrete
+            else rng.uniform(-1, 1, spec.action_dim)
+        )
         obs, reward, *_ = env.step(action)
         observations.append(obs["observation"])
         achieved.append(obs["achieved_goal"])
         rewards.append(reward)
     env.close()
-    obs = torch.as_tensor(np.stack(observations), dtype=torch.float32)[None]  # [1, 4, obs_dim], as replayed
+    obs = torch.as_tensor(np.stack(observations), dtype=torch.float32)[
+        None
+    ]  # [1, 4, obs_dim], as replayed
     expected = torch.as_tensor(np.stack(achieved), dtype=torch.float32)[None]  # [1, 4, goal_dim]
     torch.testing.assert_close(spec.obs_to_goal(obs), expected, rtol=0, atol=0)
     goal = torch.as_tensor(first["desired_goal"], dtype=torch.float32)[None]  # [1, goal_dim]
@@ -177,14 +196,18 @@ def test_save_and_load_carry_the_model(agent):
     assert clone.model_updates == agent.model_updates
     batch = agent.sample()
     with torch.no_grad():  # as targets always are
-        torch.testing.assert_close(clone.model(batch.obs, batch.action), agent.model(batch.obs, batch.action))
+        torch.testing.assert_close(
+            clone.model(batch.obs, batch.action), agent.model(batch.obs, batch.action)
+        )
         torch.testing.assert_close(clone.target(batch), agent.target(batch))
 
 
 def test_with_one_step_mmher_is_her():
     spec = envs.task_spec("FetchReach")
     her = HER(spec, HER.Config(batch_size=32), seed=0)
-    mmher = MMHER(spec, MMHER.Config(batch_size=32, n_steps=1), seed=0)  # same seed: same actor and critics
+    mmher = MMHER(
+        spec, MMHER.Config(batch_size=32, n_steps=1), seed=0
+    )  # same seed: same actor and critics
     episodes = Episodes(
         obs=np.zeros((1, 51, 10), np.float32) + np.linspace(0, 1, 51)[None, :, None],
         achieved_goals=np.zeros((1, 51, 3), np.float32), goal=np.ones((1, 3), np.float32),
@@ -193,4 +216,6 @@ def test_with_one_step_mmher_is_her():
     her.store(episodes)
     mmher.store(episodes)
     batch = her.sample()
-    torch.testing.assert_close(mmher.clipped_target(batch), her.clipped_target(batch))  # (0.5 y + y) / 1.5
+    torch.testing.assert_close(
+        mmher.clipped_target(batch), her.clipped_target(batch)
+    )  # (0.5 y + y) / 1.5

@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 import torch
-
 from gcrl_bench.baselines.agents.wgcsl import (
     WGCSL,
     AdvantageQueue,
@@ -61,10 +60,14 @@ def test_threshold_queue_is_a_fifo_whose_percentile_rises_by_a_step_up_to_its_ca
     queue = AdvantageQueue(capacity=5, step=30.0, max_percentile=80.0)
     assert queue.update(np.array([1.0, 2.0, 3.0])) == pytest.approx(np.percentile([1, 2, 3], 30))
     # two more fit, then the oldest (1, 2) make room: the FIFO holds 3..7
-    assert queue.update(np.array([4.0, 5.0, 6.0, 7.0])) == pytest.approx(np.percentile([3, 4, 5, 6, 7], 60))
+    assert queue.update(np.array([4.0, 5.0, 6.0, 7.0])) == pytest.approx(
+        np.percentile([3, 4, 5, 6, 7], 60)
+    )
     assert queue.percentile == 60.0
     # the percentile stops at 80; a batch larger than the FIFO keeps its last `capacity` values
-    assert queue.update(np.arange(10.0, 18.0)) == pytest.approx(np.percentile([13, 14, 15, 16, 17], 80))
+    assert queue.update(np.arange(10.0, 18.0)) == pytest.approx(
+        np.percentile([13, 14, 15, 16, 17], 80)
+    )
     assert queue.percentile == 80.0
     assert queue.update(np.array([0.0])) == pytest.approx(np.percentile([0, 14, 15, 16, 17], 80))
 
@@ -98,16 +101,22 @@ def test_advantage_and_value_target_use_rewards_shifted_to_zero_one():
         return values[obs[..., 0].long()]
 
     batch = one_step_batch(rewards=[-1.0, 0.0], obs_ids=[0, 1], next_ids=[2, 3])
-    np.testing.assert_allclose(advantage(batch, v, 0.9).numpy(), [0 + 0.9 * 30 - 10, 1 + 0.9 * 40 - 20])
+    np.testing.assert_allclose(
+        advantage(batch, v, 0.9).numpy(), [0 + 0.9 * 30 - 10, 1 + 0.9 * 40 - 20]
+    )
     np.testing.assert_allclose(value_target(batch, v, 0.9).numpy(), [0 + 0.9 * 30, 1 + 0.9 * 40])
 
 
 def fake_episodes(spec, E=3, seed=0):
     rng = np.random.default_rng(seed)
     T = spec.horizon
-    obs = np.cumsum(rng.normal(scale=0.05, size=(E, T + 1, spec.obs_dim)), axis=1).astype(np.float32)
+    obs = np.cumsum(rng.normal(scale=0.05, size=(E, T + 1, spec.obs_dim)), axis=1).astype(
+        np.float32
+    )
     if spec.discrete:
-        actions = np.eye(spec.action_dim, dtype=np.float32)[rng.integers(spec.action_dim, size=(E, T))]
+        actions = np.eye(spec.action_dim, dtype=np.float32)[
+            rng.integers(spec.action_dim, size=(E, T))
+        ]
     else:
         actions = rng.uniform(-1, 1, (E, T, spec.action_dim)).astype(np.float32)
     return Episodes(
@@ -137,7 +146,9 @@ def test_the_policy_regresses_onto_the_replayed_actions(task):
     agent = WGCSL(spec, WGCSL.Config(batch_size=64, hidden_size=32), seed=0)
     episodes = fake_episodes(spec)
     constant = np.zeros_like(episodes.actions)
-    constant[..., 1] = 1.0 if spec.discrete else 0.5  # action 1 on the grid, (0, 0.5, 0, 0) on Fetch
+    constant[..., 1] = (
+        1.0 if spec.discrete else 0.5
+    )  # action 1 on the grid, (0, 0.5, 0, 0) on Fetch
     agent.store(episodes._replace(actions=constant))
     first = agent.update(agent.sample(0.8), agent.sample(1.0))
     for _ in range(60):
@@ -145,7 +156,9 @@ def test_the_policy_regresses_onto_the_replayed_actions(task):
     assert last["actor_loss"] < 0.2 * first["actor_loss"]
     assert agent.advantages.percentile == pytest.approx(61 * 0.15)
     assert set(first) >= {"actor_loss", "critic_loss", "advantage", "threshold", "weight"}
-    greedy, _ = agent.act(np.zeros((1, spec.obs_dim), np.float32), np.zeros((1, spec.goal_dim), np.float32), "greedy")
+    greedy, _ = agent.act(
+        np.zeros((1, spec.obs_dim), np.float32), np.zeros((1, spec.goal_dim), np.float32), "greedy"
+    )
     assert greedy[0].argmax() == 1
 
 
@@ -162,7 +175,10 @@ def test_q_value_is_on_the_task_reward_scale_and_keeps_leading_dims(agent):
 
 def test_explores_like_the_td3_agents(agent):
     spec = agent.spec
-    obs, goal = np.zeros((500, spec.obs_dim), np.float32), np.zeros((500, spec.goal_dim), np.float32)
+    obs, goal = (
+        np.zeros((500, spec.obs_dim), np.float32),
+        np.zeros((500, spec.goal_dim), np.float32),
+    )
     actions, log_mu = agent.act(obs, goal, "explore")
     assert actions.shape == (500, spec.action_dim) and np.all(np.isfinite(log_mu))
     greedy, greedy_log_mu = agent.act(obs[:1], goal[:1], "greedy")
@@ -176,11 +192,15 @@ def test_explores_like_the_td3_agents(agent):
 def test_save_and_load_round_trip(agent):
     agent.train(3)
     clone = WGCSL(agent.spec, agent.config, seed=99)
-    clone.load_state_dict(copy.deepcopy(agent.state_dict()))  # as from disk: no shared optimizer state
+    clone.load_state_dict(
+        copy.deepcopy(agent.state_dict())
+    )  # as from disk: no shared optimizer state
     clone.load_buffer_state(copy.deepcopy(agent.buffer_state()))
     obs = np.random.default_rng(1).normal(size=(5, agent.spec.obs_dim)).astype(np.float32)
     goal = np.zeros((5, agent.spec.goal_dim), np.float32)
     np.testing.assert_array_equal(agent.q_value(obs, goal), clone.q_value(obs, goal))
-    np.testing.assert_array_equal(agent.act(obs, goal, "explore")[0], clone.act(obs, goal, "explore")[0])
+    np.testing.assert_array_equal(
+        agent.act(obs, goal, "explore")[0], clone.act(obs, goal, "explore")[0]
+    )
     assert clone.advantages.percentile == agent.advantages.percentile
     assert clone.train(2) == agent.train(2)  # same replay, RNG, FIFO and weights: the same updates

@@ -10,11 +10,11 @@ termination, so the critic values s_T as if the episode went on, and the model g
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import torch
-
 from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.sampler import Batch, RewardFn, sample_windows
 from gcrl_bench.baselines.targets import ValueFn
@@ -24,7 +24,9 @@ from gcrl_bench.envs import TaskSpec
 
 Dynamics = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # M(s, a) -> s', [B, obs_dim]
 PolicyFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # pi'(s, g) -> a, [B, action_dim]
-ObsRewardFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # r(phi(s), g): [B, k, obs_dim] -> [B, k]
+ObsRewardFn = Callable[
+    [torch.Tensor, torch.Tensor], torch.Tensor
+]  # r(phi(s), g): [B, k, obs_dim] -> [B, k]
 
 
 def observation_reward(obs_to_goal: Callable[[Any], Any], reward_fn: RewardFn) -> ObsRewardFn:
@@ -55,7 +57,11 @@ def imagined_return(
     s^_0 = s_{t+1} is real; s^_i = M(s^_{i-1}, pi'(s^_{i-1}, g)) is the i-th imagined state,
     standing for s_{t+1+i}. With n = 1 nothing is imagined and y_M is HER's target.
     """
-    r_0, s, g = batch.rewards[:, 0], batch.next_obs[:, 0], batch.goal  # [B], [B, obs_dim], [B, goal_dim]
+    r_0, s, g = (
+        batch.rewards[:, 0],
+        batch.next_obs[:, 0],
+        batch.goal,
+    )  # [B], [B, obs_dim], [B, goal_dim]
     imagined = []
     for _ in range(n - 1):
         s = model(s, policy(s, g))  # s^_i, [B, obs_dim]
@@ -106,7 +112,11 @@ class MMHER(GoalTD3):
     def __init__(self, spec: TaskSpec, config: MMHERConfig, seed: int):
         super().__init__(spec, config, seed)
         self.model = WorldModel(
-            self.obs_norm, spec.obs_dim, spec.action_dim, config.model_hidden_size, config.model_hidden_layers
+            self.obs_norm,
+            spec.obs_dim,
+            spec.action_dim,
+            config.model_hidden_size,
+            config.model_hidden_layers,
         )
         self.model_optim = torch.optim.Adam(self.model.parameters(), lr=config.model_lr)
         self.model_updates = 0
@@ -131,8 +141,12 @@ class MMHER(GoalTD3):
         """`steps` L1 updates of the model on uniform replay transitions; returns the last loss."""
         last = float("nan")
         for _ in range(steps):
-            batch = sample_windows(self.buffer, self.config.model_batch_size, 1, 0.0, self.reward_fn, self.rng)
-            obs, action, next_obs = (torch.as_tensor(x) for x in (batch.obs, batch.action, batch.next_obs[:, 0]))
+            batch = sample_windows(
+                self.buffer, self.config.model_batch_size, 1, 0.0, self.reward_fn, self.rng
+            )
+            obs, action, next_obs = (
+                torch.as_tensor(x) for x in (batch.obs, batch.action, batch.next_obs[:, 0])
+            )
             loss = self.model.loss(obs, action, next_obs)
             self.model_optim.zero_grad(set_to_none=True)
             loss.backward()
