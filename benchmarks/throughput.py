@@ -1,6 +1,6 @@
 """Throughput of the harness next to its raw parts, measured in the same process.
 
-    python benchmarks/throughput.py [--task FetchReach] [--agent her] [--updates 200]
+    python benchmarks/throughput.py [--task FetchReach] [--agent her] [--updates 200] [--threads 1]
 
 - env steps/s: one GoalTask stepped with random actions (the raw rate) against `collect` over
   12 env copies with the agent's exploring policy (what training pays per step);
@@ -90,7 +90,10 @@ def main() -> None:
     parser.add_argument("--agent", default="her")
     parser.add_argument("--updates", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=5, help="collection rounds of 12 episodes")
+    parser.add_argument("--threads", type=int, help="torch threads (default: torch's own)")
     args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
 
     cls = agent_class(args.agent)
     agent = cls(task_spec(args.task), cls.Config(), seed=0)
