@@ -5,6 +5,7 @@ RESULTS/runs/<task>/<agent>/seed<seed>/
     config.json        the resolved run: agent config, budget, seed, versions
     epochs.json        one record per finished epoch
     progress.csv       the same records as a flat CSV log
+    tensorboard/       the same as TensorBoard scalars, where tensorboard is installed
     checkpoint.pkl     everything needed to resume after the last finished epoch
     final.json         written last: the run is complete
 """

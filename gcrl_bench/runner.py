@@ -15,6 +15,7 @@ from gcrl_bench.agents import agent_class, build_config, is_multi_step
 from gcrl_bench.budgets import Budget, get_budget
 from gcrl_bench.envs import task_spec
 from gcrl_bench.records import RecordError, RunFolder, versions, write_json
+from gcrl_bench.tensorboard import TensorBoardLog
 
 STUDY_SEEDS = (111, 222, 333, 444, 555)
 
@@ -105,12 +106,15 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     report(
         {"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch}
     )
+    tensorboard = TensorBoardLog(folder.path / "tensorboard")
     while not trainer.done:
         record = trainer.run_epoch().to_dict()
         records.append(record)
         folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
         folder.write_epochs(records)
+        tensorboard.write(record)
         report({"kind": "epoch", "run": spec.describe(), "record": record})
+    tensorboard.close()
     final = {
         "success_rate": records[-1]["success_rate"],
         "bias": records[-1]["bias"],

@@ -136,3 +136,15 @@ def test_bad_names_and_settings_are_clear_errors(capsys):
     assert main(["run", "--agent", "her", "--task", "FetchReach", "--set", "lr=3"]) == 2
     error = capsys.readouterr().err
     assert "unknown setting 'lr'" in error and "actor_lr" in error
+
+
+def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
+    pytest.importorskip("tensorboard", reason="tensorboard is not installed: nothing to write")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run_one(RunSpec("her", "FetchReach", seed=3, budget="smoke"), tmp_path)
+    events = EventAccumulator(str(RunFolder(tmp_path, "FetchReach", "her", 3).path / "tensorboard"))
+    events.Reload()
+    success = events.Scalars("success_rate")
+    assert [s.step for s in success] == [300, 500]  # env steps after each smoke epoch
+    assert "bias/isb" in events.Tags()["scalars"]
