@@ -30,13 +30,8 @@ class Exploration:
         rng: np.random.Generator,
         max_u: float = 1.0,
     ):
-        self.spec, self.random_eps, self.noise_eps, self.rng, self.max_u = (
-            spec,
-            random_eps,
-            noise_eps,
-            rng,
-            max_u,
-        )
+        self.spec, self.rng, self.max_u = spec, rng, max_u
+        self.random_eps, self.noise_eps = random_eps, noise_eps
 
     def act(self, actor: Actor, x: torch.Tensor, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
         """Actions for the normalized inputs x [E, in_size]: ([E, action_dim], [E] log mu)."""
@@ -47,9 +42,8 @@ class Exploration:
             if self.spec.discrete:
                 logits = actor.logits(x)  # [E, d]
                 if mode == "greedy":
-                    return np.eye(d, dtype=np.float32)[logits.argmax(-1).numpy()], np.zeros(
-                        count, np.float32
-                    )
+                    one_hot = np.eye(d, dtype=np.float32)[logits.argmax(-1).numpy()]
+                    return one_hot, np.zeros(count, np.float32)
                 probs = torch.softmax(logits, -1).numpy().astype(np.float64)
             else:
                 pi = actor(x).numpy()  # [E, d]
