@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 import numpy as np
+
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.envs import TaskSpec
 

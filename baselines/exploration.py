@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+
 from gcrl_bench.baselines.agent import ActMode
 from gcrl_bench.baselines.networks import Actor
 from gcrl_bench.envs import TaskSpec

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+
 from gcrl_bench.baselines.buffer import EpisodeBuffer
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (ag [..., d], g [..., d]) -> r [...]

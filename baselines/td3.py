@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch.nn import functional as F
+
 from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
@@ -19,7 +21,6 @@ from gcrl_bench.baselines.networks import Actor, TwinCritic
 from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.envs import TaskSpec, make
-from torch.nn import functional as F
 
 
 @dataclass

@@ -14,10 +14,11 @@ clips. Its inputs are the normalized observation norm(s) and the action as the a
 from __future__ import annotations
 
 import torch
-from gcrl_bench.baselines.networks import mlp
-from gcrl_bench.baselines.normalizer import RunningNormalizer
 from torch import nn
 from torch.nn import functional as F
+
+from gcrl_bench.baselines.networks import mlp
+from gcrl_bench.baselines.normalizer import RunningNormalizer
 
 
 class WorldModel(nn.Module):

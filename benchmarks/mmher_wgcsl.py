@@ -24,11 +24,11 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
-from gcrl_bench.baselines.agents import AGENTS
-from gcrl_bench.envs import task_spec
 
+from gcrl_bench.baselines.agents import AGENTS
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.collect import collect
+from gcrl_bench.envs import task_spec
 from gcrl_bench.trainer import Trainer, seeded_envs
 
 SEEDS = [111, 222, 333, 444, 555]  # the study's seeds

@@ -25,12 +25,12 @@ from functools import partial
 from pathlib import Path
 
 import torch
+
 from gcrl_bench.baselines.agents import AGENTS
 from gcrl_bench.baselines.td3 import GoalTD3
-from gcrl_bench.envs import task_spec
-
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.collect import collect
+from gcrl_bench.envs import task_spec
 from gcrl_bench.trainer import Trainer, seeded_envs
 
 MULTI_STEP = ["mher", "mher-lambda", "is-mher", "tmher-lambda", "qr-mher", "br-mher"]

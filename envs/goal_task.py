@@ -6,6 +6,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
 from gcrl_bench.envs.spec import TaskSpec
 
 

@@ -6,6 +6,7 @@ import difflib
 from typing import Any
 
 import gymnasium as gym
+
 from gcrl_bench.envs.goal_task import GoalTask
 from gcrl_bench.envs.spec import GoalSlice, TaskSpec
 

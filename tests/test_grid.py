@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from gcrl_bench.envs.grid import DOWN, LEFT, RIGHT, STAY, UP
 from minigrid.core.world_object import Goal
 
 from gcrl_bench import envs
+from gcrl_bench.envs.grid import DOWN, LEFT, RIGHT, STAY, UP
 
 SIZE = 25  # GridEmpty25: free cells have x, y in [1, 25]
 

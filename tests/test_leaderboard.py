@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from gcrl_bench.envs import suites
 
 from gcrl_bench import leaderboard, submission
 from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.cli import main
+from gcrl_bench.envs import suites
 from gcrl_bench.records import RunFolder, open_results, write_json
 
 TASKS = suites()["suite"]

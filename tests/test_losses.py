@@ -2,6 +2,7 @@
 
 import pytest
 import torch
+
 from gcrl_bench.baselines.losses import expectile_huber_loss
 
 

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import torch
+
+from gcrl_bench import envs
 from gcrl_bench.baselines.agents.her import HER, her_target
 from gcrl_bench.baselines.agents.mmher import (
     MMHER,
@@ -15,8 +17,6 @@ from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.world_model import WorldModel
 from gcrl_bench.envs.spec import GoalSlice
-
-from gcrl_bench import envs
 
 GAMMA = 0.9
 

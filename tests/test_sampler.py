@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.sampler import sample_windows
 

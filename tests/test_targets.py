@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 import torch
+
 from gcrl_bench.baselines.agents import AGENTS
 from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.agents.is_mher import clipped_gaussian_log_prob, is_mher_target
@@ -19,9 +20,8 @@ from gcrl_bench.baselines.agents.tmher_lambda import tmher_lambda_target
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import truncated_length
-from gcrl_bench.envs import make, task_spec
-
 from gcrl_bench.collect import collect
+from gcrl_bench.envs import make, task_spec
 
 GAMMA, LAM, T = 0.5, 0.5, 4
 V = torch.tensor([100.0, -4.0, -2.0, -1.0, -8.0])  # Q'(s_k); s_0 is never bootstrapped

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+
 from gcrl_bench.baselines.agents.her import HER, her_target
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.envs import task_spec

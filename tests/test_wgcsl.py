@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 import torch
+
 from gcrl_bench.baselines.agents.wgcsl import (
     WGCSL,
     AdvantageQueue,

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+
 from gcrl_bench.baselines.agents.qr_mher import QRMHERConfig
 from gcrl_bench.baselines.agents.tmher_lambda import tmher_lambda_target
 from gcrl_bench.baselines.losses import expectile_huber_loss

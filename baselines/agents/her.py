@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn
 from gcrl_bench.baselines.td3 import GoalTD3, TD3Config

@@ -37,11 +37,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import torch
+from torch.nn import functional as F
+
 from gcrl_bench.baselines.agents.mher import MHERConfig
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn, window_length
 from gcrl_bench.baselines.td3 import GoalTD3
-from torch.nn import functional as F
 
 # (s [B, k, obs_dim], g [B, goal_dim], a [B, k, action_dim]) -> [B, k]
 ActionFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]

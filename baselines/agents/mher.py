@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn, at_step, discounted_returns, window_length
 from gcrl_bench.baselines.td3 import GoalTD3, TD3Config

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+
 from gcrl_bench.baselines.agents.mher import MHERConfig
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn, lambda_mixture, n_step_targets, window_length

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
+
 from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.sampler import Batch, RewardFn, sample_windows
 from gcrl_bench.baselines.targets import ValueFn

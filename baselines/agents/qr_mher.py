@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+
 from gcrl_bench.baselines.agents.mher_lambda import MHERLambdaConfig, mher_lambda_target
 from gcrl_bench.baselines.losses import expectile_huber_loss
 from gcrl_bench.baselines.sampler import Batch

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+
 from gcrl_bench.baselines.agents.mher_lambda import MHERLambdaConfig
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import (

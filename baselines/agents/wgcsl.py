@@ -28,6 +28,9 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
+from torch.nn import functional as F
+
 from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
@@ -36,8 +39,6 @@ from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g), g)
 from gcrl_bench.envs import TaskSpec, make
-from torch import nn
-from torch.nn import functional as F
 
 
 # -- the weights of Eq. A8 -----------------------------------------------------------------------------

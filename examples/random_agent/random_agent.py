@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from gcrl_bench.baselines.agent import ActMode, Agent, AgentConfig
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.envs import TaskSpec
