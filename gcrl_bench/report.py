@@ -321,13 +321,13 @@ def _aggregate_sections(
     if not table.scores:
         return md + ["None: no task has a finished run of every agent.", ""] + _left_out(table)
     points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
-    ranked = sorted(table.scores, key=lambda a: (-points[a][0], a))
+    ranked = sorted(table.scores, key=lambda a: (-points[a][0], -points[a][1], a))  # IQM, mean
     md += [
         f"rliable over the final success of every run on the {len(table.tasks)} task(s) every "
         f"agent has: {', '.join(table.tasks)}. 95% stratified-bootstrap intervals (percentile, "
         f"{reps} resamples of the seeds within each task; numpy seeded with {seed}, so the same "
-        "records give the same intervals). Ranked by IQM; the optimality gap is the mean shortfall "
-        "from full success (lower is better)."
+        "records give the same intervals). Ranked by IQM, ties by mean; the optimality gap is "
+        "the mean shortfall from full success (lower is better)."
         + _few_seeds_note(min(len(seeds) for seeds in table.seeds.values())),
         "",
     ]
