@@ -6,7 +6,6 @@ An agent is this learner plus its critic target (`target`) and, for QR/BR, its c
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,13 +13,11 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
-from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
-from gcrl_bench.baselines.exploration import Exploration
-from gcrl_bench.baselines.networks import Actor, TwinCritic
-from gcrl_bench.baselines.normalizer import RunningNormalizer
-from gcrl_bench.baselines.sampler import Batch, sample_windows
-from gcrl_bench.envs import TaskSpec, make
+from gcrl_bench.baselines.agent import LearnerConfig
+from gcrl_bench.baselines.learner import ReplayLearner
+from gcrl_bench.baselines.networks import TwinCritic
+from gcrl_bench.baselines.sampler import Batch
+from gcrl_bench.envs import TaskSpec
 
 
 @dataclass
@@ -35,7 +32,7 @@ class TD3Config(LearnerConfig):
     n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
 
 
-class GoalTD3(Agent):
+class GoalTD3(ReplayLearner):
     """TD3 with twin critics, clipped double Q, delayed actor and target updates, and HER replay.
 
     Subclasses define `target(batch) -> y` (under no_grad, before clipping) and may override
@@ -44,31 +41,12 @@ class GoalTD3(Agent):
     """
 
     Config = TD3Config
-    max_u = 1.0  # every task's actions lie in [-1, 1]
 
     def __init__(self, spec: TaskSpec, config: TD3Config, seed: int):
         super().__init__(spec, config, seed)
-        self.rng = np.random.default_rng(seed)
-        self.exploration = Exploration(
-            spec, config.random_eps, config.noise_eps, self.rng, self.max_u
-        )
-        self.torch_generator = torch.Generator().manual_seed(seed)
-        torch.manual_seed(seed)  # network initialisation
-        self.gamma = spec.gamma
-        self.reward_fn = make(spec.name).compute_reward
-        hidden = config.hidden_for(spec)
-        in_size = spec.obs_dim + spec.goal_dim
-        norm = config.normalizer_settings()
-        self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
-        self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
-        self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)
-        self.critic = TwinCritic(in_size, spec.action_dim, hidden, config.hidden_layers)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
-        self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
-        self.buffer = EpisodeBuffer(
-            spec.horizon, spec.obs_dim, spec.goal_dim, spec.action_dim, config.buffer_size
+        self.torch_generator = torch.Generator().manual_seed(seed)  # target policy smoothing
+        self.build_networks(
+            lambda: TwinCritic(self.in_size, spec.action_dim, self.hidden, config.hidden_layers)
         )
         self.critic_updates = 0
 
@@ -89,11 +67,6 @@ class GoalTD3(Agent):
         return F.huber_loss(q, y, delta=self.config.huber_delta)
 
     # -- values ------------------------------------------------------------------------------------
-    def inputs(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """Normalized [obs, goal]; goal broadcasts over obs' extra leading dims."""
-        goal = goal.expand(*obs.shape[:-1], goal.shape[-1])
-        return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
-
     def target_action(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """pi'(s, g), with TD3's clipped smoothing noise when `target_noise` > 0."""
         action = self.actor_target(self.inputs(obs, goal))
@@ -111,35 +84,12 @@ class GoalTD3(Agent):
         x = self.inputs(obs, goal)
         return self.critic_target.min_q(x, self.target_action(obs, goal) / self.max_u)
 
-    # -- the Agent interface -----------------------------------------------------------------------
-    def act(
-        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
-    ) -> tuple[np.ndarray, np.ndarray]:
-        x = self.inputs(
-            torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)
-        )
-        return self.exploration.act(self.actor, x, mode)
-
-    def store(self, episodes: Episodes) -> None:
-        self.buffer.add(episodes)
-        self.obs_norm.update(episodes.obs)
-        self.goal_norm.update(
-            np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)])
-        )
-
+    # -- training ----------------------------------------------------------------------------
     def sample(self) -> Batch:
-        batch = sample_windows(
-            self.buffer, self.config.batch_size, self.config.n_steps,
-            self.config.relabel_prob, self.reward_fn, self.rng,
-        )  # fmt: skip
-        return Batch(*(torch.as_tensor(field) for field in batch))
+        return self.sample_batch(self.config.n_steps, self.config.relabel_prob)
 
-    def train(self, batches: int) -> dict[str, float]:
-        totals: dict[str, float] = {}
-        for _ in range(batches):
-            for key, value in self.update(self.sample()).items():
-                totals[key] = totals.get(key, 0.0) + value
-        return {key: value / max(batches, 1) for key, value in totals.items()}
+    def train_step(self) -> dict[str, float]:
+        return self.update(self.sample())
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step; every `actor_delay` steps also an actor step and the target update."""
@@ -170,13 +120,6 @@ class GoalTD3(Agent):
             stats["actor_loss"] = actor_loss.item()
         return stats
 
-    def soft_update(self) -> None:
-        tau = self.config.tau
-        with torch.no_grad():
-            for net, target in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-                for p, p_target in zip(net.parameters(), target.parameters()):
-                    p_target.lerp_(p, tau)
-
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         with torch.no_grad():
             x = self.inputs(
@@ -185,32 +128,15 @@ class GoalTD3(Agent):
             )
             return self.critic.min_q(x, self.actor(x) / self.max_u).numpy()
 
-    # -- checkpoints -------------------------------------------------------------------------------
-    _MODULES = ("actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim")
-
+    # -- checkpoints ---------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         return {
-            **{name: getattr(self, name).state_dict() for name in self._MODULES},
-            "obs_norm": self.obs_norm.state_dict(),
-            "goal_norm": self.goal_norm.state_dict(),
+            **super().state_dict(),
             "critic_updates": self.critic_updates,
-            "rng": self.rng.bit_generator.state,
             "torch_generator": self.torch_generator.get_state(),
-            "torch_rng": torch.get_rng_state(),  # Gumbel-softmax draws use the global generator
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        for name in self._MODULES:
-            getattr(self, name).load_state_dict(state[name])
-        self.obs_norm.load_state_dict(state["obs_norm"])
-        self.goal_norm.load_state_dict(state["goal_norm"])
+        super().load_state_dict(state)
         self.critic_updates = int(state["critic_updates"])
-        self.rng.bit_generator.state = state["rng"]
         self.torch_generator.set_state(state["torch_generator"])
-        torch.set_rng_state(state["torch_rng"])
-
-    def buffer_state(self) -> dict[str, Any]:
-        return self.buffer.state_dict()
-
-    def load_buffer_state(self, state: dict[str, Any]) -> None:
-        self.buffer.load_state_dict(state)

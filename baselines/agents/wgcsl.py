@@ -22,7 +22,6 @@ factor gamma on every weight.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,14 +30,12 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from gcrl_bench.baselines.agent import ActMode, Agent, LearnerConfig
-from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
-from gcrl_bench.baselines.exploration import Exploration
-from gcrl_bench.baselines.networks import Actor, mlp
-from gcrl_bench.baselines.normalizer import RunningNormalizer
-from gcrl_bench.baselines.sampler import Batch, sample_windows
+from gcrl_bench.baselines.agent import LearnerConfig
+from gcrl_bench.baselines.learner import ReplayLearner
+from gcrl_bench.baselines.networks import mlp
+from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g), g)
-from gcrl_bench.envs import TaskSpec, make
+from gcrl_bench.envs import TaskSpec
 
 
 # -- the weights of Eq. A8 -----------------------------------------------------------------------------
@@ -139,43 +136,19 @@ class WGCSLConfig(LearnerConfig):
     advantage_queue: int = 50_000  # FIFO of recent advantages for the threshold
 
 
-class WGCSL(Agent):
+class WGCSL(ReplayLearner):
     name = "wgcsl"
     Config = WGCSLConfig
-    max_u = 1.0  # every task's actions lie in [-1, 1]
 
     def __init__(self, spec: TaskSpec, config: WGCSLConfig, seed: int):
         super().__init__(spec, config, seed)
-        self.rng = np.random.default_rng(seed)
-        self.exploration = Exploration(
-            spec, config.random_eps, config.noise_eps, self.rng, self.max_u
-        )
-        torch.manual_seed(seed)  # network initialisation
-        self.gamma = spec.gamma
-        self.reward_fn = make(spec.name).compute_reward
-        hidden = config.hidden_for(spec)
-        in_size = spec.obs_dim + spec.goal_dim
-        norm = config.normalizer_settings()
-        self.obs_norm = RunningNormalizer(spec.obs_dim, **norm)
-        self.goal_norm = RunningNormalizer(spec.goal_dim, **norm)
-        self.actor = Actor(in_size, spec.action_dim, hidden, config.hidden_layers, spec.discrete)
-        self.critic = mlp(in_size + spec.action_dim, hidden, config.hidden_layers, 1)
-        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
-        self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
-        self.buffer = EpisodeBuffer(
-            spec.horizon, spec.obs_dim, spec.goal_dim, spec.action_dim, config.buffer_size
+        self.build_networks(
+            lambda: mlp(self.in_size + spec.action_dim, self.hidden, config.hidden_layers, 1)
         )
         self.advantages = AdvantageQueue(config.advantage_queue, config.baw_step, config.baw_max)
         self.updates = 0
 
     # -- values ------------------------------------------------------------------------------------
-    def inputs(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """Normalized [obs, goal]; goal broadcasts over obs' extra leading dims."""
-        goal = goal.expand(*obs.shape[:-1], goal.shape[-1])
-        return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
-
     @staticmethod
     def _q(critic: nn.Module, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q(s, a, g) for normalized inputs x and actions in [-1, 1], [...]."""
@@ -191,37 +164,14 @@ class WGCSL(Agent):
         x = self.inputs(obs, goal)
         return self._q(self.critic_target, x, self.actor_target(x) / self.max_u)
 
-    # -- the Agent interface -------------------------------------------------------------------------
-    def act(
-        self, obs: np.ndarray, goal: np.ndarray, mode: ActMode
-    ) -> tuple[np.ndarray, np.ndarray]:
-        x = self.inputs(
-            torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)
-        )
-        return self.exploration.act(self.actor, x, mode)
-
-    def store(self, episodes: Episodes) -> None:
-        self.buffer.add(episodes)
-        self.obs_norm.update(episodes.obs)
-        self.goal_norm.update(
-            np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)])
-        )
-
+    # -- training ----------------------------------------------------------------------------
     def sample(self, relabel_prob: float) -> Batch:
-        batch = sample_windows(
-            self.buffer, self.config.batch_size, 1, relabel_prob, self.reward_fn, self.rng
-        )
-        return Batch(*(torch.as_tensor(field) for field in batch))
+        return self.sample_batch(1, relabel_prob)
 
-    def train(self, batches: int) -> dict[str, float]:
-        totals: dict[str, float] = {}
-        for _ in range(batches):
-            stats = self.update(
-                self.sample(self.config.relabel_prob), self.sample(self.config.policy_relabel_prob)
-            )
-            for key, value in stats.items():
-                totals[key] = totals.get(key, 0.0) + value
-        return {key: value / max(batches, 1) for key, value in totals.items()}
+    def train_step(self) -> dict[str, float]:
+        return self.update(
+            self.sample(self.config.relabel_prob), self.sample(self.config.policy_relabel_prob)
+        )
 
     def update(self, critic_batch: Batch, policy_batch: Batch) -> dict[str, float]:
         """One weighted-regression policy step, one TD step of the critic, then the soft update."""
@@ -266,13 +216,6 @@ class WGCSL(Agent):
             "weight": w.mean().item(),
         }  # fmt: skip
 
-    def soft_update(self) -> None:
-        tau = self.config.tau
-        with torch.no_grad():
-            for net, target in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-                for p, p_target in zip(net.parameters(), target.parameters()):
-                    p_target.lerp_(p, tau)
-
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Q(s, pi(s, g), g) - 1 / (1 - gamma): the critic's value on the task's -1/0 reward scale.
 
@@ -286,30 +229,15 @@ class WGCSL(Agent):
             )
         return v.numpy() - 1.0 / (1.0 - self.gamma)
 
-    # -- checkpoints ---------------------------------------------------------------------------------
-    _MODULES = ("actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim")
-
+    # -- checkpoints ---------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         return {
-            **{name: getattr(self, name).state_dict() for name in self._MODULES},
-            "obs_norm": self.obs_norm.state_dict(),
-            "goal_norm": self.goal_norm.state_dict(),
+            **super().state_dict(),
             "advantages": self.advantages.state_dict(),
             "updates": self.updates,
-            "rng": self.rng.bit_generator.state,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        for name in self._MODULES:
-            getattr(self, name).load_state_dict(state[name])
-        self.obs_norm.load_state_dict(state["obs_norm"])
-        self.goal_norm.load_state_dict(state["goal_norm"])
+        super().load_state_dict(state)
         self.advantages.load_state_dict(state["advantages"])
         self.updates = int(state["updates"])
-        self.rng.bit_generator.state = state["rng"]
-
-    def buffer_state(self) -> dict[str, Any]:
-        return self.buffer.state_dict()
-
-    def load_buffer_state(self, state: dict[str, Any]) -> None:
-        self.buffer.load_state_dict(state)
