@@ -219,6 +219,9 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyError, ValueError, RecordError, PluginError) as error:  # names, settings, records
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # every finished epoch is on disk already
+        print("gcrl-bench: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
