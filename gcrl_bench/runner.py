@@ -62,6 +62,11 @@ def parse_seeds(text: str) -> list[int]:
     parts = [p.strip() for p in text.split(",") if p.strip()]
     if len(parts) == 1:
         count = int(parts[0])
+        if not 1 <= count <= 50:  # `--seeds 111` is a seed, not 111 runs
+            raise ValueError(
+                f"--seeds {count} asks for {count} seeds; give a count from 1 to 50, "
+                f"a list such as 111,222, or one seed with --seed {count}"
+            )
         return [111 * (i + 1) for i in range(count)]
     return [int(p) for p in parts]
 
@@ -167,7 +172,7 @@ def run_many(
                 report(queue.get())
             time.sleep(0.2)
         results = [f.exception() or f.result() for f in futures]
-        for spec, result in zip(specs, results):
+        for spec, result in zip(specs, results, strict=True):
             if isinstance(result, BaseException):
                 report({"kind": "error", "run": spec.describe(), "error": str(result)})
         return results
