@@ -160,22 +160,29 @@ def run_many(
         return results
 
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
     threads = max(1, (os.cpu_count() or 1) // jobs)
     context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
-    with context.Manager() as manager, ProcessPoolExecutor(jobs, mp_context=context) as pool:
+    # leaving the `with` for any reason, an interruption included, terminates the workers
+    with context.Manager() as manager, context.Pool(jobs) as pool:
         queue = manager.Queue()
-        futures = [pool.submit(_worker, spec, root, queue, threads) for spec in specs]
-        while not all(f.done() for f in futures) or not queue.empty():
+        pending = [pool.apply_async(_worker, (spec, root, queue, threads)) for spec in specs]
+        while not all(r.ready() for r in pending) or not queue.empty():
             while not queue.empty():
                 report(queue.get())
             time.sleep(0.2)
-        results = [f.exception() or f.result() for f in futures]
+        results = [_outcome(r) for r in pending]
         for spec, result in zip(specs, results, strict=True):
             if isinstance(result, BaseException):
                 report({"kind": "error", "run": spec.describe(), "error": str(result)})
         return results
+
+
+def _outcome(result) -> dict | BaseException:
+    try:
+        return result.get()
+    except Exception as error:
+        return error
 
 
 # Rough costs on a 2-core machine, for the plan's time estimate: env steps per second while
