@@ -50,11 +50,18 @@ class ReplayLearner(Agent):
         self.hidden = config.hidden_for(spec)
         self.in_size = spec.obs_dim + spec.goal_dim  # [obs, goal]
 
-    def build_networks(self, make_critic: Callable[[], nn.Module]) -> None:
+    def build_networks(
+        self, make_critic: Callable[[], nn.Module], bounded_logits: bool = False
+    ) -> None:
         """The actor, then the critic, their frozen target copies and their Adam optimizers."""
         spec, config = self.spec, self.config
         self.actor = Actor(
-            self.in_size, spec.action_dim, self.hidden, config.hidden_layers, spec.discrete
+            self.in_size,
+            spec.action_dim,
+            self.hidden,
+            config.hidden_layers,
+            spec.discrete,
+            bounded_logits=bounded_logits,
         )
         self.critic = make_critic()
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)

@@ -21,21 +21,34 @@ class Actor(nn.Module):
 
     Continuous: max_u * tanh. Discrete: the output is a one-hot action; `hard_sample=True` draws
     it with the straight-through Gumbel-softmax (main actor, differentiable), otherwise it is the
-    argmax (target actor, greedy acting).
+    argmax (target actor, greedy acting). With `bounded_logits` (TD3's actor, as in the study's
+    code) the logits are tanh'd into [-1, 1], so softmax(logits) keeps at least e^-2 times the
+    top action's probability on every other action: the sampled policy keeps exploring, and an
+    early wrong preference cannot grow into a near-deterministic one.
     """
 
-    def __init__(self, in_size, action_dim, hidden_size, hidden_layers, discrete, max_u=1.0):
+    def __init__(
+        self,
+        in_size,
+        action_dim,
+        hidden_size,
+        hidden_layers,
+        discrete,
+        max_u=1.0,
+        bounded_logits=False,
+    ):
         super().__init__()
         self.body = mlp(in_size, hidden_size, hidden_layers, action_dim)
-        self.discrete, self.max_u = discrete, max_u
+        self.discrete, self.max_u, self.bounded_logits = discrete, max_u, bounded_logits
 
     def logits(self, x: torch.Tensor) -> torch.Tensor:
-        return self.body(x)
+        out = self.body(x)
+        return torch.tanh(out) if self.bounded_logits else out
 
     def forward(self, x: torch.Tensor, hard_sample: bool = False) -> torch.Tensor:
-        out = self.body(x)
         if not self.discrete:
-            return self.max_u * torch.tanh(out)
+            return self.max_u * torch.tanh(self.body(x))
+        out = self.logits(x)
         if hard_sample:
             return F.gumbel_softmax(out, tau=1.0, hard=True)
         return F.one_hot(out.argmax(-1), out.shape[-1]).to(out.dtype)

@@ -46,7 +46,8 @@ class GoalTD3(ReplayLearner):
         super().__init__(spec, config, seed)
         self.torch_generator = torch.Generator().manual_seed(seed)  # target policy smoothing
         self.build_networks(
-            lambda: TwinCritic(self.in_size, spec.action_dim, self.hidden, config.hidden_layers)
+            lambda: TwinCritic(self.in_size, spec.action_dim, self.hidden, config.hidden_layers),
+            bounded_logits=True,  # the Gumbel-softmax actor on discrete tasks
         )
         self.critic_updates = 0
 

@@ -149,3 +149,19 @@ def test_discrete_actions_are_one_hot_and_mu_mixes_softmax_and_uniform():
     np.testing.assert_allclose(frequencies, 0.3 / 5 + 0.7 * probs, atol=0.03)
     greedy, _ = agent.act(obs[:1], obs[:1], "greedy")
     assert greedy[0].argmax() == probs.argmax()
+
+
+def test_gumbel_actor_logits_are_bounded_so_its_policy_never_saturates():
+    agent = HER(task_spec("GridEmpty25"), HER.Config(), seed=0)
+    with torch.no_grad():  # drive the last layer's raw outputs far from 0
+        agent.actor.body[-1].bias.copy_(torch.tensor([50.0, -50.0, 0.0, 0.0, 0.0]))
+    x = torch.randn(256, 4)
+    logits = agent.actor.logits(x)
+    assert logits.min() >= -1 and logits.max() <= 1
+    probs = torch.softmax(logits, -1)
+    top = np.e / (np.e + 4 / np.e)  # one logit at 1, four at -1
+    assert probs.max() <= top + 1e-6 and probs.min() >= (1 / np.e) / (4 * np.e + 1 / np.e) - 1e-6
+    # the straight-through sample still carries a gradient into the network
+    sample = agent.actor(x, hard_sample=True)
+    (sample * torch.arange(5.0)).sum().backward()
+    assert agent.actor.body[0].weight.grad.abs().sum() > 0
