@@ -88,7 +88,8 @@ class Agent(ABC):
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
     def buffer_state(self) -> dict[str, Any]:
+        """The replay, checkpointed apart from `state_dict`; agents without one keep {}."""
         return {}
 
-    def load_buffer_state(self, state: dict[str, Any]) -> None:
-        pass
+    def load_buffer_state(self, state: dict[str, Any]) -> None:  # noqa: B027 (optional hook)
+        """Restores `buffer_state`; nothing to restore by default."""

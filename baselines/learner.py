@@ -89,7 +89,7 @@ class ReplayLearner(Agent):
         tau = self.config.tau
         with torch.no_grad():
             for net, target in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-                for p, p_target in zip(net.parameters(), target.parameters()):
+                for p, p_target in zip(net.parameters(), target.parameters(), strict=True):
                     p_target.lerp_(p, tau)
 
     # -- the Agent interface -------------------------------------------------------------------

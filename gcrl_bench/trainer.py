@@ -126,7 +126,7 @@ class Trainer:
             state["updates"],
         )
         self.wall_time, self.random_done = state["wall_time"], state["random_done"]
-        for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"]):
+        for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"], strict=True):
             env.reset()  # consumes the pending first-reset seed, then the generator is replaced
             env.unwrapped.np_random.bit_generator.state = rng_state
         self.agent.load_state_dict(state["agent"])

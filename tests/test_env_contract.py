@@ -86,7 +86,7 @@ def test_compute_reward_is_vectorized_over_any_batch_shape(env):
 def test_same_seed_same_trajectory(env):
     first_obs, first_rewards = _rollout(env, seed=3, steps=20)
     again_obs, again_rewards = _rollout(env, seed=3, steps=20)
-    for a, b in zip(first_obs, again_obs):
+    for a, b in zip(first_obs, again_obs, strict=True):
         for key in a:
             np.testing.assert_array_equal(a[key], b[key])
     assert first_rewards == again_rewards

@@ -313,8 +313,8 @@ def test_build_ranks_by_iqm_and_writes_the_tables_and_plots(board_folder):
     assert "| 0.38 [" in rows[1] and "| 1.00 | -1.00 |" in rows[1] and "| n/a | n/a |" in rows[0]
     assert "![aggregates](plots/aggregates.png)" in readme
     assert (
-        "do not exist yet for: mher, mher-lambda, mmher, is-mher, tmher-lambda, qr-mher, br-mher, wgcsl."
-        in readme
+        "do not exist yet for: mher, mher-lambda, mmher, is-mher, tmher-lambda, qr-mher, br-mher, "
+        "wgcsl." in readme
     )
     page = (board_folder / "index.html").read_text()
     assert page.index('data-name="steady"') < page.index('data-name="mean-heavy"')

@@ -22,7 +22,7 @@ GAMMA = 0.9
 
 
 class PointEnv:
-    """A deterministic 2-D point: s' = s + a, reward 0 within 0.5 of the goal (max norm), else -1."""
+    """A deterministic 2-D point: s' = s + a, reward 0 within 0.5 of the goal, else -1."""
 
     @staticmethod
     def step(s: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -70,7 +70,8 @@ def on_policy_return_by_hand(s_1, g, r_0, n):
 
 def targets(batch, n, alpha=None):
     pieces = dict(
-        model=torch_fn(PointEnv.step), policy=torch_fn(PointEnv.policy), q_next=torch_fn(PointEnv.value),
+        model=torch_fn(PointEnv.step), policy=torch_fn(PointEnv.policy),
+        q_next=torch_fn(PointEnv.value),
         reward=observation_reward(GoalSlice(0, 2), PointEnv.reward), gamma=GAMMA, n=n,
     )  # fmt: skip
     if alpha is None:
@@ -85,14 +86,18 @@ def test_with_the_true_dynamics_the_model_target_is_the_on_policy_n_step_return(
     expected = [
         on_policy_return_by_hand(s_1, g, r_0, n)
         for s_1, g, r_0 in zip(
-            batch.next_obs[:, 0].numpy(), batch.goal.numpy(), batch.rewards[:, 0].numpy()
+            batch.next_obs[:, 0].numpy(),
+            batch.goal.numpy(),
+            batch.rewards[:, 0].numpy(),
+            strict=True,
         )
     ]
     np.testing.assert_allclose(y_M.numpy(), expected, rtol=1e-6)
 
 
 def test_on_policy_return_by_hand_for_one_path():
-    # s_{t+1} = (2.5, -1): r_0 = -1, then (1.5, 0) r = -1, (0.5, 0) r = -1, (0, 0) r = 0; Q'(0, 0) = 0
+    # s_{t+1} = (2.5, -1): r_0 = -1, then (1.5, 0) r = -1, (0.5, 0) r = -1, (0, 0) r = 0;
+    # Q'(0, 0) = 0
     batch = point_batch()
     y_M = targets(batch, n=4)[2].item()
     assert y_M == pytest.approx(-1 - GAMMA - GAMMA**2 + 0 + GAMMA**4 * 0.0)
@@ -176,7 +181,8 @@ def agent():
     agent.store(
         Episodes(
             obs=obs, achieved_goals=obs[..., :3], goal=rng.normal(size=(E, 3)).astype(np.float32),
-            actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32), log_mu=np.zeros((E, T), np.float32),
+            actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32),
+            log_mu=np.zeros((E, T), np.float32),
         )
     )  # fmt: skip
     return agent

@@ -22,8 +22,9 @@ def tiny_batch(rewards, values, obs_dim=10, goal_dim=3, action_dim=4):
         return stub_values[obs[..., 0].long()]
 
     batch = Batch(
-        obs=torch.zeros(B, obs_dim), action=torch.zeros(B, action_dim), goal=torch.zeros(B, goal_dim),
-        rewards=torch.tensor(rewards, dtype=torch.float32)[:, None], next_obs=next_obs,
+        obs=torch.zeros(B, obs_dim), action=torch.zeros(B, action_dim),
+        goal=torch.zeros(B, goal_dim), rewards=torch.tensor(rewards, dtype=torch.float32)[:, None],
+        next_obs=next_obs,
         actions=torch.zeros(B, 1, action_dim), log_mu=torch.zeros(B, 1),
         steps_left=torch.full((B,), 5), goal_offset=torch.zeros(B, dtype=torch.long),
     )  # fmt: skip
@@ -48,7 +49,8 @@ def agent():
     agent.store(
         Episodes(
             obs=obs, achieved_goals=obs[..., :3], goal=rng.normal(size=(E, 3)).astype(np.float32),
-            actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32), log_mu=np.zeros((E, T), np.float32),
+            actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32),
+            log_mu=np.zeros((E, T), np.float32),
         )
     )  # fmt: skip
     return agent
@@ -82,19 +84,21 @@ def test_actor_and_targets_update_every_second_critic_step_by_tau(agent):
 
     stats = agent.update(batch)  # critic step 1: no actor step, targets untouched
     assert "actor_loss" not in stats
-    for before, after in zip(actor_0, _params(agent.actor)):
+    for before, after in zip(actor_0, _params(agent.actor), strict=True):
         torch.testing.assert_close(before, after, rtol=0, atol=0)
-    for before, after in zip(critic_target_0, _params(agent.critic_target)):
+    for before, after in zip(critic_target_0, _params(agent.critic_target), strict=True):
         torch.testing.assert_close(before, after, rtol=0, atol=0)
 
     stats = agent.update(batch)  # critic step 2: actor step, then the soft update
     assert "actor_loss" in stats
-    assert any(not torch.equal(a, b) for a, b in zip(actor_0, _params(agent.actor)))
+    assert any(not torch.equal(a, b) for a, b in zip(actor_0, _params(agent.actor), strict=True))
     tau = agent.config.tau
-    for old, new, target in zip(actor_target_0, _params(agent.actor), _params(agent.actor_target)):
+    for old, new, target in zip(
+        actor_target_0, _params(agent.actor), _params(agent.actor_target), strict=True
+    ):
         torch.testing.assert_close(target, (1 - tau) * old + tau * new)
     for old, new, target in zip(
-        critic_target_0, _params(agent.critic), _params(agent.critic_target)
+        critic_target_0, _params(agent.critic), _params(agent.critic_target), strict=True
     ):
         torch.testing.assert_close(target, (1 - tau) * old + tau * new)
 

@@ -90,8 +90,9 @@ def one_step_batch(rewards, obs_ids, next_ids):
     return Batch(
         obs=torch.tensor(obs_ids, dtype=torch.float32)[:, None], action=torch.zeros(B, 1),
         goal=torch.zeros(B, 1), rewards=torch.tensor(rewards)[:, None],
-        next_obs=torch.tensor(next_ids, dtype=torch.float32)[:, None, None], actions=torch.zeros(B, 1, 1),
-        log_mu=torch.zeros(B, 1), steps_left=torch.full((B,), 5), goal_offset=torch.ones(B, dtype=torch.long),
+        next_obs=torch.tensor(next_ids, dtype=torch.float32)[:, None, None],
+        actions=torch.zeros(B, 1, 1), log_mu=torch.zeros(B, 1), steps_left=torch.full((B,), 5),
+        goal_offset=torch.ones(B, dtype=torch.long),
     )  # fmt: skip
 
 
@@ -121,7 +122,8 @@ def fake_episodes(spec, E=3, seed=0):
     else:
         actions = rng.uniform(-1, 1, (E, T, spec.action_dim)).astype(np.float32)
     return Episodes(
-        obs=obs, achieved_goals=spec.obs_to_goal(obs), goal=rng.normal(size=(E, spec.goal_dim)).astype(np.float32),
+        obs=obs, achieved_goals=spec.obs_to_goal(obs),
+        goal=rng.normal(size=(E, spec.goal_dim)).astype(np.float32),
         actions=actions, log_mu=np.zeros((E, T), np.float32),
     )  # fmt: skip
 

@@ -1,4 +1,4 @@
-"""MMHER: HER's one-step target mixed with an n-step target imagined by a learned model (Eq. A6, A7).
+"""MMHER: HER's one-step target mixed with an n-step one imagined by a learned model (Eq. A6, A7).
 
 From the real next state s_{t+1} the target actor pi' pursues the goal g for n - 1 steps through
 the world model M; the imagined states are rewarded with the task's reward on their achieved goals

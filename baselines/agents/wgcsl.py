@@ -38,7 +38,7 @@ from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g)
 from gcrl_bench.envs import TaskSpec
 
 
-# -- the weights of Eq. A8 -----------------------------------------------------------------------------
+# -- the weights of Eq. A8 ----------------------------------------------------------------------
 def discounted_relabelling_weight(goal_offset: torch.Tensor, gamma: float) -> torch.Tensor:
     """DRW = gamma^(t'-t) for the relabelled goal g = ag_{t'}, [B]."""
     return gamma ** goal_offset.to(torch.float32)
@@ -72,15 +72,18 @@ def wgcsl_weight(
     )
 
 
-# -- the value ---------------------------------------------------------------------------------------------
+# -- the value ----------------------------------------------------------------------------------
 def value_target(batch: Batch, v_next: ValueFn, gamma: float) -> torch.Tensor:
-    """y = (r_0 + 1) + gamma * Q'(s_{t+1}, pi'(s_{t+1}, g), g): TD with rewards shifted to 0/1, [B]."""
+    """y = (r_0 + 1) + gamma * Q'(s_{t+1}, pi'(s_{t+1}, g), g), [B]: TD on 0/1 rewards."""
     r_0, s_1 = batch.rewards[:, 0], batch.next_obs[:, 0]
     return (r_0 + 1) + gamma * v_next(s_1, batch.goal)
 
 
 def advantage(batch: Batch, v: ValueFn, gamma: float) -> torch.Tensor:
-    """A(s_t, a_t, g) = (r_0 + 1) + gamma * V(s_{t+1}, g) - V(s_t, g), V(s, g) = Q(s, pi(s, g), g), [B]."""
+    """A(s_t, a_t, g) = (r_0 + 1) + gamma * V(s_{t+1}, g) - V(s_t, g), [B].
+
+    V(s, g) = Q(s, pi(s, g), g).
+    """
     r_0, s_1 = batch.rewards[:, 0], batch.next_obs[:, 0]
     return (r_0 + 1) + gamma * v(s_1, batch.goal) - v(batch.obs, batch.goal)
 
@@ -155,7 +158,7 @@ class WGCSL(ReplayLearner):
         return critic(torch.cat([x, action], dim=-1)).squeeze(-1)
 
     def value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """V(s, g) = Q(s, pi(s, g), g) with the current actor (greedy on discrete tasks) and critic."""
+        """V(s, g) = Q(s, pi(s, g), g), current actor (greedy on discrete tasks) and critic."""
         x = self.inputs(obs, goal)
         return self._q(self.critic, x, self.actor(x) / self.max_u)
 
@@ -211,9 +214,9 @@ class WGCSL(ReplayLearner):
         self.soft_update()
         self.updates += 1
         return {
-            "actor_loss": actor_loss.item(), "critic_loss": critic_loss.item(), "q": q.mean().item(),
-            "target": y.mean().item(), "advantage": A.mean().item(), "threshold": threshold,
-            "weight": w.mean().item(),
+            "actor_loss": actor_loss.item(), "critic_loss": critic_loss.item(),
+            "q": q.mean().item(), "target": y.mean().item(), "advantage": A.mean().item(),
+            "threshold": threshold, "weight": w.mean().item(),
         }  # fmt: skip
 
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
