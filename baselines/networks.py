@@ -21,10 +21,10 @@ class Actor(nn.Module):
 
     Continuous: max_u * tanh. Discrete: the output is a one-hot action; `hard_sample=True` draws
     it with the straight-through Gumbel-softmax (main actor, differentiable), otherwise it is the
-    argmax (target actor, greedy acting). With `bounded_logits` (TD3's straight-through actor, as
-    in the study's code) the logits are tanh'd into [-1, 1], so softmax(logits) keeps at least
-    e^-2 times the top action's probability on every other action: the sampled policy keeps
-    exploring, and an early wrong preference cannot grow into a near-deterministic one.
+    argmax (target actor, greedy acting). With `bounded_logits` (TD3's actor, as in the study's
+    code) the logits are tanh'd into [-1, 1], so softmax(logits) keeps at least e^-2 times the
+    top action's probability on every other action: the sampled policy keeps exploring, and an
+    early wrong preference cannot grow into a near-deterministic one.
     """
 
     def __init__(

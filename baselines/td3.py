@@ -58,9 +58,7 @@ class GoalTD3(ReplayLearner):
         self.torch_generator = torch.Generator().manual_seed(seed)  # target policy smoothing
         self.build_networks(
             lambda: TwinCritic(self.in_size, spec.action_dim, self.hidden, config.hidden_layers),
-            # as in the study's code; the exact gradient would push tanh'd logits into saturation,
-            # where it vanishes, so that actor keeps raw logits
-            bounded_logits=config.discrete_actor == "straight-through",
+            bounded_logits=True,  # the Gumbel-softmax actor on discrete tasks
         )
         self.critic_updates = 0
 

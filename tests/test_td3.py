@@ -173,7 +173,6 @@ def test_gumbel_actor_logits_are_bounded_so_its_policy_never_saturates():
 
 def test_expected_discrete_actor_loss_is_the_softmax_average_of_q1_over_the_actions():
     agent = HER(task_spec("GridEmpty25"), HER.Config(discrete_actor="expected"), seed=0)
-    assert not agent.actor.bounded_logits  # tanh'd logits would saturate under this gradient
     x = torch.randn(64, 4)
     loss = agent.actor_loss(x)
     with torch.no_grad():
