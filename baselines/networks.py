@@ -59,20 +59,12 @@ class TwinCritic(nn.Module):
 
     def __init__(self, in_size, action_dim, hidden_size, hidden_layers):
         super().__init__()
-        self.action_dim = action_dim
         self.q1 = mlp(in_size + action_dim, hidden_size, hidden_layers, 1)
         self.q2 = mlp(in_size + action_dim, hidden_size, hidden_layers, 1)
 
     def forward(self, x: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         xa = torch.cat([x, action], dim=-1)
         return self.q1(xa).squeeze(-1), self.q2(xa).squeeze(-1)
-
-    def q1_each_action(self, x: torch.Tensor) -> torch.Tensor:
-        """Q1(s, a, g) for every one-hot action a of a discrete task, [B, action_dim]."""
-        B, d = x.shape[0], self.action_dim
-        actions = torch.eye(d).expand(B, d, d)  # [B, d, d]: the d one-hots per state
-        xa = torch.cat([x[:, None].expand(B, d, x.shape[-1]), actions], dim=-1)
-        return self.q1(xa).squeeze(-1)
 
     def min_q(self, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         q1, q2 = self(x, action)

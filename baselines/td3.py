@@ -19,8 +19,6 @@ from gcrl_bench.baselines.networks import TwinCritic
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.envs import TaskSpec
 
-DISCRETE_ACTORS = ("straight-through", "expected")
-
 
 @dataclass
 class TD3Config(LearnerConfig):
@@ -32,15 +30,6 @@ class TD3Config(LearnerConfig):
     target_noise: float = 0.0  # TD3 target policy smoothing, off as in the study
     target_noise_clip: float = 0.5
     n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
-    # the actor's gradient on discrete tasks: "straight-through" Gumbel-softmax (the study's), or
-    # "expected", the exact gradient of E_{a ~ softmax(logits)} Q1(s, a, g) over the d actions
-    discrete_actor: str = "straight-through"
-
-    def __post_init__(self):
-        if self.discrete_actor not in DISCRETE_ACTORS:
-            raise ValueError(
-                f"discrete_actor {self.discrete_actor!r} is not one of {', '.join(DISCRETE_ACTORS)}"
-            )
 
 
 class GoalTD3(ReplayLearner):
@@ -120,25 +109,17 @@ class GoalTD3(ReplayLearner):
         }
 
         if self.critic_updates % self.config.actor_delay == 0:
-            actor_loss = self.actor_loss(x)
+            pi = self.actor(x, hard_sample=True)
+            actor_loss = -self.critic.q1(torch.cat([x, pi / self.max_u], -1)).mean()
+            # on a straight-through one-hot sample the penalty's gradient lowers the sampled
+            # action's probability, which keeps the Gumbel-softmax logits from saturating
+            actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
             self.actor_optim.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_optim.step()
             self.soft_update()
             stats["actor_loss"] = actor_loss.item()
         return stats
-
-    def actor_loss(self, x: torch.Tensor) -> torch.Tensor:
-        """-Q1(s, pi(s, g), g) + action_l2 * mean((pi / max_u)^2) on normalized inputs x."""
-        if self.spec.discrete and self.config.discrete_actor == "expected":
-            # mean(a^2) of a one-hot is 1/d whatever a is: in expectation the penalty is constant
-            probs = torch.softmax(self.actor.logits(x), -1)  # [B, d]
-            with torch.no_grad():
-                q_each = self.critic.q1_each_action(x)  # [B, d]
-            return -(probs * q_each).sum(-1).mean()
-        pi = self.actor(x, hard_sample=True)  # straight-through one-hot on discrete tasks
-        q = self.critic.q1(torch.cat([x, pi / self.max_u], -1)).squeeze(-1)
-        return -q.mean() + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
 
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         with torch.no_grad():

@@ -169,23 +169,3 @@ def test_gumbel_actor_logits_are_bounded_so_its_policy_never_saturates():
     sample = agent.actor(x, hard_sample=True)
     (sample * torch.arange(5.0)).sum().backward()
     assert agent.actor.body[0].weight.grad.abs().sum() > 0
-
-
-def test_expected_discrete_actor_loss_is_the_softmax_average_of_q1_over_the_actions():
-    agent = HER(task_spec("GridEmpty25"), HER.Config(discrete_actor="expected"), seed=0)
-    x = torch.randn(64, 4)
-    loss = agent.actor_loss(x)
-    with torch.no_grad():
-        probs = torch.softmax(agent.actor.logits(x), -1)
-        one_hots = torch.eye(5)
-        q = [agent.critic.q1(torch.cat([x, one_hots[k].expand(64, 5)], -1))[:, 0] for k in range(5)]
-        expected = -(probs * torch.stack(q, -1)).sum(-1).mean()
-    torch.testing.assert_close(loss, expected)
-    loss.backward()  # only the actor learns from it
-    assert all(p.grad is None for p in agent.critic.parameters())
-    assert agent.actor.body[0].weight.grad.abs().sum() > 0
-
-
-def test_an_unknown_discrete_actor_is_refused_with_the_choices():
-    with pytest.raises(ValueError, match="straight-through, expected"):
-        HER.Config(discrete_actor="gumbel")
