@@ -20,7 +20,7 @@ from minigrid.core.world_object import Goal
 
 UP, DOWN, LEFT, RIGHT, STAY = range(5)
 # (dx, dy) per action, and the minigrid agent_dir (0 right, 1 down, 2 left, 3 up) it turns to.
-_MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (-1, 0), (1, 0), (0, 0))
+MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (-1, 0), (1, 0), (0, 0))
 _HEADINGS: tuple[int | None, ...] = (3, 1, 2, 0, None)  # stay keeps the heading
 
 
@@ -85,7 +85,7 @@ class GridGoalEnv(gym.Env):
         return self._obs(), {"is_success": 0.0}
 
     def step(self, action: int):
-        dx, dy = _MOVES[action]
+        dx, dy = MOVES[action]
         target = (self.agent_pos[0] + dx, self.agent_pos[1] + dy)
         cell = self.grid.get(*target)
         if cell is None or cell.can_overlap():  # walls block: the agent stays

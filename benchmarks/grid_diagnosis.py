@@ -1,0 +1,100 @@
+"""Where a grid agent goes wrong: its critic's ranking of the moves against its actor's choice.
+
+    python benchmarks/grid_diagnosis.py results/grid/runs/GridEmpty25/her/seed111
+
+Loads the run's last checkpoint (a run keeps one until it finishes; copy checkpoint.pkl aside to
+look at a finished run's last epoch) with the agent and settings of its config.json. For 40 goals
+drawn with a fixed seed and every free cell as the state, a move is right when it brings the agent
+closer to the goal (stay, on the goal). It prints, by distance to the goal, the fraction of
+states where the actor's greedy move is right and where the critic's best move,
+argmax_a min(Q1, Q2)(s, a, g), is right, and the critic's value Q(s, pi(s, g), g) against the
+optimal return -(1 - gamma^d) / (1 - gamma). A critic that ranks the moves right while the
+actor does not points at the actor's update; a critic near chance (about 0.4 away from the
+axes) at the critic's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from gcrl_bench.agents import agent_class
+from gcrl_bench.envs import task_spec
+from gcrl_bench.envs.grid import MOVES
+from gcrl_bench.records import read_json
+
+BUCKET = 5  # distances are grouped 0-4, 5-9, ...
+
+
+def load_agent(run: Path):
+    config = read_json(run / "config.json", ("agent", "task", "config"))
+    if not (run / "checkpoint.pkl").exists():
+        raise SystemExit(f"{run} has no checkpoint.pkl (a finished run deletes it)")
+    with open(run / "checkpoint.pkl", "rb") as file:
+        state = pickle.load(file)["trainer"]
+    Agent = agent_class(config["agent"])
+    spec = task_spec(config["task"])
+    if not spec.discrete:
+        raise SystemExit(f"{config['task']} is not a grid task")
+    agent = Agent(spec, Agent.Config(**config["config"]), seed=0)  # the run's resolved settings
+    agent.load_state_dict(state["agent"])
+    return agent, spec, state["updates"]
+
+
+def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, dict[int, float]]:
+    side = spec.kwargs["size"]  # free cells (x, y) in [1, size]
+    cells = np.array([(x, y) for x in range(1, side + 1) for y in range(1, side + 1)], np.float32)
+    moves = np.array(MOVES, np.float32)
+    one_hots = torch.eye(spec.action_dim)
+    right: dict[str, dict[int, list]] = {"actor": {}, "critic": {}}
+    values, optimal = [], []
+    rng = np.random.default_rng(seed)
+    for goal in cells[rng.choice(len(cells), goals, replace=False)]:
+        g = np.repeat(goal[None], len(cells), 0)
+        d = np.abs(cells - goal).sum(-1)
+        with torch.no_grad():
+            x = agent.inputs(torch.as_tensor(cells), torch.as_tensor(g))
+            q_each = torch.stack(
+                [agent.critic.min_q(x, a.expand(len(cells), -1)) for a in one_hots], -1
+            )
+        choices = {
+            "actor": agent.act(cells, g, "greedy")[0].argmax(-1),
+            "critic": q_each.argmax(-1).numpy(),
+        }
+        for who, action in choices.items():
+            d_next = np.abs(np.clip(cells + moves[action], 1, side) - goal).sum(-1)
+            ok = np.where(d == 0, d_next == 0, d_next < d)
+            for bucket, is_right in zip(d.astype(int) // BUCKET, ok, strict=True):
+                right[who].setdefault(int(bucket) * BUCKET, []).append(is_right)
+        values.append(agent.q_value(cells, g))
+        optimal.append(-(1 - spec.gamma**d) / (1 - spec.gamma))
+    q, v = np.concatenate(values), np.concatenate(optimal)
+    return {
+        **{who: {k: float(np.mean(b)) for k, b in sorted(r.items())} for who, r in right.items()},
+        "value": {"mean": q.mean(), "optimal": v.mean(), "corr": np.corrcoef(q, v)[0, 1]},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run", type=Path, help="a run folder: RESULTS/runs/TASK/LABEL/seedN")
+    args = parser.parse_args()
+    agent, spec, updates = load_agent(args.run)
+    result = diagnose(agent, spec)
+    print(f"{args.run} after {updates} updates")
+    buckets = list(result["actor"])
+    print("| distance | " + " | ".join(f"{b}-{b + BUCKET - 1}" for b in buckets) + " |")
+    print("|---|" + "---|" * len(buckets))
+    for who in ("actor", "critic"):
+        print(f"| {who} right | " + " | ".join(f"{result[who][b]:.2f}" for b in buckets) + " |")
+    value = result["value"]
+    print(f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
+          f"correlation {value['corr']:.2f}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
