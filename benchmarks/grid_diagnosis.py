@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from gcrl_bench.agents import agent_class
+from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.envs import task_spec
 from gcrl_bench.envs.grid import MOVES
 from gcrl_bench.records import read_json
@@ -38,8 +39,8 @@ def load_agent(run: Path):
         state = pickle.load(file)["trainer"]
     Agent = agent_class(config["agent"])
     spec = task_spec(config["task"])
-    if not spec.discrete:
-        raise SystemExit(f"{config['task']} is not a grid task")
+    if not spec.discrete or not issubclass(Agent, GoalTD3):
+        raise SystemExit("it diagnoses TD3 agents (twin critics) on grid tasks")
     agent = Agent(spec, Agent.Config(**config["config"]), seed=0)  # the run's resolved settings
     agent.load_state_dict(state["agent"])
     return agent, spec, state["updates"]
