@@ -36,9 +36,12 @@ def load_curves(folders: list[Path]) -> Curves:
     return curves
 
 
-def curve_table(runs: dict[str, dict[int, list[dict]]], every: int = 1) -> list[str]:
+def curve_table(
+    runs: dict[str, dict[int, list[dict]]], every: int = 1, until: int | None = None
+) -> list[str]:
     labels = sorted(runs, key=lambda label: (label != "her", label))
     epochs = max(len(records) for seeds in runs.values() for records in seeds.values())
+    epochs = min(epochs, until or epochs)
     lines = [
         "| epoch | updates | " + " | ".join(labels) + " |",
         "|---|---|" + "---|" * len(labels),
@@ -66,6 +69,7 @@ def main() -> None:
     parser.add_argument("folders", nargs="+", type=Path, help="results folders of gcrl-bench run")
     parser.add_argument("--task", action="append", help="only these tasks (repeatable)")
     parser.add_argument("--every", type=int, default=1, help="show every k-th epoch and the last")
+    parser.add_argument("--until", type=int, help="stop the table at this epoch")
     args = parser.parse_args()
     curves = load_curves(args.folders)
     if not curves:
@@ -74,7 +78,7 @@ def main() -> None:
         if args.task and task not in args.task:
             continue
         print(f"\n### {task}: test success by epoch (mean over seeds)\n")
-        print("\n".join(curve_table(curves[task], args.every)))
+        print("\n".join(curve_table(curves[task], args.every, args.until)))
 
 
 if __name__ == "__main__":
