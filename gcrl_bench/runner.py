@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -135,6 +136,12 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     return final
 
 
+def _ignore_interrupts() -> None:
+    # Ctrl-C reaches the whole process group; the main process stops the pool, and a worker's
+    # own KeyboardInterrupt would only print a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _worker(spec: RunSpec, root: Path, queue, threads: int) -> dict:
     from gcrl_bench.baselines.threads import set_torch_threads
 
@@ -164,7 +171,7 @@ def run_many(
     threads = max(1, (os.cpu_count() or 1) // jobs)
     context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
     # leaving the `with` for any reason, an interruption included, terminates the workers
-    with context.Manager() as manager, context.Pool(jobs) as pool:
+    with context.Manager() as manager, context.Pool(jobs, initializer=_ignore_interrupts) as pool:
         queue = manager.Queue()
         pending = [pool.apply_async(_worker, (spec, root, queue, threads)) for spec in specs]
         while not all(r.ready() for r in pending) or not queue.empty():
