@@ -41,7 +41,7 @@ class ReplayLearner(Agent):
         )
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
-        self.reward_fn = make(spec.name).compute_reward
+        self.reward_fn = make(spec).compute_reward
         self.obs_norm = RunningNormalizer(spec.obs_dim, **config.normalizer_settings())
         self.goal_norm = RunningNormalizer(spec.goal_dim, **config.normalizer_settings())
         self.buffer = EpisodeBuffer(

@@ -11,6 +11,7 @@ from gcrl_bench.envs.registry import (
     SUITES,
     TASKS,
     UnknownNameError,
+    grid_task,
     make,
     register_gym_ids,
     resolve_tasks,
@@ -24,5 +25,5 @@ register_gym_ids()
 
 __all__ = [
     "GoalSlice", "GoalTask", "SUITES", "TASKS", "TaskSpec", "UnknownNameError",
-    "make", "resolve_tasks", "suites", "task_spec", "tasks",
+    "grid_task", "make", "resolve_tasks", "suites", "task_spec", "tasks",
 ]  # fmt: skip

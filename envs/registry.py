@@ -22,6 +22,20 @@ def _fetch(name: str, obs_dim: int, goal_start: int, description: str) -> TaskSp
     )  # fmt: skip
 
 
+def grid_task(size: int) -> TaskSpec:
+    """The empty-room grid task with size x size free cells (horizon 3 x size), registered or not.
+
+    GridEmpty25 and GridEmpty50 are the study's; other sizes serve as smaller or larger variants:
+    `make(grid_task(9))` builds one, and the agents and the trainer accept its spec.
+    """
+    return TaskSpec(
+        name=f"GridEmpty{size}", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
+        kwargs={"size": size}, horizon=3 * size, cycles_per_epoch=10, action_kind="discrete",
+        obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
+        description=f"walk to a goal cell in an empty {size}x{size} minigrid",
+    )  # fmt: skip
+
+
 TASKS: tuple[TaskSpec, ...] = (
     _fetch("FetchReach", 10, 0, "move the gripper to a 3D point (extra task, learns in a minute)"),
     _fetch("FetchPush", 25, 3, "push a block to a point on the table (extra task)"),
@@ -53,18 +67,8 @@ TASKS: tuple[TaskSpec, ...] = (
         obs_dim=5, goal_dim=5, action_dim=2, obs_to_goal=GoalSlice(0, 5),
         description="push a puck to a point and bring the hand to another (both within 0.06)",
     ),
-    TaskSpec(
-        name="GridEmpty25", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
-        kwargs={"size": 25}, horizon=75, cycles_per_epoch=10, action_kind="discrete",
-        obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
-        description="walk to a goal cell in an empty 25x25 minigrid",
-    ),
-    TaskSpec(
-        name="GridEmpty50", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
-        kwargs={"size": 50}, horizon=150, cycles_per_epoch=10, action_kind="discrete",
-        obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
-        description="walk to a goal cell in an empty 50x50 minigrid",
-    ),
+    grid_task(25),
+    grid_task(50),
 )  # fmt: skip
 
 _BY_NAME = {spec.name: spec for spec in TASKS}
@@ -131,9 +135,10 @@ def resolve_tasks(selection: str) -> list[str]:
     return list(dict.fromkeys(names))  # keeps order, drops repeats
 
 
-def make(name: str, seed: int | None = None, **kwargs: Any) -> GoalTask:
-    """Builds a task by name. `seed` seeds its first reset and its action space."""
-    spec = task_spec(name)
+def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTask:
+    """Builds a task from its name or its TaskSpec. `seed` seeds its first reset and its action
+    space."""
+    spec = task if isinstance(task, TaskSpec) else task_spec(task)
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed)
 
 

@@ -17,7 +17,7 @@ from gcrl_bench.baselines.agent import Agent
 from gcrl_bench.bias import bias_summary
 from gcrl_bench.budgets import Budget
 from gcrl_bench.collect import Rollout, collect
-from gcrl_bench.envs import GoalTask, make
+from gcrl_bench.envs import GoalTask, TaskSpec, make
 
 TEST_ENV_COPIES = 12  # test episodes run 12 at a time
 
@@ -36,7 +36,7 @@ class EpochRecord:
         return asdict(self)
 
 
-def seeded_envs(task: str, count: int, seed: int) -> list[GoalTask]:
+def seeded_envs(task: TaskSpec, count: int, seed: int) -> list[GoalTask]:
     return [make(task, seed=seed + i) for i in range(count)]
 
 
@@ -45,9 +45,9 @@ class Trainer:
 
     def __init__(self, agent: Agent, budget: Budget, seed: int):
         self.agent, self.budget, self.spec = agent, budget, agent.spec
-        self.train_envs = seeded_envs(self.spec.name, budget.episodes_per_cycle, seed * 1000)
+        self.train_envs = seeded_envs(self.spec, budget.episodes_per_cycle, seed * 1000)
         copies = min(budget.test_episodes, TEST_ENV_COPIES)
-        self.test_envs = seeded_envs(self.spec.name, copies, seed * 1000 + 500)
+        self.test_envs = seeded_envs(self.spec, copies, seed * 1000 + 500)
         self.epoch = 0
         self.env_steps = 0
         self.updates = 0

@@ -175,3 +175,21 @@ def test_horizon_is_three_times_size(name, size):
     assert env.unwrapped.size == size
     assert env.task.horizon == env.unwrapped.horizon == 3 * size
     assert env.observation_space["desired_goal"].high.tolist() == [size, size]
+
+
+def test_a_grid_of_another_size_trains_from_its_spec_alone():
+    """grid_task(n) builds unregistered sizes; the trainer and a TD3 agent take the spec itself."""
+    from gcrl_bench.agents import agent_class
+    from gcrl_bench.budgets import BUDGETS
+    from gcrl_bench.trainer import Trainer
+
+    spec = envs.grid_task(6)
+    assert spec.name not in envs.tasks()
+    assert envs.grid_task(25) == envs.task_spec("GridEmpty25")
+    env = envs.make(spec, seed=0)
+    assert env.unwrapped.size == 6 and env.task.horizon == 18
+    her = agent_class("her")
+    smoke = BUDGETS["smoke"]
+    record = Trainer(her(spec, her.Config(), seed=0), smoke, seed=0).run_epoch()
+    assert record.updates == smoke.cycles(spec) * smoke.batches_per_cycle
+    assert record.env_steps > 0 and 0.0 <= record.success_rate <= 1.0
