@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import pickle
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -28,6 +29,7 @@ from gcrl_bench.envs import task_spec
 from gcrl_bench.envs.grid import MOVES
 from gcrl_bench.records import read_json
 
+MOVE_NAMES = ("up", "down", "left", "right", "stay")  # the grid's actions 0-4
 BUCKET = 5  # distances are grouped 0-4, 5-9, ...
 
 
@@ -46,15 +48,15 @@ def load_agent(run: Path):
     return agent, spec, state["updates"]
 
 
-def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, dict[int, float]]:
+def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
     side = spec.kwargs["size"]  # free cells (x, y) in [1, size]
     cells = np.array([(x, y) for x in range(1, side + 1) for y in range(1, side + 1)], np.float32)
     moves = np.array(MOVES, np.float32)
     one_hots = torch.eye(spec.action_dim)
     right: dict[str, dict[int, list]] = {"actor": {}, "critic": {}}
-    values, optimal = [], []
+    values, optimal, actor_moves = [], [], []
     rng = np.random.default_rng(seed)
-    for goal in cells[rng.choice(len(cells), goals, replace=False)]:
+    for goal in cells[rng.choice(len(cells), min(goals, len(cells)), replace=False)]:
         g = np.repeat(goal[None], len(cells), 0)
         d = np.abs(cells - goal).sum(-1)
         with torch.no_grad():
@@ -66,6 +68,7 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, dict[int,
             "actor": agent.act(cells, g, "greedy")[0].argmax(-1),
             "critic": q_each.argmax(-1).numpy(),
         }
+        actor_moves.append(choices["actor"])
         for who, action in choices.items():
             d_next = np.abs(np.clip(cells + moves[action], 1, side) - goal).sum(-1)
             ok = np.where(d == 0, d_next == 0, d_next < d)
@@ -74,8 +77,14 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, dict[int,
         values.append(agent.q_value(cells, g))
         optimal.append(-(1 - spec.gamma**d) / (1 - spec.gamma))
     q, v = np.concatenate(values), np.concatenate(optimal)
+    moves_taken = np.bincount(np.concatenate(actor_moves), minlength=spec.action_dim)
     return {
         **{who: {k: float(np.mean(b)) for k, b in sorted(r.items())} for who, r in right.items()},
+        **{
+            f"{who} overall": float(np.mean([x for b in r.values() for x in b]))
+            for who, r in right.items()
+        },
+        "actor moves": moves_taken / moves_taken.sum(),  # share of each action, all states
         "value": {"mean": q.mean(), "optimal": v.mean(), "corr": np.corrcoef(q, v)[0, 1]},
     }
 
@@ -95,6 +104,8 @@ def main() -> None:
     value = result["value"]
     print(f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
           f"correlation {value['corr']:.2f}")  # fmt: skip
+    shares = zip(MOVE_NAMES, result["actor moves"], strict=True)
+    print("actor's greedy moves: " + ", ".join(f"{name} {share:.2f}" for name, share in shares))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,67 @@
+"""How a grid agent's learning depends on the room's size: the same protocol on n x n grids.
+
+    python benchmarks/grid_scale.py --agent her --sizes 9 15 --epochs 5
+
+Trains the agent on empty grids of each size (`grid_task(n)`: n x n free cells, horizon 3n,
+the study's paper protocol: 10 cycles of 12 episodes and 40 batches an epoch) and after every
+epoch prints its test success next to the diagnosis of `grid_diagnosis.py` (TD3 agents only):
+how often the actor's greedy move and the critic's best move bring the agent closer to the goal,
+over all states, and the largest share one move takes among the actor's greedy moves (about 0.25
+for a policy that follows the goal; near 1 for one that ignores it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+from grid_diagnosis import MOVE_NAMES, diagnose
+
+from gcrl_bench.agents import agent_class, build_config
+from gcrl_bench.baselines.td3 import GoalTD3
+from gcrl_bench.baselines.threads import set_torch_threads
+from gcrl_bench.budgets import BUDGETS
+from gcrl_bench.envs import grid_task
+from gcrl_bench.trainer import Trainer
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--agent", default="her")
+    parser.add_argument("--steps", type=int, default=None, help="n of a multi-step agent")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[9, 15])
+    parser.add_argument("--epochs", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=111)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args()
+    set_torch_threads(args.threads)
+    Agent = agent_class(args.agent)
+    if not issubclass(Agent, GoalTD3):
+        raise SystemExit("the diagnosis reads twin critics: pick a TD3 agent")
+    overrides = dict(item.split("=", 1) for item in args.set)
+    budget = dataclasses.replace(BUDGETS["paper"], epochs=args.epochs)
+
+    print(f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol")
+    print("| grid | epoch | updates | success | actor right | critic right | top move | s |")
+    print("|---|---|---|---|---|---|---|---|")
+    for size in args.sizes:
+        spec = grid_task(size)
+        agent = Agent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
+        trainer, start = Trainer(agent, budget, args.seed), time.perf_counter()
+        for _ in range(budget.epochs):
+            record = trainer.run_epoch()
+            found = diagnose(agent, spec)
+            top = found["actor moves"].argmax()
+            print(
+                f"| {size}x{size} | {record.epoch} | {record.updates} | "
+                f"{record.success_rate:.2f} | {found['actor overall']:.2f} | "
+                f"{found['critic overall']:.2f} | {MOVE_NAMES[top]} "
+                f"{found['actor moves'][top]:.2f} | {time.perf_counter() - start:.0f} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
