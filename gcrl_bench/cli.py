@@ -52,7 +52,7 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.envs import resolve_tasks
     from gcrl_bench.progress import ProgressDisplay
     from gcrl_bench.records import open_results
-    from gcrl_bench.runner import RunSpec, estimate_seconds, parse_seeds, run_many
+    from gcrl_bench.runner import RunSpec, epochs_done, estimate_seconds, parse_seeds, run_many
 
     seeds = [args.seed] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
@@ -66,14 +66,15 @@ def _run(args: argparse.Namespace) -> int:
         spec.resolve()  # bad --set keys fail before anything starts
     root = open_results(Path(args.out))
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
-    minutes = (
-        sum(estimate_seconds(spec) for spec in specs) / 60 / max(1, min(args.jobs, len(specs)))
-    )
+    done = [epochs_done(spec, root) for spec in specs]
+    seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
+    minutes = seconds / 60 / max(1, min(args.jobs, len(specs)))
+    resumed = f" ({sum(done)} of {total_epochs} epochs done already)" if any(done) else ""
     print(
         f"plan: {len(specs)} runs ({len({s.agent for s in specs})} agents x "
         f"{len({s.task for s in specs})} tasks x {len(seeds)} seeds), budget {args.budget}, "
-        f"{args.jobs} job(s) in parallel; roughly {minutes:.0f} min on a 2-core machine; "
-        f"results in {root}"
+        f"{args.jobs} job(s) in parallel; roughly {minutes:.0f} min on a 2-core machine"
+        f"{resumed}; results in {root}"
     )
     with ProgressDisplay(total_epochs) as display:
         results = run_many(specs, root, args.jobs, display)

@@ -198,8 +198,16 @@ _STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 500, "grid": 6000}
 _UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.035, "sawyer": 0.03, "grid": 0.08}
 
 
-def estimate_seconds(spec: RunSpec) -> float:
-    """A rough single-core-pair estimate of one run's wall time, for the plan."""
+def epochs_done(spec: RunSpec, root: Path) -> int:
+    """How many of the run's epochs are on disk already (a resume starts after them)."""
+    try:
+        return len(RunFolder(root, spec.task, spec.label, spec.seed).read_epochs())
+    except RecordError:  # the run itself will report it
+        return 0
+
+
+def estimate_seconds(spec: RunSpec, epochs_done: int = 0) -> float:
+    """A rough single-core-pair estimate of the wall time of the run's remaining epochs."""
     budget, config = spec.resolve()
     task = task_spec(spec.task)
     episodes = budget.epochs * (
@@ -208,4 +216,5 @@ def estimate_seconds(spec: RunSpec) -> float:
     env_seconds = episodes * task.horizon / _STEPS_PER_SECOND[task.family]
     n = getattr(config, "n_steps", 1)
     updates = budget.epochs * budget.cycles(task) * budget.batches_per_cycle
-    return env_seconds + updates * _UPDATE_SECONDS[task.family] * (1 + 0.25 * (n - 1))
+    total = env_seconds + updates * _UPDATE_SECONDS[task.family] * (1 + 0.25 * (n - 1))
+    return total * max(0, budget.epochs - epochs_done) / budget.epochs

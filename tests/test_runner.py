@@ -92,7 +92,7 @@ def _finals(root: Path) -> dict[Path, tuple[float, str]]:
     return {p: (p.stat().st_mtime_ns, p.read_text()) for p in root.glob("runs/*/*/*/final.json")}
 
 
-def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path):
+def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path, capsys):
     out = tmp_path / "results"
     command = [sys.executable, "-m", "gcrl_bench.cli", *SUITE, "--out", str(out)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -114,8 +114,13 @@ def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path
     process.wait()
     assert interrupted is not None, "the suite finished before it could be killed mid-run"
     finished_before = _finals(out)
+    on_disk = sum(
+        len(json.loads(p.read_text())["epochs"]) for p in out.glob("runs/*/*/*/epochs.json")
+    )
 
+    capsys.readouterr()
     assert main([*SUITE, "--out", str(out), "--jobs", "2"]) == 0
+    assert f"({on_disk} of 32 epochs done already)" in capsys.readouterr().out  # the plan knows
     finals = _finals(out)
     assert len(finals) == 8  # 2 agents x 2 tasks x 2 seeds
     for path, (mtime, text) in finished_before.items():
@@ -128,6 +133,9 @@ def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path
     started = time.monotonic()
     assert main([*SUITE, "--out", str(out)]) == 0  # everything is skipped
     assert _finals(out) == finals and time.monotonic() - started < 30
+    assert "roughly 0 min on a 2-core machine (32 of 32 epochs done already)" in (
+        capsys.readouterr().out
+    )
 
 
 def test_bad_names_and_settings_are_clear_errors(capsys):
