@@ -206,8 +206,8 @@ def epochs_done(spec: RunSpec, root: Path) -> int:
         return 0
 
 
-def estimate_seconds(spec: RunSpec, epochs_done: int = 0) -> float:
-    """A rough single-core-pair estimate of the wall time of the run's remaining epochs."""
+def estimate_seconds(spec: RunSpec, done: int = 0) -> float:
+    """A rough single-core-pair estimate of the wall time of the run's epochs after `done`."""
     budget, config = spec.resolve()
     task = task_spec(spec.task)
     episodes = budget.epochs * (
@@ -217,4 +217,4 @@ def estimate_seconds(spec: RunSpec, epochs_done: int = 0) -> float:
     n = getattr(config, "n_steps", 1)
     updates = budget.epochs * budget.cycles(task) * budget.batches_per_cycle
     total = env_seconds + updates * _UPDATE_SECONDS[task.family] * (1 + 0.25 * (n - 1))
-    return total * max(0, budget.epochs - epochs_done) / budget.epochs
+    return total * max(0, budget.epochs - done) / budget.epochs
