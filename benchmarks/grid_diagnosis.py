@@ -5,7 +5,8 @@
 Loads the run's last checkpoint (a run keeps one until it finishes; copy checkpoint.pkl aside to
 look at a finished run's last epoch) with the agent and settings of its config.json. For 40 goals
 drawn with a fixed seed and every free cell as the state, a move is right when it brings the agent
-closer to the goal (stay, on the goal). It prints, by distance to the goal, the fraction of
+closer to the goal (stay, on the goal). It prints, by distance to the goal (the goal cell on its
+own: an actor that leaves it oscillates there and ends half its episodes off it), the fraction of
 states where the actor's greedy move is right and where the critic's best move,
 argmax_a min(Q1, Q2)(s, a, g), is right, and the critic's value Q(s, pi(s, g), g) against the
 optimal return -(1 - gamma^d) / (1 - gamma). A critic that ranks the moves right while the
@@ -30,7 +31,12 @@ from gcrl_bench.envs.grid import MOVES
 from gcrl_bench.records import read_json
 
 MOVE_NAMES = ("up", "down", "left", "right", "stay")  # the grid's actions 0-4
-BUCKET = 5  # distances are grouped 0-4, 5-9, ...
+BUCKET = 5  # distances are grouped 1-4, 5-9, ...
+ON_GOAL = -1  # the goal cell has a group of its own: the only state where stay is right
+
+
+def bucket_label(bucket: int) -> str:
+    return "on goal" if bucket == ON_GOAL else f"{max(bucket, 1)}-{bucket + BUCKET - 1}"
 
 
 def load_agent(run: Path):
@@ -72,8 +78,9 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
         for who, action in choices.items():
             d_next = np.abs(np.clip(cells + moves[action], 1, side) - goal).sum(-1)
             ok = np.where(d == 0, d_next == 0, d_next < d)
-            for bucket, is_right in zip(d.astype(int) // BUCKET, ok, strict=True):
-                right[who].setdefault(int(bucket) * BUCKET, []).append(is_right)
+            buckets = np.where(d == 0, ON_GOAL, d.astype(int) // BUCKET * BUCKET)
+            for bucket, is_right in zip(buckets, ok, strict=True):
+                right[who].setdefault(int(bucket), []).append(is_right)
         values.append(agent.q_value(cells, g))
         optimal.append(-(1 - spec.gamma**d) / (1 - spec.gamma))
     q, v = np.concatenate(values), np.concatenate(optimal)
@@ -97,7 +104,7 @@ def main() -> None:
     result = diagnose(agent, spec)
     print(f"{args.run} after {updates} updates")
     buckets = list(result["actor"])
-    print("| distance | " + " | ".join(f"{b}-{b + BUCKET - 1}" for b in buckets) + " |")
+    print("| distance | " + " | ".join(bucket_label(b) for b in buckets) + " |")
     print("|---|" + "---|" * len(buckets))
     for who in ("actor", "critic"):
         print(f"| {who} right | " + " | ".join(f"{result[who][b]:.2f}" for b in buckets) + " |")
