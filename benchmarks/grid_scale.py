@@ -6,8 +6,10 @@ Trains the agent on empty grids of each size (`grid_task(n)`: n x n free cells, 
 the study's paper protocol: 10 cycles of 12 episodes and 40 batches an epoch) and after every
 epoch prints its test success next to the diagnosis of `grid_diagnosis.py` (TD3 agents only):
 how often the actor's greedy move and the critic's best move bring the agent closer to the goal,
-over all states, and the largest share one move takes among the actor's greedy moves (about 0.25
-for a policy that follows the goal; near 1 for one that ignores it).
+over all states, how often the actor stays when on the goal (an actor that steps off oscillates
+and ends about half its episodes off the goal), and the largest share one move takes among the
+actor's greedy moves (about 0.25 for a policy that follows the goal; near 1 for one that ignores
+it).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import argparse
 import dataclasses
 import time
 
-from grid_diagnosis import MOVE_NAMES, diagnose
+from grid_diagnosis import MOVE_NAMES, ON_GOAL, diagnose
 
 from gcrl_bench.agents import agent_class, build_config
 from gcrl_bench.baselines.td3 import GoalTD3
@@ -44,8 +46,9 @@ def main() -> None:
     budget = dataclasses.replace(BUDGETS["paper"], epochs=args.epochs)
 
     print(f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol")
-    print("| grid | epoch | updates | success | actor right | critic right | top move | s |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| grid | epoch | updates | success | actor right | critic right | stays on goal "
+          "| top move | s |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
     for size in args.sizes:
         spec = grid_task(size)
         agent = Agent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
@@ -57,8 +60,9 @@ def main() -> None:
             print(
                 f"| {size}x{size} | {record.epoch} | {record.updates} | "
                 f"{record.success_rate:.2f} | {found['actor overall']:.2f} | "
-                f"{found['critic overall']:.2f} | {MOVE_NAMES[top]} "
-                f"{found['actor moves'][top]:.2f} | {time.perf_counter() - start:.0f} |",
+                f"{found['critic overall']:.2f} | {found['actor'][ON_GOAL]:.2f} | "
+                f"{MOVE_NAMES[top]} {found['actor moves'][top]:.2f} | "
+                f"{time.perf_counter() - start:.0f} |",
                 flush=True,
             )
 
