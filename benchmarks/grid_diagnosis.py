@@ -27,10 +27,9 @@ import torch
 from gcrl_bench.agents import agent_class
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.envs import task_spec
-from gcrl_bench.envs.grid import MOVES
+from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
 from gcrl_bench.records import read_json
 
-MOVE_NAMES = ("up", "down", "left", "right", "stay")  # the grid's actions 0-4
 BUCKET = 5  # distances are grouped 1-4, 5-9, ...
 ON_GOAL = -1  # the goal cell has a group of its own: the only state where stay is right
 
@@ -111,7 +110,7 @@ def main() -> None:
     value = result["value"]
     print(f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
           f"correlation {value['corr']:.2f}")  # fmt: skip
-    shares = zip(MOVE_NAMES, result["actor moves"], strict=True)
+    shares = zip(ACTION_NAMES, result["actor moves"], strict=True)
     print("actor's greedy moves: " + ", ".join(f"{name} {share:.2f}" for name, share in shares))
 
 

@@ -18,13 +18,14 @@ import argparse
 import dataclasses
 import time
 
-from grid_diagnosis import MOVE_NAMES, ON_GOAL, diagnose
+from grid_diagnosis import ON_GOAL, diagnose
 
 from gcrl_bench.agents import agent_class, build_config
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.envs import grid_task
+from gcrl_bench.envs.grid import ACTION_NAMES
 from gcrl_bench.trainer import Trainer
 
 
@@ -61,7 +62,7 @@ def main() -> None:
                 f"| {size}x{size} | {record.epoch} | {record.updates} | "
                 f"{record.success_rate:.2f} | {found['actor overall']:.2f} | "
                 f"{found['critic overall']:.2f} | {found['actor'][ON_GOAL]:.2f} | "
-                f"{MOVE_NAMES[top]} {found['actor moves'][top]:.2f} | "
+                f"{ACTION_NAMES[top]} {found['actor moves'][top]:.2f} | "
                 f"{time.perf_counter() - start:.0f} |",
                 flush=True,
             )

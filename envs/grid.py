@@ -18,7 +18,8 @@ from gymnasium import spaces
 from minigrid.core.grid import Grid
 from minigrid.core.world_object import Goal
 
-UP, DOWN, LEFT, RIGHT, STAY = range(5)
+ACTION_NAMES = ("up", "down", "left", "right", "stay")
+UP, DOWN, LEFT, RIGHT, STAY = range(len(ACTION_NAMES))
 # (dx, dy) per action, and the minigrid agent_dir (0 right, 1 down, 2 left, 3 up) it turns to.
 MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (-1, 0), (1, 0), (0, 0))
 _HEADINGS: tuple[int | None, ...] = (3, 1, 2, 0, None)  # stay keeps the heading

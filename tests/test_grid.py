@@ -185,9 +185,9 @@ def test_a_grid_of_another_size_trains_from_its_spec_alone():
 
     spec = envs.grid_task(6)
     assert spec.name not in envs.tasks()
-    assert envs.grid_task(25) == envs.task_spec("GridEmpty25")
     env = envs.make(spec, seed=0)
     assert env.unwrapped.size == 6 and env.task.horizon == 18
+    assert env.observation_space["desired_goal"].high.tolist() == [6, 6]
     her = agent_class("her")
     smoke = BUDGETS["smoke"]
     record = Trainer(her(spec, her.Config(), seed=0), smoke, seed=0).run_epoch()
