@@ -27,7 +27,7 @@ import torch
 from gcrl_bench.agents import agent_class
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.envs import task_spec
-from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
+from gcrl_bench.envs.grid import ACTION_NAMES, MOVES, STAY
 from gcrl_bench.records import read_json
 
 BUCKET = 5  # distances are grouped 1-4, 5-9, ...
@@ -59,7 +59,7 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
     moves = np.array(MOVES, np.float32)
     one_hots = torch.eye(spec.action_dim)
     right: dict[str, dict[int, list]] = {"actor": {}, "critic": {}}
-    values, optimal, actor_moves = [], [], []
+    values, optimal, actor_moves, stay_margins = [], [], [], []
     rng = np.random.default_rng(seed)
     for goal in cells[rng.choice(len(cells), min(goals, len(cells)), replace=False)]:
         g = np.repeat(goal[None], len(cells), 0)
@@ -74,6 +74,8 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
             "critic": q_each.argmax(-1).numpy(),
         }
         actor_moves.append(choices["actor"])
+        on_goal = q_each[torch.as_tensor(d == 0)][0]  # [action_dim], Q of each action on the goal
+        stay_margins.append((on_goal[STAY] - on_goal[:STAY].max()).item())
         for who, action in choices.items():
             d_next = np.abs(np.clip(cells + moves[action], 1, side) - goal).sum(-1)
             ok = np.where(d == 0, d_next == 0, d_next < d)
@@ -91,6 +93,8 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
             for who, r in right.items()
         },
         "actor moves": moves_taken / moves_taken.sum(),  # share of each action, all states
+        # Q(g, stay) - max over moves of Q(g, move), on the goal cell; optimal: 1 (one -1 step)
+        "stay margin": float(np.mean(stay_margins)),
         "value": {"mean": q.mean(), "optimal": v.mean(), "corr": np.corrcoef(q, v)[0, 1]},
     }
 
@@ -110,6 +114,7 @@ def main() -> None:
     value = result["value"]
     print(f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
           f"correlation {value['corr']:.2f}")  # fmt: skip
+    print(f"critic's margin for stay on the goal: {result['stay margin']:.2f} (optimal 1.00)")
     shares = zip(ACTION_NAMES, result["actor moves"], strict=True)
     print("actor's greedy moves: " + ", ".join(f"{name} {share:.2f}" for name, share in shares))
 

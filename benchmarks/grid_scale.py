@@ -7,9 +7,15 @@ the study's paper protocol: 10 cycles of 12 episodes and 40 batches an epoch) an
 epoch prints its test success next to the diagnosis of `grid_diagnosis.py` (TD3 agents only):
 how often the actor's greedy move and the critic's best move bring the agent closer to the goal,
 over all states, how often the actor stays when on the goal (an actor that steps off oscillates
-and ends about half its episodes off the goal), and the largest share one move takes among the
+and ends about half its episodes off the goal), the critic's margin for stay there (Q of stay
+minus the best move's; 1 when optimal), and the largest share one move takes among the
 actor's greedy moves (about 0.25 for a policy that follows the goal; near 1 for one that ignores
 it).
+
+`--bootstrap critic` swaps the target actor pi'(s', g) in every target for the target critic's
+own best move, argmax_a min(Q1', Q2')(s', a, g) (Q-learning's max; not the study's algorithm).
+If the critic then ranks the moves right where it did not, the one-step failure lies in
+bootstrapping from an actor that does not follow the critic, not in the critic's fitting.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import argparse
 import dataclasses
 import time
 
+import torch
 from grid_diagnosis import ON_GOAL, diagnose
 
 from gcrl_bench.agents import agent_class, build_config
@@ -29,6 +36,21 @@ from gcrl_bench.envs.grid import ACTION_NAMES
 from gcrl_bench.trainer import Trainer
 
 
+def with_critic_bootstrap(Agent: type[GoalTD3]) -> type[GoalTD3]:
+    """Agent, bootstrapping from the target critic's best move instead of the target actor's."""
+
+    class CriticBootstrap(Agent):
+        def target_action(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+            x = self.inputs(obs, goal)
+            one_hots = torch.eye(self.spec.action_dim)
+            q = torch.stack(
+                [self.critic_target.min_q(x, a.expand(*x.shape[:-1], -1)) for a in one_hots], -1
+            )
+            return one_hots[q.argmax(-1)]
+
+    return CriticBootstrap
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--agent", default="her")
@@ -37,19 +59,25 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=5)
     parser.add_argument("--seed", type=int, default=111)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--bootstrap", choices=("actor", "critic"), default="actor")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     set_torch_threads(args.threads)
     Agent = agent_class(args.agent)
     if not issubclass(Agent, GoalTD3):
         raise SystemExit("the diagnosis reads twin critics: pick a TD3 agent")
+    if args.bootstrap == "critic":
+        Agent = with_critic_bootstrap(Agent)
     overrides = dict(item.split("=", 1) for item in args.set)
     budget = dataclasses.replace(BUDGETS["paper"], epochs=args.epochs)
 
-    print(f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol")
+    print(
+        f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol, "
+        f"bootstrap from the target {args.bootstrap}"
+    )
     print("| grid | epoch | updates | success | actor right | critic right | stays on goal "
-          "| top move | s |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| stay margin | top move | s |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for size in args.sizes:
         spec = grid_task(size)
         agent = Agent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
@@ -62,6 +90,7 @@ def main() -> None:
                 f"| {size}x{size} | {record.epoch} | {record.updates} | "
                 f"{record.success_rate:.2f} | {found['actor overall']:.2f} | "
                 f"{found['critic overall']:.2f} | {found['actor'][ON_GOAL]:.2f} | "
+                f"{found['stay margin']:.2f} | "
                 f"{ACTION_NAMES[top]} {found['actor moves'][top]:.2f} | "
                 f"{time.perf_counter() - start:.0f} |",
                 flush=True,
