@@ -75,7 +75,7 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
         }
         actor_moves.append(choices["actor"])
         on_goal = q_each[torch.as_tensor(d == 0)][0]  # [action_dim], Q of each action on the goal
-        stay_margins.append((on_goal[STAY] - on_goal[:STAY].max()).item())
+        stay_margins.append((on_goal[STAY] - on_goal[:STAY].max()).item())  # STAY is last
         for who, action in choices.items():
             d_next = np.abs(np.clip(cells + moves[action], 1, side) - goal).sum(-1)
             ok = np.where(d == 0, d_next == 0, d_next < d)
