@@ -142,6 +142,14 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _outlive_interrupts() -> None:
+    # The progress queue's server: a signal to the whole process group (Ctrl-C, `timeout`, a
+    # cluster's SIGTERM) must not end it before the main process stops the pool, which still
+    # unpickles the queue's proxy in the tasks left waiting; leaving the `with` shuts it down.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def _worker(spec: RunSpec, root: Path, queue, threads: int) -> dict:
     from gcrl_bench.baselines.threads import set_torch_threads
 
@@ -167,11 +175,14 @@ def run_many(
         return results
 
     import multiprocessing as mp
+    from multiprocessing.managers import SyncManager
 
     threads = max(1, (os.cpu_count() or 1) // jobs)
     context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
     # leaving the `with` for any reason, an interruption included, terminates the workers
-    with context.Manager() as manager, context.Pool(jobs, initializer=_ignore_interrupts) as pool:
+    manager = SyncManager(ctx=context)
+    manager.start(_outlive_interrupts)
+    with manager, context.Pool(jobs, initializer=_ignore_interrupts) as pool:
         queue = manager.Queue()
         pending = [pool.apply_async(_worker, (spec, root, queue, threads)) for spec in specs]
         while not all(r.ready() for r in pending) or not queue.empty():

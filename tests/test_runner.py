@@ -1,4 +1,4 @@
-"""Runs: records on disk, exact resume, skipping finished runs, surviving a kill."""
+"""Runs: records on disk, exact resume, skipping finished runs, surviving a kill or a signal."""
 
 import json
 import os
@@ -158,3 +158,26 @@ def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
     success = events.Scalars("success_rate")
     assert [s.step for s in success] == [300, 500]  # env steps after each smoke epoch
     assert "bias/isb" in events.Tags()["scalars"]
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly(tmp_path, stop):
+    # Ctrl-C, `timeout` and cluster schedulers signal every process of the group: the workers,
+    # the progress queue's server and the main process, with a run still waiting for a worker.
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "gcrl_bench.cli", "run", "--agent", "her", "--task",
+               "GridEmpty25", "--seeds", "3", "--budget", "smoke", "--set", "epochs=50",
+               "--jobs", "2", "--no-report", "--out", str(out)]  # fmt: skip
+    process = subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(out.glob("runs/*/*/*/epochs.json")):
+        time.sleep(0.05)
+    os.killpg(process.pid, stop)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "interrupted; rerun the same command to resume" in stderr
+    assert "Traceback" not in stderr
+    assert list(out.glob("runs/*/*/*/epochs.json"))  # what finished is on disk
