@@ -91,13 +91,14 @@ SUITES: dict[str, tuple[str, ...]] = {
 class UnknownNameError(KeyError):
     """A task, suite or agent name that is not known. The message lists the valid names."""
 
-    def __init__(self, kind: str, name: str, valid: list[str]):
+    def __init__(self, kind: str, name: str, valid: list[str], plural: str | None = None):
         close = difflib.get_close_matches(name, valid, n=1, cutoff=0.5)
         if not close:  # case-insensitive second chance: "fetchreach" -> "FetchReach"
             lowered = {v.lower(): v for v in valid}
             close = [lowered[m] for m in difflib.get_close_matches(name.lower(), lowered, n=1)]
         hint = f" Did you mean {close[0]!r}?" if close else ""
-        super().__init__(f"unknown {kind} {name!r}.{hint} Valid {kind}s: {', '.join(valid)}")
+        plural = plural or f"{kind}s"
+        super().__init__(f"unknown {kind} {name!r}.{hint} Valid {plural}: {', '.join(valid)}")
         self.name, self.valid = name, valid
 
     def __str__(self) -> str:  # KeyError quotes its message otherwise
@@ -131,7 +132,8 @@ def resolve_tasks(selection: str) -> list[str]:
         elif part in _BY_NAME:
             names.append(part)
         else:
-            raise UnknownNameError("task or suite", part, tasks() + list(SUITES))
+            valid = tasks() + list(SUITES)
+            raise UnknownNameError("task or suite", part, valid, plural="tasks and suites")
     return list(dict.fromkeys(names))  # keeps order, drops repeats
 
 

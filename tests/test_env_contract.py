@@ -127,7 +127,7 @@ def test_suites_name_known_tasks():
     assert envs.resolve_tasks("quick,FetchReach") == list(suites["quick"])
     for names in suites.values():
         assert set(names) <= set(ALL_TASKS)
-    with pytest.raises(envs.UnknownNameError, match="Valid task or suites"):
+    with pytest.raises(envs.UnknownNameError, match="Valid tasks and suites"):
         envs.resolve_tasks("suit")
 
 

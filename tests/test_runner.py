@@ -142,7 +142,7 @@ def test_bad_names_and_settings_are_clear_errors(capsys):
     assert main(["run", "--agent", "hre", "--task", "FetchReach"]) == 2
     assert "Did you mean 'her'?" in capsys.readouterr().err
     assert main(["run", "--agent", "her", "--task", "FetchRaech"]) == 2
-    assert "Valid task or suites: FetchReach" in capsys.readouterr().err
+    assert "Valid tasks and suites: FetchReach" in capsys.readouterr().err
     assert main(["run", "--agent", "her", "--task", "FetchReach", "--set", "lr=3"]) == 2
     error = capsys.readouterr().err
     assert "unknown setting 'lr'" in error and "actor_lr" in error
