@@ -6,6 +6,7 @@ import dataclasses
 import json
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -140,6 +141,7 @@ def _ignore_interrupts() -> None:
     # Ctrl-C reaches the whole process group; the main process stops the pool, and a worker's
     # own KeyboardInterrupt would only print a traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent()
 
 
 def _outlive_interrupts() -> None:
@@ -148,6 +150,20 @@ def _outlive_interrupts() -> None:
     # unpickles the queue's proxy in the tasks left waiting; leaving the `with` shuts it down.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    _exit_with_parent()
+
+
+def _exit_with_parent() -> None:
+    """Ends this helper process within a second of the main process's death (a SIGKILL): workers
+    left behind would go on training, and writing, runs that a rerun resumes at the same time."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)  # as abrupt as the kill that ended the parent: the last epoch on disk stands
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def _worker(spec: RunSpec, root: Path, queue, threads: int) -> dict:

@@ -160,11 +160,9 @@ def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
     assert "bias/isb" in events.Tags()["scalars"]
 
 
-@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly(tmp_path, stop):
-    # Ctrl-C, `timeout` and cluster schedulers signal every process of the group: the workers,
-    # the progress queue's server and the main process, with a run still waiting for a worker.
-    out = tmp_path / "results"
+def _start_parallel_runs(out: Path) -> subprocess.Popen:
+    """Three long grid runs, two at a time, in a process group of their own; returns once the
+    first epoch is on disk."""
     command = [sys.executable, "-m", "gcrl_bench.cli", "run", "--agent", "her", "--task",
                "GridEmpty25", "--seeds", "3", "--budget", "smoke", "--set", "epochs=50",
                "--jobs", "2", "--no-report", "--out", str(out)]  # fmt: skip
@@ -175,9 +173,33 @@ def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(out.glob("runs/*/*/*/epochs.json")):
         time.sleep(0.05)
+    return process
+
+
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly(tmp_path, stop):
+    # Ctrl-C, `timeout` and cluster schedulers signal every process of the group: the workers,
+    # the progress queue's server and the main process, with a run still waiting for a worker.
+    out = tmp_path / "results"
+    process = _start_parallel_runs(out)
     os.killpg(process.pid, stop)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
     assert "interrupted; rerun the same command to resume" in stderr
     assert "Traceback" not in stderr
     assert list(out.glob("runs/*/*/*/epochs.json"))  # what finished is on disk
+
+
+def test_the_helpers_of_a_parallel_suite_end_when_its_main_process_is_killed(tmp_path):
+    process = _start_parallel_runs(tmp_path / "results")
+    process.kill()  # SIGKILL to the main process alone: workers and queue server are orphaned
+    process.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(process.pid, 0)  # anyone left in the group?
+        except ProcessLookupError:
+            return
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    pytest.fail("workers or the queue server outlived the main process by 20 s")
