@@ -194,6 +194,7 @@ def test_the_helpers_of_a_parallel_suite_end_when_its_main_process_is_killed(tmp
     process = _start_parallel_runs(tmp_path / "results")
     process.kill()  # SIGKILL to the main process alone: workers and queue server are orphaned
     process.wait()
+    process.stderr.close()
     deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         try:
