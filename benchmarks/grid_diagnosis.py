@@ -38,6 +38,12 @@ def bucket_label(bucket: int) -> str:
     return "on goal" if bucket == ON_GOAL else f"{max(bucket, 1)}-{bucket + BUCKET - 1}"
 
 
+def q_of_every_move(critic, x: torch.Tensor, action_dim: int) -> torch.Tensor:
+    """min(Q1, Q2)(s, a, g) for each one-hot action a: [..., action_dim] for inputs x [..., in]."""
+    one_hots = torch.eye(action_dim)
+    return torch.stack([critic.min_q(x, a.expand(*x.shape[:-1], -1)) for a in one_hots], -1)
+
+
 def load_agent(run: Path):
     config = read_json(run / "config.json", ("agent", "task", "config"))
     if not (run / "checkpoint.pkl").exists():
@@ -57,7 +63,6 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
     side = spec.kwargs["size"]  # free cells (x, y) in [1, size]
     cells = np.array([(x, y) for x in range(1, side + 1) for y in range(1, side + 1)], np.float32)
     moves = np.array(MOVES, np.float32)
-    one_hots = torch.eye(spec.action_dim)
     right: dict[str, dict[int, list]] = {"actor": {}, "critic": {}}
     values, optimal, actor_moves, stay_margins = [], [], [], []
     rng = np.random.default_rng(seed)
@@ -66,9 +71,7 @@ def diagnose(agent, spec, goals: int = 40, seed: int = 0) -> dict[str, Any]:
         d = np.abs(cells - goal).sum(-1)
         with torch.no_grad():
             x = agent.inputs(torch.as_tensor(cells), torch.as_tensor(g))
-            q_each = torch.stack(
-                [agent.critic.min_q(x, a.expand(len(cells), -1)) for a in one_hots], -1
-            )
+            q_each = q_of_every_move(agent.critic, x, spec.action_dim)
         choices = {
             "actor": agent.act(cells, g, "greedy")[0].argmax(-1),
             "critic": q_each.argmax(-1).numpy(),

@@ -25,7 +25,7 @@ import dataclasses
 import time
 
 import torch
-from grid_diagnosis import ON_GOAL, diagnose
+from grid_diagnosis import ON_GOAL, diagnose, q_of_every_move
 
 from gcrl_bench.agents import agent_class, build_config
 from gcrl_bench.baselines.td3 import GoalTD3
@@ -41,12 +41,8 @@ def with_critic_bootstrap(Agent: type[GoalTD3]) -> type[GoalTD3]:
 
     class CriticBootstrap(Agent):
         def target_action(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-            x = self.inputs(obs, goal)
-            one_hots = torch.eye(self.spec.action_dim)
-            q = torch.stack(
-                [self.critic_target.min_q(x, a.expand(*x.shape[:-1], -1)) for a in one_hots], -1
-            )
-            return one_hots[q.argmax(-1)]
+            q = q_of_every_move(self.critic_target, self.inputs(obs, goal), self.spec.action_dim)
+            return torch.eye(self.spec.action_dim)[q.argmax(-1)]
 
     return CriticBootstrap
 

@@ -148,9 +148,8 @@ def _outlive_interrupts() -> None:
     # The progress queue's server: a signal to the whole process group (Ctrl-C, `timeout`, a
     # cluster's SIGTERM) must not end it before the main process stops the pool, which still
     # unpickles the queue's proxy in the tasks left waiting; leaving the `with` shuts it down.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _ignore_interrupts()
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _exit_with_parent()
 
 
 def _exit_with_parent() -> None:
