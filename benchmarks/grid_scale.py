@@ -16,6 +16,10 @@ it).
 own best move, argmax_a min(Q1', Q2')(s', a, g) (Q-learning's max; not the study's algorithm).
 If the critic then ranks the moves right where it did not, the one-step failure lies in
 bootstrapping from an actor that does not follow the critic, not in the critic's fitting.
+
+`--model true` (MMHER only) imagines through the grid's exact dynamics instead of the learned
+model (which still trains, so every random draw stays the same): if MMHER does no better, its
+imagined term costs what it costs by its rollouts of pi', not by the model's errors.
 """
 
 from __future__ import annotations
@@ -28,11 +32,13 @@ import torch
 from grid_diagnosis import ON_GOAL, diagnose, q_of_every_move
 
 from gcrl_bench.agents import agent_class, build_config
+from gcrl_bench.baselines.agents.mmher import MMHER, mmher_target
+from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.envs import grid_task
-from gcrl_bench.envs.grid import ACTION_NAMES
+from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
 from gcrl_bench.trainer import Trainer
 
 
@@ -47,6 +53,23 @@ def with_critic_bootstrap(Agent: type[GoalTD3]) -> type[GoalTD3]:
     return CriticBootstrap
 
 
+def with_true_dynamics(Agent: type[MMHER], size: int) -> type[MMHER]:
+    """MMHER, imagining through the exact dynamics of the size x size room, not its model."""
+    moves = torch.tensor(MOVES, dtype=torch.float32)  # [actions, 2], (dx, dy)
+
+    def room_step(obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return (obs + action @ moves).clamp(1, size)  # the walls stop the agent
+
+    class TrueDynamics(Agent):
+        def target(self, batch: Batch) -> torch.Tensor:
+            return mmher_target(
+                batch, room_step, self.target_action, self.bootstrap_value,
+                self.imagined_reward, self.gamma, self.config.n_steps, self.config.alpha,
+            )  # fmt: skip
+
+    return TrueDynamics
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--agent", default="her")
@@ -56,6 +79,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=111)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--bootstrap", choices=("actor", "critic"), default="actor")
+    parser.add_argument("--model", choices=("learned", "true"), default="learned")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     set_torch_threads(args.threads)
@@ -64,19 +88,23 @@ def main() -> None:
         raise SystemExit("the diagnosis reads twin critics: pick a TD3 agent")
     if args.bootstrap == "critic":
         Agent = with_critic_bootstrap(Agent)
+    if args.model == "true" and not issubclass(Agent, MMHER):
+        raise SystemExit("--model true replaces MMHER's world model: pick mmher")
     overrides = dict(item.split("=", 1) for item in args.set)
     budget = dataclasses.replace(BUDGETS["paper"], epochs=args.epochs)
 
     print(
         f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol, "
         f"bootstrap from the target {args.bootstrap}"
+        + (f", {args.model} model" if issubclass(Agent, MMHER) else "")
     )
     print("| grid | epoch | updates | success | actor right | critic right | stays on goal "
           "| stay margin | top move | s |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|")
     for size in args.sizes:
         spec = grid_task(size)
-        agent = Agent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
+        SizedAgent = with_true_dynamics(Agent, size) if args.model == "true" else Agent
+        agent = SizedAgent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
         trainer, start = Trainer(agent, budget, args.seed), time.perf_counter()
         for _ in range(budget.epochs):
             record = trainer.run_epoch()
