@@ -28,12 +28,13 @@ import argparse
 import dataclasses
 import time
 
+import numpy as np
 import torch
 from grid_diagnosis import ON_GOAL, diagnose, q_of_every_move
 
 from gcrl_bench.agents import agent_class, build_config
-from gcrl_bench.baselines.agents.mmher import MMHER, mmher_target
-from gcrl_bench.baselines.sampler import Batch
+from gcrl_bench.baselines.agents.mmher import MMHER, Dynamics, mmher_target
+from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import BUDGETS
@@ -53,12 +54,19 @@ def with_critic_bootstrap(Agent: type[GoalTD3]) -> type[GoalTD3]:
     return CriticBootstrap
 
 
-def with_true_dynamics(Agent: type[MMHER], size: int) -> type[MMHER]:
-    """MMHER, imagining through the exact dynamics of the size x size room, not its model."""
+def room_dynamics(size: int) -> Dynamics:
+    """The exact step of the size x size room on one-hot actions: s' = clip(s + move, 1, size)."""
     moves = torch.tensor(MOVES, dtype=torch.float32)  # [actions, 2], (dx, dy)
 
-    def room_step(obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def step(obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return (obs + action @ moves).clamp(1, size)  # the walls stop the agent
+
+    return step
+
+
+def with_true_dynamics(Agent: type[MMHER], size: int) -> type[MMHER]:
+    """MMHER, imagining through the exact dynamics of the size x size room, not its model."""
+    room_step = room_dynamics(size)
 
     class TrueDynamics(Agent):
         def target(self, batch: Batch) -> torch.Tensor:
@@ -68,6 +76,29 @@ def with_true_dynamics(Agent: type[MMHER], size: int) -> type[MMHER]:
             )  # fmt: skip
 
     return TrueDynamics
+
+
+@torch.no_grad()
+def imagined_reward_errors(agent: MMHER, size: int, batch_size: int = 1024) -> float:
+    """How often the learned model's imagined rewards differ from the room's, on a replay batch.
+
+    Both roll pi' for n - 1 steps from the same real s_{t+1}, each through its own dynamics;
+    the share of the n - 1 rewards r(phi(s^_i), g) that differ. Its own random draws, so the
+    agent's training is untouched.
+    """
+    batch = sample_windows(
+        agent.buffer, batch_size, 1, agent.config.relabel_prob, agent.reward_fn,
+        np.random.default_rng(0),
+    )  # fmt: skip
+    start, goal = torch.as_tensor(batch.next_obs[:, 0]), torch.as_tensor(batch.goal)
+    rewards = []
+    for dynamics in (agent.model, room_dynamics(size)):
+        s, states = start, []
+        for _ in range(agent.config.n_steps - 1):
+            s = dynamics(s, agent.target_action(s, goal))
+            states.append(s)
+        rewards.append(agent.imagined_reward(torch.stack(states, dim=1), goal))
+    return (rewards[0] != rewards[1]).float().mean().item()
 
 
 def main() -> None:
@@ -98,9 +129,12 @@ def main() -> None:
         f"bootstrap from the target {args.bootstrap}"
         + (f", {args.model} model" if issubclass(Agent, MMHER) else "")
     )
-    print("| grid | epoch | updates | success | actor right | critic right | stays on goal "
-          "| stay margin | top move | s |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    has_model = issubclass(Agent, MMHER)
+    columns = ["grid", "epoch", "updates", "success", "actor right", "critic right",
+               "stays on goal", "stay margin", "top move"]  # fmt: skip
+    columns += ["model's rewards wrong"] * has_model + ["s"]
+    print("| " + " | ".join(columns) + " |")
+    print("|" + "---|" * len(columns))
     for size in args.sizes:
         spec = grid_task(size)
         SizedAgent = with_true_dynamics(Agent, size) if args.model == "true" else Agent
@@ -110,15 +144,16 @@ def main() -> None:
             record = trainer.run_epoch()
             found = diagnose(agent, spec)
             top = found["actor moves"].argmax()
-            print(
-                f"| {size}x{size} | {record.epoch} | {record.updates} | "
-                f"{record.success_rate:.2f} | {found['actor overall']:.2f} | "
-                f"{found['critic overall']:.2f} | {found['actor'][ON_GOAL]:.2f} | "
-                f"{found['stay margin']:.2f} | "
-                f"{ACTION_NAMES[top]} {found['actor moves'][top]:.2f} | "
-                f"{time.perf_counter() - start:.0f} |",
-                flush=True,
-            )
+            cells = [
+                f"{size}x{size}", record.epoch, record.updates, f"{record.success_rate:.2f}",
+                f"{found['actor overall']:.2f}", f"{found['critic overall']:.2f}",
+                f"{found['actor'][ON_GOAL]:.2f}", f"{found['stay margin']:.2f}",
+                f"{ACTION_NAMES[top]} {found['actor moves'][top]:.2f}",
+            ]  # fmt: skip
+            if has_model:
+                cells.append(f"{imagined_reward_errors(agent, size):.3f}")
+            cells.append(f"{time.perf_counter() - start:.0f}")
+            print("| " + " | ".join(map(str, cells)) + " |", flush=True)
 
 
 if __name__ == "__main__":
