@@ -17,9 +17,10 @@ own best move, argmax_a min(Q1', Q2')(s', a, g) (Q-learning's max; not the study
 If the critic then ranks the moves right where it did not, the one-step failure lies in
 bootstrapping from an actor that does not follow the critic, not in the critic's fitting.
 
-`--model true` (MMHER only) imagines through the grid's exact dynamics instead of the learned
-model (which still trains, so every random draw stays the same): if MMHER does no better, its
-imagined term costs what it costs by its rollouts of pi', not by the model's errors.
+For MMHER it also prints how often its learned model's imagined rewards differ from the room's
+on a replay batch. `--model true` makes it imagine through the room's exact dynamics instead (the
+model still trains, so every random draw stays the same): if MMHER does no better, its imagined
+term costs what it costs by its rollouts of pi', not by the model's errors.
 """
 
 from __future__ import annotations
