@@ -87,6 +87,8 @@ def imagined_reward_errors(agent: MMHER, size: int, batch_size: int = 1024) -> f
     the share of the n - 1 rewards r(phi(s^_i), g) that differ. Its own random draws, so the
     agent's training is untouched.
     """
+    if agent.config.n_steps == 1:
+        return float("nan")  # nothing is imagined
     batch = sample_windows(
         agent.buffer, batch_size, 1, agent.config.relabel_prob, agent.reward_fn,
         np.random.default_rng(0),
