@@ -143,3 +143,13 @@ def test_importing_the_envs_does_not_import_torch():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip() == "False"
+
+
+def test_building_a_fetch_task_prints_nothing():
+    # gymnasium-robotics' import-time notice about Adroit envs would head every run's output
+    code = "from gcrl_bench import envs; envs.make('FetchReach', seed=0).reset()"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout == ""
+    assert result.stderr == ""
