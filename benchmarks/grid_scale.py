@@ -126,13 +126,13 @@ def main() -> None:
         raise SystemExit("--model true replaces MMHER's world model: pick mmher")
     overrides = dict(item.split("=", 1) for item in args.set)
     budget = dataclasses.replace(BUDGETS["paper"], epochs=args.epochs)
+    has_model = issubclass(Agent, MMHER)
 
     print(
         f"{args.agent} (steps {args.steps}), seed {args.seed}, {budget.name} protocol, "
         f"bootstrap from the target {args.bootstrap}"
-        + (f", {args.model} model" if issubclass(Agent, MMHER) else "")
+        + (f", {args.model} model" if has_model else "")
     )
-    has_model = issubclass(Agent, MMHER)
     columns = ["grid", "epoch", "updates", "success", "actor right", "critic right",
                "stays on goal", "stay margin", "top move"]  # fmt: skip
     columns += ["model's rewards wrong"] * has_model + ["s"]
