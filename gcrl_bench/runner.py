@@ -137,18 +137,20 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     return final
 
 
-def _ignore_interrupts() -> None:
+def _start_worker() -> None:
+    """A pool worker: ends with the main process, and leaves Ctrl-C to it."""
     # Ctrl-C reaches the whole process group; the main process stops the pool, and a worker's
     # own KeyboardInterrupt would only print a traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
 
 
-def _outlive_interrupts() -> None:
-    # The progress queue's server: a signal to the whole process group (Ctrl-C, `timeout`, a
-    # cluster's SIGTERM) must not end it before the main process stops the pool, which still
-    # unpickles the queue's proxy in the tasks left waiting; leaving the `with` shuts it down.
-    _ignore_interrupts()
+def _start_queue_server() -> None:
+    """The progress queue's server: as a worker, and deaf to SIGTERM too."""
+    # A signal to the whole process group (Ctrl-C, `timeout`, a cluster's SIGTERM) must not end
+    # it before the main process stops the pool, which still unpickles the queue's proxy in the
+    # tasks left waiting; leaving the `with` shuts it down.
+    _start_worker()
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
@@ -196,8 +198,8 @@ def run_many(
     context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
     # leaving the `with` for any reason, an interruption included, terminates the workers
     manager = SyncManager(ctx=context)
-    manager.start(_outlive_interrupts)
-    with manager, context.Pool(jobs, initializer=_ignore_interrupts) as pool:
+    manager.start(_start_queue_server)
+    with manager, context.Pool(jobs, initializer=_start_worker) as pool:
         queue = manager.Queue()
         pending = [pool.apply_async(_worker, (spec, root, queue, threads)) for spec in specs]
         while not all(r.ready() for r in pending) or not queue.empty():
