@@ -84,6 +84,7 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
 
 def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda e: None) -> dict:
     """Runs (or resumes, or skips) one run and returns its final record."""
+    from gcrl_bench.baselines.threads import torch_threads
     from gcrl_bench.trainer import Trainer  # imports the learner
 
     folder = RunFolder(root, spec.task, spec.label, spec.seed)
@@ -99,7 +100,7 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
         final = folder.read_final()
         report({"kind": "skip", "run": spec.describe(), "final": final})
         return final
-    write_json(folder.config, {**wanted, "versions": versions()})
+    write_json(folder.config, {**wanted, "versions": versions(), "torch_threads": torch_threads()})
 
     budget, config = spec.resolve()
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
