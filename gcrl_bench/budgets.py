@@ -20,6 +20,15 @@ class Budget:
     def cycles(self, spec: TaskSpec) -> int:
         return self.cycles_per_epoch or spec.cycles_per_epoch
 
+    def counts_after(self, epoch: int, spec: TaskSpec, random_episodes: int) -> tuple[int, int]:
+        """(env steps, updates) a run has made after `epoch` epochs: the trainer collects whole
+        rounds of `episodes_per_cycle` episodes, the random ones included, of T steps each."""
+        if self.max_random_episodes is not None:
+            random_episodes = min(random_episodes, self.max_random_episodes)
+        rounds = -(-random_episodes // self.episodes_per_cycle) + epoch * self.cycles(spec)
+        updates = epoch * self.cycles(spec) * self.batches_per_cycle
+        return rounds * self.episodes_per_cycle * spec.horizon, updates
+
 
 BUDGETS = {
     # the study's protocol (Table 1)

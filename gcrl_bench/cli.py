@@ -101,29 +101,54 @@ def _authors(values: list[str]) -> list[str]:
 
 
 def _print_problems(where: str, problems: list) -> None:
+    from gcrl_bench.submission import grouped
+
+    lines = grouped(problems)
     print(f"{where}: {len(problems)} problem(s)")
-    for problem in problems:
-        print(f"  {problem}")
+    for line in lines:
+        print(f"  {line}")
+
+
+def _checkout_board() -> Path | None:
+    """The leaderboard folder of the checkout gcrl-bench runs from; None for an installed wheel."""
+    folder = Path(__file__).resolve().parents[1] / "leaderboard"
+    return folder if (folder / "submissions").is_dir() else None
 
 
 def _submit(args: argparse.Namespace) -> int:
     from gcrl_bench.records import write_json
     from gcrl_bench.submission import bundle, validate
+    from gcrl_bench.tracks import get_track
 
+    track = get_track(args.track)
+    if args.out is None:
+        board = _checkout_board()
+        if board is None:
+            raise ValueError(
+                "--out is needed: this gcrl-bench is not a repository checkout, so it has no "
+                "leaderboard/submissions/ folder to write into"
+            )
+        out = board / "submissions" / track.name / f"{args.name}.json"
+    else:
+        out = Path(args.out)
+    if out.is_dir():
+        raise ValueError(f"--out {out} is a folder; give the file to write, e.g. {out}/NAME.json")
+    if out.exists() and not args.force:
+        raise ValueError(f"--out {out} exists; pass --force to replace it")
     document, left_out = bundle(
-        Path(args.results), args.name, args.agent, _authors(args.authors), args.link or "",
+        Path(args.results), args.name, track, args.agent, _authors(args.authors), args.link or "",
         args.description or "",
-    )  # fmt: skip
-    out = Path(args.out or f"leaderboard/submissions/{args.name}.json")
-    write_json(out, document)
-    print(f"submission: {out} ({len(document['runs'])} runs of {document['label']})")
+    )
     if left_out:
-        print(f"left out, unfinished: {', '.join(left_out)}")
+        print(f"left out: {', '.join(left_out)}")
     problems = validate(document)
     if problems:
-        _print_problems(f"{out} is not (yet) a valid leaderboard submission", problems)
+        _print_problems(f"not written: the runs of {document['label']} are not a valid "
+                        f"submission to track {track.name}", problems)
         return 1
-    print(f"{out}: valid; add it to leaderboard/submissions/ in a pull request")
+    write_json(out, document)
+    print(f"submission: {out} ({len(document['runs'])} runs of {document['label']}), valid; "
+          "add it to leaderboard/submissions/ in a pull request")
     return 0
 
 
@@ -155,26 +180,106 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _leaderboard_verify(args: argparse.Namespace) -> int:
+    from gcrl_bench.records import write_json
+    from gcrl_bench.submission import SubmissionError, read_submission, validate
+    from gcrl_bench.verify import verification_record, verify
+
+    try:
+        document = read_submission(Path(args.file))
+    except SubmissionError as error:
+        raise ValueError(str(error)) from None
+    problems = validate(document)
+    if problems:
+        _print_problems(f"{args.file} is not a valid submission; not replayed", problems)
+        return 1
+    seeds = [_seed(text) for text in args.seeds.split(",")] if args.seeds else None
+    tasks = [t.strip() for t in args.tasks.split(",")] if args.tasks else None
+
+    def show(replay) -> None:
+        verdict = "match" if replay.matches else f"MISMATCH ({len(replay.differences)} values)"
+        print(f"{replay.task} seed {replay.seed}, {replay.epochs} epoch(s): {verdict}", flush=True)
+        for difference in replay.differences[:5]:
+            print(f"  {difference}")
+
+    print(f"replaying {document['name']} ({document['agent']}) for {args.epochs} epoch(s) per run")
+    replays = verify(document, args.epochs, seeds, tasks, show)
+    matched = sum(r.matches for r in replays)
+    print(f"{matched} of {len(replays)} runs match")
+    if matched < len(replays):
+        print("a mismatch means other code, config or seed than the submission says, or other "
+              "library versions than its runs recorded (see its runs' versions)")
+    if args.record and matched == len(replays):
+        path = Path(args.dir) / "verified" / document["track"] / f"{document['name']}.json"
+        write_json(path, verification_record(Path(args.file), document, replays))
+        print(f"recorded: {path}")
+    return 0 if matched == len(replays) else 1
+
+
+def _leaderboard_tracks(args: argparse.Namespace) -> int:
+    from gcrl_bench.tracks import SCORES, TRACKS
+
+    for track in TRACKS.values():
+        print(f"{track.name}: {track.about}")
+        print(f"  tasks {', '.join(track.tasks)}; budget {track.budget}; seeds "
+              f"{', '.join(map(str, track.seeds))}")
+        print(f"  score: {SCORES[track.score]}")
+        print(f"  run: {track.command()}")
+    return 0
+
+
+def _seed(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise ValueError(f"--seeds {text!r}: give seeds as whole numbers, e.g. 111,222") from None
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not a positive whole number")
+    return value
+
+
 def _add_leaderboard_verbs(verbs) -> None:
     submit = verbs.add_parser("submit", help="bundle one agent's runs into a submission file")
     submit.add_argument("results", help="a results folder written by gcrl-bench run")
     submit.add_argument("--name", required=True, help="the agent's name on the leaderboard")
-    submit.add_argument("--out", help="the file (default leaderboard/submissions/NAME.json)")
+    submit.add_argument("--track", required=True, help="the leaderboard track: paper, quick")
+    submit.add_argument("--authors", action="append", required=True,
+                        help="comma-separated names (required; repeatable)")
+    submit.add_argument("--link", required=True, help="the paper or the code (http or https)")
+    submit.add_argument("--description", required=True, help="a sentence or two about the agent")
     submit.add_argument("--agent", metavar="LABEL", help="which agent label to bundle, if several")
-    submit.add_argument("--authors", action="append", default=[], help="comma-separated names")
-    submit.add_argument("--link", help="the paper or the code (http or https)")
-    submit.add_argument("--description", help="a sentence or two about the agent")
+    submit.add_argument("--out", help="the file (default: this checkout's "
+                        "leaderboard/submissions/TRACK/NAME.json)")
+    submit.add_argument("--force", action="store_true", help="replace an existing --out file")
     submit.set_defaults(handler=_submit)
 
-    board = verbs.add_parser("leaderboard", help="validate submissions, build the leaderboard")
+    board = verbs.add_parser("leaderboard", help="validate, verify and build the leaderboard")
     actions = board.add_subparsers(dest="action", required=True, metavar="ACTION")
     check = actions.add_parser("validate", help="check submission files; exit 1 if any is invalid")
     check.add_argument("files", nargs="+", metavar="FILE")
     check.set_defaults(handler=_leaderboard_validate)
+    replay = actions.add_parser(
+        "verify", help="re-run a submission's seeds for a few epochs and compare the records"
+    )
+    replay.add_argument("file", metavar="FILE")
+    replay.add_argument("--epochs", type=_positive, default=2, help="epochs replayed per run")
+    replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
+    replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")
+    replay.add_argument("--record", action="store_true",
+                        help="on a full match, write DIR/verified/TRACK/NAME.json for the board")
+    replay.add_argument("--dir", default="leaderboard", help="the leaderboard folder (--record)")
+    replay.set_defaults(handler=_leaderboard_verify)
     build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
     build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
-    build.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per interval")
+    build.add_argument("--reps", type=_positive, default=2000,
+                       help="bootstrap resamples per interval")
     build.set_defaults(handler=_leaderboard_build)
+    tracks = actions.add_parser("tracks", help="the tracks: tasks, budget, seeds, score")
+    tracks.set_defaults(handler=_leaderboard_tracks)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -219,10 +324,14 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
     from gcrl_bench.agents import PluginError
+    from gcrl_bench.leaderboard import LeaderboardError
     from gcrl_bench.records import RecordError
 
     try:
         return args.handler(args)
+    except LeaderboardError as error:  # a list of problems, one per line
+        print(f"gcrl-bench: error: {error}", file=sys.stderr)
+        return 1
     except (KeyError, ValueError, RecordError, PluginError) as error:  # names, settings, records
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2

@@ -1,17 +1,18 @@
-"""`gcrl-bench leaderboard build`: the leaderboard from every file in leaderboard/submissions/.
+"""`gcrl-bench leaderboard build`: the leaderboard from the files in leaderboard/submissions/.
 
-Each submission is validated first (gcrl_bench.submission); one invalid file stops the build with
-every problem of every file. The numbers come from gcrl_bench.scoring, as in a report: per task
-the mean final success over seeds with its Student-t interval, across tasks rliable's IQM, mean,
-median and optimality gap with stratified-bootstrap intervals, ranked by IQM. Writes README.md
-and plots/ (gcrl_bench.plots) and index.html (gcrl_bench.leaderboard_html), all deterministic:
-the same submissions give the same files. Built-in agents without a submission are listed as
-pending, never given numbers.
+Submissions live in submissions/<track>/<name>.json, verification records (gcrl-bench
+leaderboard verify --record) in verified/<track>/<name>.json. Each submission is validated first
+(gcrl_bench.submission); one invalid file stops the build with every problem of every file. The
+board has one ranked table per track, scored by the track's score (gcrl_bench.tracks): per task
+the mean over seeds with its Student-t interval, across tasks rliable's IQM, mean, median and
+optimality gap with stratified-bootstrap intervals, ranked by IQM. Writes README.md, plots/
+(gcrl_bench.plots) and index.html (gcrl_bench.leaderboard_html), all deterministic: the same
+files give the same board. Built-in agents without a submission on a listed track are named as
+pending there, never given numbers.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,10 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from gcrl_bench import scoring
-from gcrl_bench.submission import STUDY_SEEDS, read_submission, suite_tasks, validate
+from gcrl_bench.records import RecordError, read_json
+from gcrl_bench.submission import SubmissionError, grouped, read_submission, validate
+from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
+from gcrl_bench.tracks import LISTED, SCORES, TRACKS, Track, run_score
+from gcrl_bench.verify import digest
 
 BUILD_REPS = 2000  # bootstrap resamples per interval
-PLOTS = {"aggregates": "plots/aggregates.png", "profiles": "plots/profiles.png"}
 
 
 class LeaderboardError(ValueError):
@@ -35,10 +39,13 @@ class Estimate:
     low: float  # nan: no interval
     high: float
 
+    def __str__(self) -> str:
+        return fmt_estimate(self.value, self.low, self.high)
+
 
 @dataclass(frozen=True)
 class Row:
-    """One submission on the leaderboard."""
+    """One submission on its track's table."""
 
     rank: int
     name: str
@@ -49,44 +56,92 @@ class Row:
     description: str
     seeds: int  # runs per task in the aggregates
     aggregates: dict[str, Estimate]  # scoring.METRICS -> estimate
-    tasks: dict[str, Estimate]  # task -> mean final success over seeds and its interval
+    tasks: dict[str, Estimate]  # task -> mean score over seeds and its interval
     isb: float  # mean over tasks of the per-task mean final ISB; nan without a Q function
     tsb: float
+    verified: str  # "" or what a replay confirmed: "4 runs x 2 epochs (torch 2.13.0, ...)"
+
+
+@dataclass(frozen=True)
+class TrackBoard:
+    track: Track
+    rows: tuple[Row, ...]  # ranked by IQM
+    pending: tuple[str, ...]  # built-in agents with no submission on this track yet
+
+    def plot(self, kind: str) -> str:
+        return f"plots/{self.track.name}-{kind}.png"
 
 
 @dataclass(frozen=True)
 class Board:
-    tasks: tuple[str, ...]
-    rows: tuple[Row, ...]  # ranked by IQM
-    pending: tuple[str, ...]  # built-in agents with no submission yet
+    tracks: tuple[TrackBoard, ...]  # the listed tracks, then any other with submissions
     reps: int
     seed: int
 
 
+@dataclass(frozen=True)
+class Entry:
+    """A valid submission and what the board knows of its verification."""
+
+    document: dict
+    verified: str
+
+
 # -- reading ---------------------------------------------------------------------------------------
-def load_submissions(folder: Path) -> list[dict]:
-    """Every submission in `folder` (NAME.json), all valid; or a LeaderboardError with every
-    problem of every file."""
-    documents, problems = [], []
-    for path in sorted(Path(folder).glob("*.json")):
+def load_entries(folder: Path) -> list[Entry]:
+    """Every submission under folder/submissions/<track>/, all valid, with its verification; or
+    a LeaderboardError with every problem of every file."""
+    folder = Path(folder)
+    if not (folder / "submissions").is_dir():
+        raise LeaderboardError(
+            f"{folder} is not a leaderboard folder (it has no submissions/ folder); give the "
+            "leaderboard folder with --dir"
+        )
+    entries, problems = [], []
+    for path in sorted((folder / "submissions").glob("*.json")):
+        problems.append(f"{path}: in no track's folder; move it to submissions/<track>/")
+    for path in sorted((folder / "submissions").glob("*/*.json")):
         try:
             document = read_submission(path)
-        except ValueError as error:
+        except SubmissionError as error:
             problems.append(str(error))
             continue
-        found = [str(p) for p in validate(document)]
-        if isinstance(document, dict) and document.get("name") != path.stem:
-            found.append(
-                f"name: {document.get('name')!r}, but the file is {path.name}; name it NAME.json"
-            )
+        found = grouped(validate(document))
+        if isinstance(document, dict):
+            if document.get("name") != path.stem:
+                found.append(f"name: {document.get('name')!r}, but the file is {path.name}")
+            if document.get("track") != path.parent.name:
+                found.append(
+                    f"track: {document.get('track')!r}, but the file is in submissions/"
+                    f"{path.parent.name}/; put it in submissions/{document.get('track')}/"
+                )
         problems += [f"{path}: {p}" for p in found]
-        documents.append(document)
+        if not found:
+            entries.append(Entry(document, verification(folder, path, document)))
     if problems:
         raise LeaderboardError(
-            f"{len(problems)} problem(s) in {folder}; fix them (gcrl-bench leaderboard validate "
-            "FILE) and build again:\n  " + "\n  ".join(problems)
+            f"{len(problems)} problem(s) in {folder / 'submissions'}; fix them (gcrl-bench "
+            "leaderboard validate FILE) and build again:\n  " + "\n  ".join(problems)
         )
-    return documents
+    return entries
+
+
+def verification(folder: Path, path: Path, document: dict) -> str:
+    """What verified/<track>/<name>.json confirms of this very file (its sha256); "" if none."""
+    record_path = folder / "verified" / document["track"] / f"{document['name']}.json"
+    if not record_path.exists():
+        return ""
+    try:
+        record = read_json(record_path, ("sha256", "runs", "versions"))
+    except RecordError as error:
+        raise LeaderboardError(str(error)) from None
+    runs = record["runs"]
+    if record["sha256"] != digest(path) or not runs or not all(r["matches"] for r in runs):
+        return ""  # the submission changed since, or the replay did not match
+    epochs = min(r["epochs"] for r in runs)
+    versions = record["versions"]
+    shown = ", ".join(f"{name} {versions.get(name)}" for name in ("torch", "mujoco", "numpy"))
+    return f"{len(runs)} runs x {epochs} epochs ({shown})"
 
 
 def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
@@ -98,17 +153,16 @@ def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
 
 
 # -- the numbers -----------------------------------------------------------------------------------
-def final_success(documents: Sequence[dict]) -> dict[tuple[str, str], dict[int, float]]:
-    """{(task, submission name): {seed: final success}} on the suite's tasks."""
-    tasks = set(suite_tasks())
-    finals: dict[tuple[str, str], dict[int, float]] = {}
+def track_scores(
+    documents: Sequence[dict], track: Track
+) -> dict[tuple[str, str], dict[int, float]]:
+    """{(task, submission name): {seed: the run's score on the track}}."""
+    scores: dict[tuple[str, str], dict[int, float]] = {}
     for document in documents:
         for run in document["runs"]:
-            if run["task"] in tasks:
-                finals.setdefault((run["task"], document["name"]), {})[run["seed"]] = run[
-                    "success_rate"
-                ]
-    return finals
+            score = run_score(track, run["success_curve"])
+            scores.setdefault((run["task"], document["name"]), {})[run["seed"]] = score
+    return scores
 
 
 def _bias(document: dict, task: str, key: str) -> float:
@@ -116,26 +170,47 @@ def _bias(document: dict, task: str, key: str) -> float:
 
 
 def compute(
-    documents: Sequence[dict], reps: int = BUILD_REPS, seed: int = scoring.BOOTSTRAP_SEED
+    entries: Sequence[Entry], reps: int = BUILD_REPS, seed: int = scoring.BOOTSTRAP_SEED
 ) -> Board:
-    """The ranked rows of the leaderboard; every document must be valid (load_submissions)."""
-    tasks, pending = suite_tasks(), pending_builtins(documents)
-    if not documents:
-        return Board(tasks, (), pending, reps, seed)
-    finals = final_success(documents)
-    table = scoring.final_scores(finals)  # every valid submission has every suite task
+    """The ranked tables of the leaderboard; every entry must be valid (load_entries)."""
+    named = {e.document["track"] for e in entries}
+    shown = [*LISTED, *(name for name in TRACKS if name in named and name not in LISTED)]
+    boards = []
+    for name in shown:
+        track = TRACKS[name]
+        own = [e for e in entries if e.document["track"] == name]
+        boards.append(
+            TrackBoard(track, _rows(own, track, reps, seed), pending_builtins(_docs(own)))
+        )
+    return Board(tuple(boards), reps, seed)
+
+
+def _docs(entries: Sequence[Entry]) -> list[dict]:
+    return [e.document for e in entries]
+
+
+def _rows(entries: Sequence[Entry], track: Track, reps: int, seed: int) -> tuple[Row, ...]:
+    if not entries:
+        return ()
+    table = scoring.final_scores(track_scores(_docs(entries), track))  # every task is there
     points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
-    ranked = sorted(
-        documents, key=lambda d: (-points[d["name"]][0], -points[d["name"]][1], d["name"])
+    order = ranked([e.document["name"] for e in entries], points)
+    by_name = {e.document["name"]: e for e in entries}
+    return tuple(
+        _row(rank, by_name[name], track, table, points, intervals)
+        for rank, name in enumerate(order, 1)
     )
-    rows = tuple(_row(rank, d, table, points, intervals) for rank, d in enumerate(ranked, 1))
-    return Board(tasks, rows, pending, reps, seed)
 
 
 def _row(
-    rank: int, document: dict, table: scoring.ScoreTable, points: dict, intervals: dict
+    rank: int,
+    entry: Entry,
+    track: Track,
+    table: scoring.ScoreTable,
+    points: dict,
+    intervals: dict,
 ) -> Row:
-    name = document["name"]
+    document, name = entry.document, entry.document["name"]
     aggregates = {
         metric: Estimate(
             float(points[name][m]), float(intervals[name][0, m]), float(intervals[name][1, m])
@@ -145,74 +220,85 @@ def _row(
     per_task = {}
     for task in table.tasks:
         interval = scoring.seed_interval(
-            [r["success_rate"] for r in document["runs"] if r["task"] == task]
+            [run_score(track, r["success_curve"]) for r in document["runs"] if r["task"] == task]
         )
         per_task[task] = Estimate(interval.mean, interval.low, interval.high)
     return Row(
-        rank=rank, name=name, label=document["label"], agent=document["agent"],
-        authors=tuple(document["authors"]), link=document["link"],
-        description=document["description"], seeds=len(table.seeds[name]),
-        aggregates=aggregates, tasks=per_task,
+        rank=rank,
+        name=name,
+        label=document["label"],
+        agent=document["agent"],
+        authors=tuple(document["authors"]),
+        link=document["link"],
+        description=document["description"],
+        seeds=len(table.seeds[name]),
+        aggregates=aggregates,
+        tasks=per_task,
         isb=scoring.mean_or_nan([_bias(document, t, "isb") for t in table.tasks]),
         tsb=scoring.mean_or_nan([_bias(document, t, "tsb") for t in table.tasks]),
-    )  # fmt: skip
+        verified=entry.verified,
+    )
 
 
 # -- the plots -------------------------------------------------------------------------------------
-def draw_plots(documents: Sequence[dict], board: Board, folder: Path) -> list[Path]:
-    """rliable's interval estimates and performance profiles of the ranked submissions."""
+def draw_plots(
+    entries: Sequence[Entry], board: TrackBoard, folder: Path, reps: int, seed: int
+) -> list[Path]:
+    """rliable's interval estimates and performance profiles of one track's submissions."""
     from gcrl_bench import plots
 
     if not board.rows:
         return []
-    table = scoring.final_scores(final_success(documents))
+    own = [e.document for e in entries if e.document["track"] == board.track.name]
+    table = scoring.final_scores(track_scores(own, board.track))
     order = [row.name for row in board.rows]
     colors = plots.agent_colors(order)
     points = {
-        row.name: np.array([row.aggregates[m].value for m in scoring.METRICS]) for row in board.rows
+        r.name: np.array([r.aggregates[m].value for m in scoring.METRICS]) for r in board.rows
     }
     intervals = {
-        row.name: np.array([[row.aggregates[m].low for m in scoring.METRICS],
-                            [row.aggregates[m].high for m in scoring.METRICS]])
-        for row in board.rows
-    }  # fmt: skip
-    profiles, bands = scoring.performance_profiles(table.scores, board.reps, board.seed)
+        r.name: np.array(
+            [
+                [r.aggregates[m].low for m in scoring.METRICS],
+                [r.aggregates[m].high for m in scoring.METRICS],
+            ]
+        )
+        for r in board.rows
+    }
+    profiles, bands = scoring.performance_profiles(table.scores, reps, seed)
+    score = board.track.score_label
     return [
         plots.plot_aggregates(
-            points, intervals, scoring.METRICS, order, colors, folder / PLOTS["aggregates"]
+            points,
+            intervals,
+            scoring.METRICS,
+            order,
+            colors,
+            folder / board.plot("aggregates"),
+            xlabel=score,
         ),
-        plots.plot_profiles(scoring.TAUS, profiles, bands, colors, folder / PLOTS["profiles"]),
+        plots.plot_profiles(
+            scoring.TAUS, profiles, bands, colors, folder / board.plot("profiles"), xlabel=score
+        ),
     ]
 
 
 # -- Markdown --------------------------------------------------------------------------------------
-def fmt(x: float, digits: int = 2) -> str:
-    return "n/a" if math.isnan(x) else f"{x:.{digits}f}"
-
-
-def fmt_estimate(e: Estimate) -> str:
-    interval = "" if math.isnan(e.low) else f" [{e.low:.2f}, {e.high:.2f}]"
-    return fmt(e.value) + interval
-
-
-def _md_text(text: str) -> str:
-    return " ".join(text.split()).replace("|", "\\|")
-
-
-def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * len(header)) + "|"]
-    return lines + ["| " + " | ".join(row) + " |" for row in rows]
-
-
-COLUMNS_NOTE = (
-    "Final success is the test success rate of a run's last epoch at the paper budget (Table 1 of "
-    "the study). IQM, mean, median and optimality gap (the mean shortfall from full success; lower "
-    "is better) are rliable's aggregates over every run on the {tasks} suite tasks, with 95% "
-    "stratified-bootstrap intervals ({reps} resamples, numpy seeded with {seed}). A task's column "
-    "is the mean over seeds with its 95% Student-t interval. ISB and TSB are the shooting and "
-    "shifting biases (DESIGN.md section 5) of the last epoch's test episodes, averaged over seeds, "
-    "then over tasks; n/a for agents without a Q function."
-)
+def track_note(board: TrackBoard, reps: int, seed: int) -> str:
+    """What a track's table shows, in words."""
+    track = board.track
+    return (
+        f"Track **{track.name}** ({track.about}): tasks {', '.join(track.tasks)} at the "
+        f"{track.budget} budget, seeds "
+        f"{', '.join(map(str, track.seeds))}. Score: {SCORES[track.score]}. IQM, mean, median "
+        "and optimality gap (the mean shortfall from a score of 1; lower is better) are rliable's "
+        f"aggregates over every run, with 95% stratified-bootstrap intervals ({reps} resamples, "
+        f"numpy seeded with {seed}). A task's column is the mean score over seeds with its 95% "
+        "Student-t interval. ISB and TSB are the shooting and shifting biases of the last "
+        "epoch's test episodes (docs/metrics.md), averaged over seeds, then over tasks; closer "
+        "to 0 is better; n/a for agents without a Q function. Verified: runs replayed by "
+        "`gcrl-bench leaderboard verify` with identical epoch records."
+    )
 
 
 def markdown(board: Board) -> str:
@@ -220,65 +306,74 @@ def markdown(board: Board) -> str:
         "# gcrl-bench leaderboard",
         "",
         "Generated by `gcrl-bench leaderboard build` from the files in `submissions/`; do not edit "
-        "by hand. The same table, sortable: [index.html](index.html). How to submit: "
+        "by hand. The same tables, sortable: [index.html](index.html). How to submit: "
         "[docs/writing-an-agent.md](../docs/writing-an-agent.md).",
         "",
-        COLUMNS_NOTE.format(tasks=len(board.tasks), reps=board.reps, seed=board.seed),
-        "",
     ]
-    md += _ranking(board) + _details(board) + _pending(board)
+    for track_board in board.tracks:
+        md += _track_section(track_board, board)
     return "\n".join(md).rstrip() + "\n"
 
 
-def _ranking(board: Board) -> list[str]:
-    if not board.rows:
-        return ["## Ranking", "", "No submissions yet.", ""]
-    header = ["rank", "agent", *scoring.METRICS, "ISB", "TSB", *board.tasks, "seeds"]
-    rows = [
-        [str(r.rank), f"[{r.name}]({r.link})",
-         *(fmt_estimate(r.aggregates[m]) for m in scoring.METRICS), fmt(r.isb), fmt(r.tsb),
-         *(fmt_estimate(r.tasks[t]) for t in board.tasks), str(r.seeds)]
-        for r in board.rows
-    ]  # fmt: skip
-    plots = [f"![{name}]({path})" for name, path in PLOTS.items()]
-    return ["## Ranking", "", *_md_table(header, rows), "", *plots, ""]
+def _track_section(tb: TrackBoard, board: Board) -> list[str]:
+    md = [f"## Track: {tb.track.name}", "", track_note(tb, board.reps, board.seed), ""]
+    if not tb.rows:
+        md += ["No submissions yet.", ""]
+    else:
+        header = [
+            "rank",
+            "agent",
+            *scoring.METRICS,
+            "ISB",
+            "TSB",
+            *tb.track.tasks,
+            "seeds",
+            "verified",
+        ]
+        rows = [
+            [
+                str(r.rank),
+                md_link(r.name, r.link),
+                *(str(r.aggregates[m]) for m in scoring.METRICS),
+                fmt(r.isb),
+                fmt(r.tsb),
+                *(str(r.tasks[t]) for t in tb.track.tasks),
+                str(r.seeds),
+                "yes" if r.verified else "no",
+            ]
+            for r in tb.rows
+        ]
+        md += [*md_table(header, rows), ""]
+        md += [f"![{tb.track.name} {kind}]({tb.plot(kind)})" for kind in ("aggregates", "profiles")]
+        md += ["", *_details(tb), ""]
+    if tb.pending:
+        md += [pending_note(tb), ""]
+    return md
 
 
-def _details(board: Board) -> list[str]:
-    if not board.rows:
-        return []
+def _details(tb: TrackBoard) -> list[str]:
     rows = [
         [
-            r.name,
-            f"`{r.label}`",
-            f"`{r.agent}`",
-            _md_text(", ".join(r.authors)),
-            _md_text(r.description),
+            md_text(r.name),
+            md_text(r.label),
+            md_text(r.agent),
+            md_text(", ".join(r.authors)),
+            md_text(r.description),
+            md_text(r.verified or "no"),
         ]
-        for r in board.rows
+        for r in tb.rows
     ]
-    return [
-        "## Submissions",
-        "",
-        *_md_table(["agent", "label", "--agent", "authors", "description"], rows),
-        "",
-    ]
+    return md_table(["agent", "label", "--agent", "authors", "description", "verified"], rows)
 
 
-def pending_note(board: Board) -> str:
-    if not board.pending:
+def pending_note(tb: TrackBoard) -> str:
+    if not tb.pending:
         return ""
     return (
-        "The built-in agents' own paper-budget results do not exist yet for: "
-        f"{', '.join(board.pending)}. "
-        "Each appears in the table once its submission (`gcrl-bench run --agent NAME --task suite "
-        f"--budget paper --seeds {len(STUDY_SEEDS)}`, then `gcrl-bench submit`) is added; until "
-        "then it has no numbers here."
+        f"Pending on track {tb.track.name}, no submission yet: {', '.join(tb.pending)}. Each "
+        f"appears here once its runs (`{tb.track.command()}`, then `gcrl-bench submit RESULTS "
+        f"--track {tb.track.name} ...`) are submitted; until then it has no numbers."
     )
-
-
-def _pending(board: Board) -> list[str]:
-    return ["## Pending", "", pending_note(board), ""] if board.pending else []
 
 
 # -- building --------------------------------------------------------------------------------------
@@ -290,16 +385,19 @@ def build(
     from gcrl_bench.leaderboard_html import page
     from gcrl_bench.records import write_atomic
 
+    if reps < 1:
+        raise ValueError(f"--reps {reps}: the bootstrap needs at least 1 resample (2000 default)")
     folder = Path(folder)
-    documents = load_submissions(folder / "submissions")
-    board = compute(documents, reps, seed)
+    entries = load_entries(folder)
+    board = compute(entries, reps, seed)
     written = []
     for name, text in (("README.md", markdown(board)), ("index.html", page(board))):
         write_atomic(folder / name, text.encode())
         written.append(folder / name)
-    if not board.rows:
-        for path in PLOTS.values():
-            (folder / path).unlink(missing_ok=True)  # no submission: no stale plot
-    elif draw:
-        written += draw_plots(documents, board, folder)
+    for tb in board.tracks:
+        if not tb.rows:
+            for kind in ("aggregates", "profiles"):
+                (folder / tb.plot(kind)).unlink(missing_ok=True)  # no submission: no stale plot
+        elif draw:
+            written += draw_plots(entries, tb, folder, reps, seed)
     return written

@@ -1,8 +1,11 @@
-"""leaderboard/index.html: the leaderboard's table as one static page, sortable by its headers.
+"""leaderboard/index.html: the leaderboard's tables, one per track, as one static page, sortable
+by their headers.
 
-Everything is inline (style, script, no network), so the page works opened from disk (file://).
-Each cell carries its raw value in data-value; the script sorts the body's rows by it, missing
-values (n/a) last in either direction.
+Everything is inline (style, script, no network) but the plots beside it, so the page works opened
+from disk (file://). Each cell carries its raw value in data-value (the bias columns their
+distance from 0, so that sorting puts the smallest bias first); the script sorts a table's rows by
+it, missing values (n/a) last in either direction. Rank and agent stay in view while the task
+columns scroll.
 """
 
 from __future__ import annotations
@@ -11,18 +14,23 @@ import html
 import math
 import re
 
-from gcrl_bench.leaderboard import COLUMNS_NOTE, Board, Row, fmt, fmt_estimate, pending_note
+from gcrl_bench.leaderboard import Board, Row, TrackBoard, pending_note, track_note
 from gcrl_bench.scoring import METRICS
+from gcrl_bench.tables import fmt
 
 LOWER_IS_BETTER = {"Optimality Gap"}
 
 STYLE = """
 body { font: 14px/1.45 system-ui, sans-serif; margin: 2em auto; max-width: 110em;
        padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 1em 0; }
+table { border-collapse: separate; border-spacing: 0; margin: 1em 0; }
 th, td { border-bottom: 1px solid #ddd; padding: 0.35em 0.6em; text-align: right;
-         white-space: nowrap; }
-th { background: #f4f4f4; position: sticky; top: 0; }
+         white-space: nowrap; background: #fff; }
+th { background: #f4f4f4; position: sticky; top: 0; z-index: 1; }
+th:nth-child(-n+2), td:nth-child(-n+2) { position: sticky; z-index: 2; }
+th:nth-child(1), td:nth-child(1) { left: 0; min-width: 3em; }
+th:nth-child(2), td:nth-child(2) { left: 4.2em; border-right: 1px solid #ccc; }
+th:nth-child(-n+2) { z-index: 3; }
 th button { all: unset; cursor: pointer; font-weight: 600; }
 th button:focus-visible { outline: 2px solid #369; }
 th[aria-sort="ascending"] button::after { content: " \\25B2"; }
@@ -30,43 +38,47 @@ th[aria-sort="descending"] button::after { content: " \\25BC"; }
 td.text, th.text { text-align: left; }
 tr.empty td { text-align: center; color: #666; font-style: italic; }
 .note { color: #444; max-width: 60em; }
-.scroll { overflow-x: auto; }
+.scroll { overflow-x: auto; max-width: 100%; }
+figure { display: inline-block; margin: 0 1em 1em 0; }
+figure img { max-width: 40em; width: 100%; }
 """
 
 SCRIPT = """
 (function () {
-  var table = document.getElementById("leaderboard");
-  var headers = Array.prototype.slice.call(table.tHead.rows[0].cells);
-  function value(row, column, numeric) {
-    var raw = row.cells[column].getAttribute("data-value");
-    if (!numeric) return raw;
-    var number = parseFloat(raw);
-    return isNaN(number) ? null : number;
-  }
-  function sortBy(column) {
-    var header = headers[column];
-    var numeric = header.getAttribute("data-type") === "num";
-    var current = header.getAttribute("aria-sort");
-    var first = header.getAttribute("data-first");
-    var direction = current === "ascending" ? "descending"
-      : current === "descending" ? "ascending" : first;
-    var sign = direction === "ascending" ? 1 : -1;
-    var body = table.tBodies[0];
-    var rows = Array.prototype.slice.call(body.querySelectorAll("tr[data-name]"));
-    rows.sort(function (a, b) {
-      var x = value(a, column, numeric), y = value(b, column, numeric);
-      if (x === null || y === null) return (x === null) - (y === null);  // n/a last
-      if (x < y) return -sign;
-      if (x > y) return sign;
-      return value(a, 0, true) - value(b, 0, true);  // ties: by rank
+  function sortable(table) {
+    var headers = Array.prototype.slice.call(table.tHead.rows[0].cells);
+    function value(row, column, numeric) {
+      var raw = row.cells[column].getAttribute("data-value");
+      if (!numeric) return raw;
+      var number = parseFloat(raw);
+      return isNaN(number) ? null : number;
+    }
+    function sortBy(column) {
+      var header = headers[column];
+      var numeric = header.getAttribute("data-type") === "num";
+      var current = header.getAttribute("aria-sort");
+      var first = header.getAttribute("data-first");
+      var direction = current === "ascending" ? "descending"
+        : current === "descending" ? "ascending" : first;
+      var sign = direction === "ascending" ? 1 : -1;
+      var body = table.tBodies[0];
+      var rows = Array.prototype.slice.call(body.querySelectorAll("tr[data-name]"));
+      rows.sort(function (a, b) {
+        var x = value(a, column, numeric), y = value(b, column, numeric);
+        if (x === null || y === null) return (x === null) - (y === null);  // n/a last
+        if (x < y) return -sign;
+        if (x > y) return sign;
+        return value(a, 0, true) - value(b, 0, true);  // ties: by rank
+      });
+      rows.forEach(function (row) { body.appendChild(row); });
+      headers.forEach(function (h) { h.removeAttribute("aria-sort"); });
+      header.setAttribute("aria-sort", direction);
+    }
+    headers.forEach(function (header, column) {
+      header.querySelector("button").addEventListener("click", function () { sortBy(column); });
     });
-    rows.forEach(function (row) { body.appendChild(row); });
-    headers.forEach(function (h) { h.removeAttribute("aria-sort"); });
-    header.setAttribute("aria-sort", direction);
   }
-  headers.forEach(function (header, column) {
-    header.querySelector("button").addEventListener("click", function () { sortBy(column); });
-  });
+  Array.prototype.forEach.call(document.querySelectorAll("table.board"), sortable);
 })();
 """
 
@@ -84,14 +96,15 @@ def _header(title: str, numeric: bool, first: str, sorted_as: str | None = None)
     )
 
 
-def _headers(board: Board) -> list[str]:
+def _headers(tasks: tuple[str, ...]) -> list[str]:
     cells = [_header("rank", True, "ascending", "ascending"), _header("agent", False, "ascending")]
     cells += [
         _header(m, True, "ascending" if m in LOWER_IS_BETTER else "descending") for m in METRICS
     ]
     cells += [_header("ISB", True, "ascending"), _header("TSB", True, "ascending")]
-    cells += [_header(task, True, "descending") for task in board.tasks]
-    cells += [_header("authors", False, "ascending"), _header("seeds", True, "descending")]
+    cells += [_header(task, True, "descending") for task in tasks]
+    cells += [_header("seeds", True, "descending"), _header("verified", False, "descending")]
+    cells += [_header("authors", False, "ascending")]
     return cells
 
 
@@ -101,38 +114,67 @@ def _cell(value: str, shown: str, text: bool = False, title: str = "") -> str:
     return f'<td{attributes} data-value="{html.escape(value)}">{shown}</td>'
 
 
+def _bias_cell(x: float) -> str:
+    return _cell(_raw(abs(x)), html.escape(fmt(x)), title="sorted by distance from 0")
+
+
 def _row(row: Row, tasks: tuple[str, ...]) -> str:
     link = f'<a href="{html.escape(row.link)}">{html.escape(row.name)}</a>'
     about = f"{row.description} (label {row.label}, --agent {row.agent})"
     cells = [_cell(str(row.rank), str(row.rank)), _cell(row.name, link, text=True, title=about)]
     cells += [
-        _cell(_raw(row.aggregates[m].value), fmt_estimate(row.aggregates[m])) for m in METRICS
+        _cell(_raw(row.aggregates[m].value), html.escape(str(row.aggregates[m]))) for m in METRICS
     ]
-    cells += [_cell(_raw(row.isb), fmt(row.isb)), _cell(_raw(row.tsb), fmt(row.tsb))]
-    cells += [_cell(_raw(row.tasks[t].value), fmt_estimate(row.tasks[t])) for t in tasks]
+    cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
+    cells += [_cell(_raw(row.tasks[t].value), html.escape(str(row.tasks[t]))) for t in tasks]
+    verified = "yes" if row.verified else "no"
     authors = ", ".join(row.authors)
     cells += [
-        _cell(authors, html.escape(authors), text=True),
         _cell(str(row.seeds), str(row.seeds)),
+        _cell(verified, verified, text=True, title=row.verified),
+        _cell(authors, html.escape(authors), text=True),
     ]
     return f'<tr data-name="{html.escape(row.name)}">' + "".join(cells) + "</tr>"
 
 
-def _body(board: Board, columns: int) -> list[str]:
-    if not board.rows:
+def _body(tb: TrackBoard, columns: int) -> list[str]:
+    if not tb.rows:
         return [f'<tr class="empty"><td colspan="{columns}">No submissions yet.</td></tr>']
-    return [_row(row, board.tasks) for row in board.rows]
+    return [_row(row, tb.track.tasks) for row in tb.rows]
 
 
 def _code(markdown_text: str) -> str:
-    """Escaped text with its `code` spans as <code>."""
-    return re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(markdown_text))
+    """Escaped text with its `code` spans as <code> and **bold** as <strong>."""
+    text = re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(markdown_text))
+    return re.sub(r"\*\*([^*]*)\*\*", r"<strong>\1</strong>", text)
+
+
+def _section(tb: TrackBoard, board: Board) -> list[str]:
+    name = tb.track.name
+    headers = _headers(tb.track.tasks)
+    pending = pending_note(tb)
+    plots = [
+        f'<figure><img src="{html.escape(tb.plot(kind))}" alt="{html.escape(name)} {kind}">'
+        f"<figcaption>{kind}</figcaption></figure>"
+        for kind in ("aggregates", "profiles")
+    ]
+    return [
+        f'<section id="track-{html.escape(name)}">',
+        f"<h2>Track: {html.escape(name)}</h2>",
+        f'<p class="note">{_code(track_note(tb, board.reps, board.seed))}</p>',
+        f'<div class="scroll"><table class="board" id="board-{html.escape(name)}">',
+        "<thead><tr>" + "".join(headers) + "</tr></thead>",
+        "<tbody>",
+        *_body(tb, len(headers)),
+        "</tbody>",
+        "</table></div>",
+        *(plots if tb.rows else []),
+        f'<p class="pending">{_code(pending)}</p>' if pending else "",
+        "</section>",
+    ]
 
 
 def page(board: Board) -> str:
-    headers = _headers(board)
-    note = COLUMNS_NOTE.format(tasks=len(board.tasks), reps=board.reps, seed=board.seed)
-    pending = pending_note(board)
     lines = [
         "<!doctype html>",
         '<html lang="en">',
@@ -144,19 +186,10 @@ def page(board: Board) -> str:
         "</head>",
         "<body>",
         "<h1>gcrl-bench leaderboard</h1>",
-        f'<p class="note">{html.escape(note)} Click a column header to sort by it; click again to '
-        "reverse. Generated by <code>gcrl-bench leaderboard build</code>.</p>",
-        '<div class="scroll"><table id="leaderboard">',
-        "<thead><tr>" + "".join(headers) + "</tr></thead>",
-        "<tbody>",
-        *_body(board, len(headers)),
-        "</tbody>",
-        "</table></div>",
-        f'<section id="pending"><h2>Pending</h2><p>{_code(pending)}</p></section>'
-        if pending
-        else "",
-        f"<script>{SCRIPT}</script>",
-        "</body>",
-        "</html>",
+        '<p class="note">One table per track. Click a column header to sort by it; click again '
+        "to reverse. Generated by <code>gcrl-bench leaderboard build</code>.</p>",
     ]
+    for tb in board.tracks:
+        lines += _section(tb, board)
+    lines += [f"<script>{SCRIPT}</script>", "</body>", "</html>"]
     return "\n".join(line for line in lines if line) + "\n"

@@ -89,22 +89,28 @@ def plot_aggregates(
     order: Sequence[str],
     colors: Mapping[str, tuple],
     path: Path,
+    xlabel: str = "final success rate",
 ) -> Path:
     """rliable's interval-estimate plot: one panel per metric, one bar (the 95% CI) per agent
     with the point estimate as a tick, agents in `order` from the top."""
     from rliable import plot_utils
 
     algorithms = list(order)[::-1]  # rliable draws the first algorithm at the bottom
-    fig, _ = plot_utils.plot_interval_estimates(
+    fig, axes = plot_utils.plot_interval_estimates(
         points,
         intervals,
         metric_names=list(metric_names),
         algorithms=algorithms,
         colors=dict(colors),
-        xlabel="final success rate",
+        xlabel="",
         row_height=max(0.45, 1.6 / len(algorithms)),
-        xlabel_y_coordinate=-0.25 if len(algorithms) <= 2 else -0.1,
     )
+    # rliable puts its x label at a fixed height, over the tick labels of short figures: place
+    # it under the lowest tick label instead
+    fig.canvas.draw()
+    to_figure = fig.transFigure.inverted()
+    bottom = min(ax.get_tightbbox().transformed(to_figure).y0 for ax in np.ravel(axes))
+    fig.text(0.5, bottom - 0.02, xlabel, ha="center", va="top", fontsize="xx-large")
     return _save(fig, path)
 
 
@@ -114,8 +120,9 @@ def plot_profiles(
     bands: Mapping[str, np.ndarray],
     colors: Mapping[str, tuple],
     path: Path,
+    xlabel: str = "final success rate",
 ) -> Path:
-    """rliable's performance profiles: the fraction of runs with a final success above tau."""
+    """rliable's performance profiles: the fraction of runs with a score above tau."""
     from rliable import plot_utils
 
     fig, ax = plt.subplots(figsize=(6.5, 4))
@@ -125,8 +132,8 @@ def plot_profiles(
         performance_profile_cis=bands,
         colors=dict(colors),
         ax=ax,
-        xlabel=r"final success rate $\tau$",
-        ylabel=r"fraction of runs with success $> \tau$",
+        xlabel=xlabel + r" $\tau$",
+        ylabel=r"fraction of runs with a score $> \tau$",
         labelsize="large",
         ticklabelsize="medium",
     )

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
-_PACKAGES = (
+PACKAGES = (
     "gcrl-bench", "numpy", "torch", "gymnasium", "gymnasium-robotics", "mujoco", "metaworld",
     "minigrid", "rliable",
 )  # fmt: skip
@@ -36,7 +36,7 @@ class RecordError(RuntimeError):
 def versions() -> dict[str, str]:
     """The versions of the package and the dependencies that shape results."""
     found = {}
-    for name in _PACKAGES:
+    for name in PACKAGES:
         try:
             found[name] = metadata.version(name)
         except metadata.PackageNotFoundError:

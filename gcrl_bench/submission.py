@@ -1,30 +1,36 @@
 """Leaderboard submissions: bundle a results folder into one file, and check such a file.
 
-A submission is one JSON file (schema: leaderboard/submission.schema.json): metadata about the
-agent and one entry per finished run (task, seed, final success, ISB, TSB, the success curve,
-budget, n, config, versions). `validate` checks the schema with jsonschema and then what a
-schema cannot say: the paper budget, every suite task with at least the study seeds, one run per
-(task, seed), and runs that agree with themselves. Every problem comes back at once, each with
-its path in the file (`runs[3].seed`).
+A submission is one JSON file (schema: gcrl_bench/submission.schema.json, shipped with the
+package) for one track (gcrl_bench.tracks): metadata about the agent and one entry per finished
+run (task, seed, final success, ISB, TSB, the success curve, every epoch's record, budget, n,
+config, versions). `validate` checks the schema with jsonschema and then what a schema cannot
+say: the track's tasks, seeds and budget; counters (env steps, updates) that are what that budget
+implies on the task; records that agree with each other; a plausible wall time; the versions
+that shape results; a built-in agent's name used for that agent's own code only. Every problem
+comes back at once, each with its path in the file (`runs[3].seed`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import json
+import math
 import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import RecordError, RunFolder, read_json
+from gcrl_bench.records import PACKAGES, RunFolder
+from gcrl_bench.tracks import TRACKS, Track
 
-FORMAT = 1
-SCHEMA_PATH = Path(__file__).resolve().parents[1] / "leaderboard" / "submission.schema.json"
-STUDY_SEEDS = (111, 222, 333, 444, 555)  # gcrl_bench.runner.STUDY_SEEDS, without importing torch
+FORMAT = 2
+MAX_BYTES = 8 * 2**20  # a paper-track submission is about 2 MB
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # as in the schema: the name is a file name
+# No task here steps faster than this on a CPU (the grid, the fastest, about 6,000 steps/s), so a
+# run claiming more did not make its env steps.
+MAX_STEPS_PER_SECOND = 100_000
 _SEED_DIR = re.compile(r"seed(-?\d+)")
 
 
@@ -74,7 +80,7 @@ def choose_label(results: Path, label: str | None) -> str:
 
 
 def run_entry(folder: RunFolder) -> dict[str, Any]:
-    """One run as a submission holds it, from its config.json and final.json."""
+    """One run as a submission holds it, from its config.json, epochs.json and final.json."""
     config, final = folder.read_json_config(), folder.read_final()
     bias = final.get("bias") or {}
     return {
@@ -93,19 +99,22 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
         "n_steps": config["config"].get("n_steps"),
         "config": config["config"],
         "versions": config.get("versions", {}),
+        "torch_threads": config.get("torch_threads"),
+        "epoch_records": folder.read_epochs(),
     }
 
 
 def bundle(
     results: Path,
     name: str,
+    track: Track,
     label: str | None = None,
     authors: Sequence[str] = (),
     link: str = "",
     description: str = "",
 ) -> tuple[dict[str, Any], list[str]]:
-    """The submission of one agent's finished runs in `results`, and the unfinished runs left
-    out."""
+    """The submission of one agent's finished runs in `results` on `track`'s tasks, and the
+    runs left out (unfinished, or on another task)."""
     results = Path(results)
     if not re.fullmatch(NAME_PATTERN, name):
         raise SubmissionError(
@@ -118,20 +127,27 @@ def bundle(
         match = _SEED_DIR.fullmatch(seed_dir.name)
         if not match:
             continue
-        folder = RunFolder(results, seed_dir.parent.parent.name, label, int(match.group(1)))
-        if not folder.is_finished():
-            left_out.append(f"{seed_dir.parent.parent.name} seed {match.group(1)} (unfinished)")
-            continue
-        runs.append(run_entry(folder))
-        agent = agent or folder.read_json_config()["agent"]
+        task, seed = seed_dir.parent.parent.name, match.group(1)
+        folder = RunFolder(results, task, label, int(seed))
+        if task not in track.tasks:
+            left_out.append(f"{task} seed {seed} (not a task of track {track.name})")
+        elif not folder.is_finished():
+            left_out.append(f"{task} seed {seed} (unfinished)")
+        else:
+            runs.append(run_entry(folder))
+            agent = agent or folder.read_json_config()["agent"]
     runs.sort(key=lambda r: (r["task"], r["seed"]))
     metadata = {"authors": list(authors), "link": link, "description": description}
     document = {
-        "format": FORMAT, "name": name, "agent": agent, "label": label,
+        "format": FORMAT,
+        "track": track.name,
+        "name": name,
+        "agent": agent,
+        "label": label,
         **{key: value for key, value in metadata.items() if value},  # missing ones: validate says
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "runs": runs,
-    }  # fmt: skip
+    }
     return document, left_out
 
 
@@ -139,27 +155,32 @@ def glob_escape(text: str) -> str:
     return re.sub(r"([*?\[])", r"[\1]", text)
 
 
-# -- reading and checking a submission -------------------------------------------------------------
+# -- reading a submission --------------------------------------------------------------------------
 def read_submission(path: Path) -> Any:
-    """The parsed file; strict JSON (NaN and Infinity are refused)."""
+    """The parsed file; strict JSON (NaN and Infinity are refused), at most MAX_BYTES."""
 
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON; write null for a missing value")
 
+    path = Path(path)
     try:
-        return json.loads(Path(path).read_text(), parse_constant=refuse)
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise SubmissionError(
+                f"{path}: {size:,} bytes, over the {MAX_BYTES:,} a submission may have; a "
+                "submission holds one track's runs and their epoch records, nothing else"
+            )
+        return json.loads(path.read_text(), parse_constant=refuse)
     except (OSError, UnicodeDecodeError, ValueError) as error:
+        if isinstance(error, SubmissionError):
+            raise
         raise SubmissionError(f"{path}: not a readable JSON file ({error})") from None
 
 
-def load_schema(path: Path = SCHEMA_PATH) -> dict:
-    try:
-        return read_json(path)
-    except RecordError as error:
-        raise SubmissionError(
-            f"the submission schema is missing or unreadable ({error}); run from a checkout of "
-            "gcrl-bench, whose leaderboard/ folder holds submission.schema.json"
-        ) from None
+def load_schema() -> dict:
+    """The submission schema, shipped inside the package (it works from any install)."""
+    text = resources.files("gcrl_bench").joinpath("submission.schema.json").read_text()
+    return json.loads(text)
 
 
 def json_path(parts: Sequence[str | int]) -> str:
@@ -174,19 +195,41 @@ def schema_problems(document: Any, schema: dict) -> list[Problem]:
 
     errors = Draft202012Validator(schema).iter_errors(document)
     ordered = sorted(errors, key=lambda e: [(isinstance(p, str), p) for p in e.absolute_path])
-    return [Problem(json_path(list(e.absolute_path)), e.message) for e in ordered]
+    return [Problem(json_path(list(e.absolute_path)), _shorten(e.message)) for e in ordered]
 
 
+def _shorten(message: str, limit: int = 300) -> str:
+    """jsonschema quotes the whole failing value; a forged run can make that a megabyte."""
+    return message if len(message) <= limit else message[: limit - 3] + "..."
+
+
+# -- checking a submission -------------------------------------------------------------------------
 def validate(document: Any, schema: dict | None = None) -> list[Problem]:
     """All problems of a submission: the schema's, then the leaderboard's rules. Empty: valid."""
     problems = schema_problems(document, load_schema() if schema is None else schema)
     if not isinstance(document, dict) or not isinstance(document.get("runs"), list):
         return problems
+    track = TRACKS.get(document.get("track"))  # type: ignore[arg-type]
+    if track is None:
+        if isinstance(document.get("track"), str):
+            problems.append(
+                Problem(
+                    "track",
+                    f"{document['track']!r} is not a track; the tracks are {', '.join(TRACKS)}",
+                )
+            )
+        return _sorted(problems)
     runs = document["runs"]
     for i, run in enumerate(runs):
         if isinstance(run, dict):
-            problems += budget_problems(i, run.get("budget")) + run_consistency(i, run)
-    return sorted(problems + coverage_problems(runs), key=lambda p: _natural(p.path))
+            problems += budget_problems(i, run.get("budget"), track)
+            problems += run_consistency(i, run, track)
+    problems += coverage_problems(runs, track) + builtin_problems(document, track)
+    return _sorted(problems)
+
+
+def _sorted(problems: list[Problem]) -> list[Problem]:
+    return sorted(problems, key=lambda p: _natural(p.path))
 
 
 def _natural(path: str) -> list:
@@ -198,72 +241,177 @@ def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def paper_budget() -> dict[str, Any]:
-    from gcrl_bench.budgets import BUDGETS
-
-    return dataclasses.asdict(BUDGETS["paper"])
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def budget_problems(i: int, budget: Any) -> list[Problem]:
-    """The leaderboard compares runs at the paper budget only (Table 1 of the study)."""
-    paper = paper_budget()
-    if not isinstance(budget, dict) or budget == paper:
+def budget_problems(i: int, budget: Any, track: Track) -> list[Problem]:
+    """A track compares runs at its own budget, unchanged."""
+    wanted = track.budget_record()
+    if not isinstance(budget, dict) or budget == wanted:
         return []
-    if budget.get("name") != "paper":
-        shown = ", ".join(f"{k} {v}" for k, v in paper.items() if k != "name" and v is not None)
-        return [Problem(
-            f"runs[{i}].budget.name",
-            f"{budget.get('name')!r}, but the leaderboard takes the paper budget only ({shown}); "
-            "rerun with gcrl-bench run --budget paper",
-        )]  # fmt: skip
+    if budget.get("name") != wanted["name"]:
+        shown = ", ".join(f"{k} {v}" for k, v in wanted.items() if k != "name" and v is not None)
+        return [
+            Problem(
+                f"runs[{i}].budget.name",
+                f"{budget.get('name')!r}, but track {track.name} takes the {wanted['name']} "
+                "budget only "
+                f"({shown}); rerun with {track.command()}",
+            )
+        ]
     return [
         Problem(
             f"runs[{i}].budget.{key}",
-            f"{budget[key]!r}, but the paper budget has {paper[key]!r} (changed with --set?); "
-            "rerun at the paper budget unchanged",
+            f"{budget.get(key)!r}, but the {wanted['name']} budget has {wanted[key]!r} (changed "
+            f"with --set?); rerun at the {wanted['name']} budget unchanged",
         )
-        for key in paper
-        if key in budget and budget[key] != paper[key]
+        for key in wanted
+        if budget.get(key) != wanted[key]
     ]
 
 
-def run_consistency(i: int, run: dict) -> list[Problem]:
-    """A run's numbers agree with each other: one success rate per epoch, the final one last."""
+def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
+    """A run's numbers agree with each other, with its epoch records, and with what the track's
+    budget makes a run do on its task."""
+    at = f"runs[{i}]"
     problems = []
-    curve, epochs = run.get("success_curve"), run.get("epochs")
-    budget = run.get("budget") if isinstance(run.get("budget"), dict) else {}
+    curve, epochs, records = run.get("success_curve"), run.get("epochs"), run.get("epoch_records")
+    budget = track.resolved_budget()
+    if _is_int(epochs) and epochs != budget.epochs:
+        problems.append(
+            Problem(
+                f"{at}.epochs",
+                f"{epochs}, but the {budget.name} budget has {budget.epochs} epochs; submit "
+                "finished "
+                "runs only",
+            )
+        )
     if isinstance(curve, list) and _is_int(epochs) and len(curve) != epochs:
-        problems.append(Problem(
-            f"runs[{i}].success_curve",
-            f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per "
-            "epoch",
-        ))  # fmt: skip
-    if _is_int(epochs) and _is_int(budget.get("epochs")) and epochs != budget["epochs"]:
-        problems.append(Problem(
-            f"runs[{i}].epochs",
-            f"{epochs}, but its budget has {budget['epochs']} epochs; submit finished runs only",
-        ))  # fmt: skip
+        problems.append(
+            Problem(
+                f"{at}.success_curve",
+                f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per "
+                "epoch",
+            )
+        )
     final = run.get("success_rate")
-    if isinstance(curve, list) and curve and isinstance(final, (int, float)) and curve[-1] != final:
-        problems.append(Problem(
-            f"runs[{i}].success_rate",
-            f"{final}, but the success curve ends at {curve[-1]}; the final success is the last "
-            "epoch's",
-        ))  # fmt: skip
+    if isinstance(curve, list) and curve and _is_number(final) and curve[-1] != final:
+        problems.append(
+            Problem(
+                f"{at}.success_rate",
+                f"{final}, but the success curve ends at {curve[-1]}; the final success is the "
+                "last "
+                "epoch's",
+            )
+        )
     bias = run.get("bias") if isinstance(run.get("bias"), dict) else {}
     for key in ("isb", "tsb"):
         if key in run and run[key] != bias.get(key):
-            problems.append(Problem(
-                f"runs[{i}].{key}",
-                f"{run[key]!r}, but bias.{key} is {bias.get(key)!r}; they are the same number",
-            ))  # fmt: skip
+            problems.append(
+                Problem(
+                    f"{at}.{key}",
+                    f"{run[key]!r}, but bias.{key} is {bias.get(key)!r}; they are the same number",
+                )
+            )
+    if isinstance(records, list) and all(isinstance(r, dict) for r in records):
+        problems += _record_problems(at, run, records, track)
+    problems += _version_problems(at, run.get("versions"))
     return problems
 
 
-def suite_tasks() -> tuple[str, ...]:
-    from gcrl_bench.envs import suites
+def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
+    """The epoch records against the run's summary and against the budget's counters."""
+    problems = []
+    if [r.get("epoch") for r in records] != list(range(1, len(records) + 1)):
+        problems.append(Problem(f"{at}.epoch_records", "epochs are not numbered 1, 2, 3, ..."))
+    if run.get("success_curve") != [r.get("success_rate") for r in records]:
+        problems.append(
+            Problem(
+                f"{at}.success_curve",
+                "differs from the epoch records' success rates",
+            )
+        )
+    last = records[-1] if records else {}
+    for key in ("env_steps", "updates", "wall_time", "bias"):
+        if key in run and run[key] != last.get(key):
+            problems.append(
+                Problem(
+                    f"{at}.{key}",
+                    f"{run[key]!r}, but the last epoch record has {last.get(key)!r}",
+                )
+            )
+    problems += _counter_problems(at, run, records, track)
+    times = [r.get("wall_time") for r in records]
+    if all(_is_number(t) for t in times) and any(
+        b <= a for a, b in zip(times, times[1:], strict=False)
+    ):
+        problems.append(
+            Problem(
+                f"{at}.epoch_records",
+                "wall times do not grow from epoch to epoch (they add up)",
+            )
+        )
+    steps, seconds = last.get("env_steps"), last.get("wall_time")
+    if _is_int(steps) and _is_number(seconds) and seconds > 0:
+        if steps / seconds > MAX_STEPS_PER_SECOND:
+            problems.append(
+                Problem(
+                    f"{at}.wall_time",
+                    f"{seconds:.3g} s for {steps:,} env steps is {steps / seconds:,.0f} steps/s, "
+                    "over "
+                    f"the {MAX_STEPS_PER_SECOND:,} no task here reaches; it cannot be this run's",
+                )
+            )
+    return problems
 
-    return tuple(suites()["suite"])
+
+def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
+    """Each epoch's env steps and updates, against what the track's budget makes a run do."""
+    from gcrl_bench.envs import TASKS
+
+    spec = next((t for t in TASKS if t.name == run.get("task")), None)
+    config = run.get("config") if isinstance(run.get("config"), dict) else {}
+    random_episodes = config.get("random_episodes")
+    if spec is None:
+        return []  # coverage_problems names the task
+    if not _is_int(random_episodes):
+        return [Problem(f"{at}.config.random_episodes", "missing; every agent config has it")]
+    budget = track.resolved_budget()
+    for record in records:
+        epoch = record.get("epoch")
+        if not _is_int(epoch):
+            continue
+        steps, updates = budget.counts_after(epoch, spec, random_episodes)
+        for key, wanted in (("env_steps", steps), ("updates", updates)):
+            if record.get(key) != wanted:
+                return [
+                    Problem(
+                        f"{at}.epoch_records[{epoch - 1}].{key}",
+                        f"{record.get(key)!r}, but after {epoch} epoch(s) of the {budget.name} "
+                        "budget "
+                        f"on {spec.name} ({random_episodes} random episodes first) a run has made "
+                        f"{wanted:,}",
+                    )
+                ]
+    return []
+
+
+def _version_problems(at: str, versions: Any) -> list[Problem]:
+    """The versions that shape results, recorded so that a replay can use the same."""
+    if not isinstance(versions, dict):
+        return []
+    missing = [name for name in PACKAGES if versions.get(name) in (None, "", "not installed")]
+    if not missing:
+        return []
+    return [
+        Problem(
+            f"{at}.versions",
+            f"no version of {', '.join(missing)}; a run records every package that shapes its "
+            "results "
+            "(gcrl-bench run does)",
+        )
+    ]
 
 
 def _runs_by_key(runs: list) -> Iterator[tuple[int, str, int]]:
@@ -272,46 +420,150 @@ def _runs_by_key(runs: list) -> Iterator[tuple[int, str, int]]:
             yield i, run["task"], run["seed"]
 
 
-def coverage_problems(runs: list) -> list[Problem]:
-    """Every suite task with at least the study seeds, no other task, one run per (task, seed)."""
-    tasks, problems = suite_tasks(), []
+def coverage_problems(runs: list, track: Track) -> list[Problem]:
+    """Every task of the track with exactly its seeds, and one run per (task, seed)."""
+    tasks, problems = track.tasks, []
+    wanted = ", ".join(map(str, track.seeds))
     seen: dict[tuple[str, int], int] = {}
     seeds: dict[str, set[int]] = {task: set() for task in tasks}
     for i, task, seed in _runs_by_key(runs):
         if task not in seeds:
-            problems.append(Problem(
-                f"runs[{i}].task",
-                f"{task!r} is not a task of the suite; the suite is {', '.join(tasks)}",
-            ))  # fmt: skip
-            continue
-        if (task, seed) in seen:
-            problems.append(Problem(
-                f"runs[{i}]",
-                f"duplicates runs[{seen[task, seed]}] ({task}, seed {seed}); keep one run per "
-                "task and seed",
-            ))  # fmt: skip
-            continue
-        seen[task, seed] = i
-        seeds[task].add(seed)
-    wanted = ", ".join(map(str, STUDY_SEEDS))
-    for task in tasks:
-        missing = [s for s in STUDY_SEEDS if s not in seeds[task]]
-        if len(missing) == len(STUDY_SEEDS) and not seeds[task]:
             problems.append(
-                Problem("runs", f"no run on task {task}; every suite task needs seeds {wanted}")
+                Problem(
+                    f"runs[{i}].task",
+                    f"{task!r} is not a task of track {track.name}; its tasks are "
+                    f"{', '.join(tasks)}",
+                )
+            )
+        elif seed not in track.seeds:
+            problems.append(
+                Problem(
+                    f"runs[{i}].seed",
+                    f"{seed} is not a seed of track {track.name}; its seeds are {wanted}, exactly",
+                )
+            )
+        elif (task, seed) in seen:
+            problems.append(
+                Problem(
+                    f"runs[{i}]",
+                    f"duplicates runs[{seen[task, seed]}] ({task}, seed {seed}); keep one run per "
+                    "task and seed",
+                )
+            )
+        else:
+            seen[task, seed] = i
+            seeds[task].add(seed)
+    for task in tasks:
+        missing = [s for s in track.seeds if s not in seeds[task]]
+        if not seeds[task]:
+            problems.append(
+                Problem(
+                    "runs",
+                    f"no run on task {task}; track {track.name} needs seeds {wanted} on it",
+                )
             )
         elif missing:
-            problems.append(Problem(
-                "runs",
-                f"task {task} lacks study seed(s) {', '.join(map(str, missing))} (it has "
-                f"{', '.join(map(str, sorted(seeds[task])))}); every suite task needs at least "
-                f"{wanted}",
-            ))  # fmt: skip
+            problems.append(
+                Problem(
+                    "runs",
+                    f"task {task} lacks seed(s) {', '.join(map(str, missing))} (it has "
+                    f"{', '.join(map(str, sorted(seeds[task])))}); track {track.name} needs "
+                    f"{wanted}",
+                )
+            )
     return problems
+
+
+def builtin_problems(document: dict, track: Track) -> list[Problem]:
+    """A submission named like a built-in agent, or run with one, is that agent's own code: its
+    runs' configs are the built-in's defaults (n aside) and its label is the built-in's."""
+    from gcrl_bench.agents import builtin_agents
+    from gcrl_bench.runner import RunSpec, resolved_config
+
+    builtins = builtin_agents()
+    agent, name = document.get("agent"), document.get("name")
+    claimed = next((b for b in builtins if _claims(name, b)), None)
+    if agent not in builtins and claimed is None:
+        return []
+    if agent not in builtins:
+        return [
+            Problem(
+                "name",
+                f"{name!r} is the name of the built-in agent {claimed!r}; only its own code "
+                "(--agent "
+                f"{claimed}) may be submitted under it, and this submission ran {agent!r}",
+            )
+        ]
+    problems = []
+    for i, run in enumerate(document["runs"]):
+        if not (isinstance(run, dict) and run.get("task") in track.tasks and _is_int(run["seed"])):
+            continue
+        steps = run.get("n_steps") if _is_int(run.get("n_steps")) else None
+        try:
+            expected = resolved_config(
+                RunSpec(agent, run["task"], run["seed"], track.budget, steps)
+            )
+        except (ValueError, KeyError) as error:
+            problems.append(Problem(f"runs[{i}].n_steps", str(error)))
+            continue
+        if run.get("config") != expected["config"]:
+            changed = sorted(
+                key
+                for key in set(expected["config"]) | set(run.get("config") or {})
+                if (run.get("config") or {}).get(key) != expected["config"].get(key)
+            )
+            problems.append(
+                Problem(
+                    f"runs[{i}].config",
+                    f"differs from the built-in {agent!r}'s in {', '.join(changed)}; a submission "
+                    "of a built-in agent runs its defaults (a changed agent needs a name of its "
+                    "own)",
+                )
+            )
+        if document.get("label") != expected["label"]:
+            problems.append(
+                Problem(
+                    "label",
+                    f"{document.get('label')!r}, but runs of the built-in {agent!r} are labelled "
+                    f"{expected['label']!r}",
+                )
+            )
+    return _unique(problems)
+
+
+def _claims(name: Any, builtin: str) -> bool:
+    """Whether a board name reads as a built-in agent's: `her`, `HER`, `br_mher-n3`."""
+    if not isinstance(name, str):
+        return False
+    normal = re.sub(r"[-_.]+", "-", name).lower()
+    return re.fullmatch(re.escape(builtin) + r"(-n\d+)?", normal) is not None
+
+
+def _unique(problems: list[Problem]) -> list[Problem]:
+    return list(dict.fromkeys(problems))
+
+
+def grouped(problems: Sequence[Problem]) -> list[str]:
+    """Problems as lines, one line for a message repeated on many runs."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for problem in problems:
+        shape = re.sub(r"\[\d+\]", "[*]", problem.path)
+        groups.setdefault((shape, problem.message), []).append(problem.path)
+    lines = []
+    for (shape, message), paths in groups.items():
+        if len(paths) == 1:
+            lines.append(f"{paths[0]}: {message}")
+        else:
+            shown = ", ".join(paths[:3]) + (", ..." if len(paths) > 3 else "")
+            lines.append(f"{shape} ({len(paths)} times: {shown}): {message}")
+    return lines
 
 
 def summary(document: dict) -> str:
     """One line about a valid submission."""
     runs = document["runs"]
     tasks = sorted({r["task"] for r in runs})
-    return f"{document['name']} ({document['label']}): {len(runs)} runs on {len(tasks)} tasks"
+    return (
+        f"{document['name']} ({document['label']}), track {document['track']}: {len(runs)} runs "
+        f"on {len(tasks)} tasks"
+    )

@@ -1,54 +1,94 @@
-"""Leaderboard: submissions bundled and validated (each problem with its path), the built tables."""
+"""Leaderboard: tracks, submissions bundled and validated (each problem with its path), forged
+submissions refused, replay verification, the built tables and page."""
 
 import copy
-import dataclasses
 import json
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gcrl_bench import leaderboard, submission
-from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.cli import main
-from gcrl_bench.envs import suites
-from gcrl_bench.records import RunFolder, open_results, write_json
+from gcrl_bench.envs import task_spec
+from gcrl_bench.records import PACKAGES, write_json
+from gcrl_bench.tracks import TRACKS, run_score
+from gcrl_bench.verify import verify
 
-TASKS = suites()["suite"]
-SEEDS = (111, 222, 333, 444, 555)
-PAPER = dataclasses.asdict(BUDGETS["paper"])
+PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
+VERSIONS = {name: "1.0" for name in PACKAGES}
 
 
-def synthetic_run(task: str, seed: int, success: float, isb: float | None = 1.0) -> dict:
-    """A run entry as `gcrl-bench submit` writes it, at the paper budget (numbers made up)."""
-    curve = list(np.linspace(0.0, success, PAPER["epochs"]))
+# -- submissions made up, consistent with their track --------------------------------------------
+def synthetic_run(track, task: str, seed: int, success: float, isb: float | None = 1.0) -> dict:
+    """A run entry whose counters, records and wall time are what `track` implies (the success
+    numbers are made up): a linear success curve from 0 to `success`."""
+    budget, spec = track.resolved_budget(), task_spec(task)
     bias = (
         {} if isb is None else {"isb": isb, "isb_abs": abs(isb), "tsb": -isb, "tsb_abs": abs(isb)}
     )
+    curve = [float(x) for x in np.linspace(0.0, success, budget.epochs)]
+    records = []
+    for epoch, rate in enumerate(curve, 1):
+        steps, updates = budget.counts_after(epoch, spec, random_episodes=100)
+        records.append(
+            {
+                "epoch": epoch,
+                "success_rate": rate,
+                "env_steps": steps,
+                "updates": updates,
+                "wall_time": steps / 500.0,
+                "bias": bias,
+                "train": {},
+            }
+        )
+    last = records[-1]
     return {
-        "task": task, "seed": seed, "success_rate": curve[-1], "isb": bias.get("isb"),
-        "tsb": bias.get("tsb"), "bias": bias, "success_curve": curve, "epochs": PAPER["epochs"],
-        "env_steps": 1000, "updates": 100, "wall_time": 1.0, "budget": dict(PAPER), "n_steps": 3,
-        "config": {"n_steps": 3}, "versions": {"gcrl-bench": "0.1.0"},
-    }  # fmt: skip
+        "task": task,
+        "seed": seed,
+        "success_rate": curve[-1],
+        "isb": bias.get("isb"),
+        "tsb": bias.get("tsb"),
+        "bias": bias,
+        "success_curve": curve,
+        "epochs": budget.epochs,
+        "env_steps": last["env_steps"],
+        "updates": last["updates"],
+        "wall_time": last["wall_time"],
+        "budget": track.budget_record(),
+        "n_steps": 3,
+        "config": {"random_episodes": 100, "n_steps": 3},
+        "versions": dict(VERSIONS),
+        "torch_threads": 1,
+        "epoch_records": records,
+    }
 
 
-def synthetic_submission(name: str, success, isb: float | None = 1.0) -> dict:
-    """success(task index, seed index) -> final success; every suite task, the five study seeds."""
+def synthetic_submission(name: str, success, track=PAPER, isb: float | None = 1.0) -> dict:
+    """success(task index, seed index) -> final success; every task and seed of the track."""
     runs = [
-        synthetic_run(task, seed, success(t, s), isb)
-        for t, task in enumerate(TASKS)
-        for s, seed in enumerate(SEEDS)
+        synthetic_run(track, task, seed, success(t, s), isb)
+        for t, task in enumerate(track.tasks)
+        for s, seed in enumerate(track.seeds)
     ]
     return {
-        "format": 1, "name": name, "agent": "pkg.mod:Agent", "label": "pkg.mod.Agent",
-        "authors": ["A. Person"], "link": "https://example.org/paper", "description": "synthetic",
-        "created": "2025-01-01T00:00:00+00:00", "runs": runs,
-    }  # fmt: skip
+        "format": submission.FORMAT,
+        "track": track.name,
+        "name": name,
+        "agent": "pkg.mod:Agent",
+        "label": "pkg.mod.Agent",
+        "authors": ["A. Person"],
+        "link": "https://example.org/paper",
+        "description": "synthetic",
+        "created": "2026-01-01T00:00:00+00:00",
+        "runs": runs,
+    }
 
 
 @pytest.fixture
@@ -64,74 +104,218 @@ def _index(document, task: str, seed: int) -> int:
     return next(i for i, r in enumerate(document["runs"]) if (r["task"], r["seed"]) == (task, seed))
 
 
+# -- a real submission: smoke-track runs of the built-in HER ---------------------------------------
+@pytest.fixture(scope="session")
+def smoke_results(tmp_path_factory):
+    root = tmp_path_factory.mktemp("smoke") / "results"
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke"]
+    assert main([*argv, "--seeds", "111,222", "--out", str(root), "--no-report"]) == 0
+    return root
+
+
+@pytest.fixture
+def real(smoke_results, tmp_path):
+    out = tmp_path / "her.json"
+    meta = ["--authors", "gcrl-bench", "--link", "https://example.org", "--description", "HER"]
+    argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", *meta]
+    assert main([*argv, "--out", str(out)]) == 0
+    return out
+
+
 # -- validation ------------------------------------------------------------------------------------
-def test_a_complete_paper_budget_submission_is_valid(valid, tmp_path, capsys):
+def test_a_complete_consistent_submission_is_valid(valid, tmp_path, capsys):
     assert submission.validate(valid) == []
     write_json(tmp_path / "good.json", valid)
     assert main(["leaderboard", "validate", str(tmp_path / "good.json")]) == 0
-    assert "good.json: valid, good (pkg.mod.Agent): 40 runs on 8 tasks" in capsys.readouterr().out
+    assert "good.json: valid, good (pkg.mod.Agent), track paper: 40 runs on 8 tasks" in (
+        capsys.readouterr().out
+    )
+
+
+def test_a_real_smoke_track_submission_validates_and_replays_identically(real, capsys):
+    document = json.loads(real.read_text())
+    assert submission.validate(document) == []
+    assert document["runs"][0]["versions"]["torch"] and document["runs"][0]["epoch_records"]
+    replays = verify(document, epochs=2)
+    assert [(r.task, r.seed, r.epochs, r.matches) for r in replays] == [
+        ("FetchReach", 111, 2, True),
+        ("FetchReach", 222, 2, True),
+    ]
+
+
+def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path, capsys):
+    document = json.loads(real.read_text())
+    record = document["runs"][1]["epoch_records"][0]
+    record["bias"]["isb"] += 0.5  # every summary field still agrees: only a replay can tell
+    write_json(real, document)
+    assert submission.validate(document) == []
+    board = tmp_path / "board"
+    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222", "--record"]
+    assert main([*argv, "--dir", str(board)]) == 1
+    out = capsys.readouterr().out
+    assert "FetchReach seed 222, 1 epoch(s): MISMATCH (1 values)" in out
+    assert "epoch 1 bias.isb: submitted" in out and "0 of 1 runs match" in out
+    assert not (board / "verified").exists()
 
 
 def test_a_missing_task_is_named(valid):
     valid["runs"] = [r for r in valid["runs"] if r["task"] != "FetchSlide"]
     assert _messages(valid) == [
-        "runs: no run on task FetchSlide; every suite task needs seeds 111, 222, 333, 444, 555"
+        "runs: no run on task FetchSlide; track paper needs seeds 111, 222, 333, 444, 555 on it"
     ]
 
 
 def test_a_missing_seed_is_named(valid):
     del valid["runs"][_index(valid, "HandReach", 555)]
     assert _messages(valid) == [
-        "runs: task HandReach lacks study seed(s) 555 (it has 111, 222, 333, 444); every suite "
-        "task needs at least 111, 222, 333, 444, 555"
+        "runs: task HandReach lacks seed(s) 555 (it has 111, 222, 333, 444); track paper needs "
+        "111, 222, 333, 444, 555"
     ]
 
 
-def test_more_seeds_than_the_study_s_are_fine(valid):
-    valid["runs"] += [synthetic_run(task, 666, 0.5) for task in TASKS]
-    assert submission.validate(valid) == []
+def test_seeds_beyond_the_track_s_are_refused(valid):
+    valid["runs"].append(synthetic_run(PAPER, "HandReach", 666, 0.9))
+    assert _messages(valid) == [
+        "runs[40].seed: 666 is not a seed of track paper; its seeds are 111, 222, 333, 444, 555, "
+        "exactly"
+    ]
 
 
-def test_a_wrong_budget_is_reported_per_run(valid):
-    valid["runs"][3]["budget"] = dataclasses.asdict(BUDGETS["quick"])
+def test_a_budget_other_than_the_track_s_is_refused(valid):
+    valid["runs"][3]["budget"] = TRACKS["quick"].budget_record()
     valid["runs"][4]["budget"]["test_episodes"] = 30  # the paper budget changed with --set
     messages = _messages(valid)
     assert messages[0].startswith(
-        "runs[3].budget.name: 'quick', but the leaderboard takes the paper budget only (epochs 50, "
+        "runs[3].budget.name: 'quick', but track paper takes the paper budget only (epochs 50, "
     )
-    assert messages[0].endswith("rerun with gcrl-bench run --budget paper")
-    quick_epochs = BUDGETS["quick"].epochs
+    assert messages[0].endswith(
+        "rerun with gcrl-bench run --agent NAME --task suite --budget paper --seeds "
+        "111,222,333,444,555"
+    )
     assert messages[1] == (
-        f"runs[3].epochs: 50, but its budget has {quick_epochs} epochs; submit finished runs only"
-    )
-    assert messages[2] == (
         "runs[4].budget.test_episodes: 30, but the paper budget has 120 (changed with --set?); "
         "rerun at the paper budget unchanged"
     )
-    assert len(messages) == 3
+    assert len(messages) == 2
+
+
+def test_an_unknown_track_is_named(valid):
+    valid["track"] = "lite"
+    assert _messages(valid) == ["track: 'lite' is not a track; the tracks are paper, quick, smoke"]
+
+
+# -- forgeries -------------------------------------------------------------------------------------
+def forge_smoke_counters_as_paper(document: dict) -> None:
+    """The forgery the board once took: 50 paper epochs claimed, a smoke run's counters."""
+    run = document["runs"][0]
+    for record in run["epoch_records"]:
+        record["env_steps"], record["updates"] = 300, 4
+    run["env_steps"], run["updates"] = 300, 4
+
+
+def test_counters_that_the_budget_cannot_make_are_refused(valid):
+    forge_smoke_counters_as_paper(valid)
+    assert _messages(valid) == [
+        "runs[0].epoch_records[0].env_steps: 300, but after 1 epoch(s) of the paper budget on "
+        "FetchPickAndPlace (100 random episodes first) a run has made 35,400"
+    ]
+
+
+def test_a_wall_time_too_short_for_the_env_steps_is_refused(valid):
+    run = valid["runs"][2]
+    for record in run["epoch_records"]:
+        record["wall_time"] /= 1000
+    run["wall_time"] = run["epoch_records"][-1]["wall_time"]
+    message = _messages(valid)
+    assert message == [
+        "runs[2].wall_time: 3.01 s for 1,505,400 env steps is 500,000 steps/s, over the "
+        "100,000 no task here reaches; it cannot be this run's"
+    ]
+
+
+def test_wall_times_that_do_not_add_up_are_refused(valid):
+    valid["runs"][0]["epoch_records"][5]["wall_time"] = 1.0
+    assert _messages(valid) == [
+        "runs[0].epoch_records: wall times do not grow from epoch to epoch (they add up)"
+    ]
+
+
+def test_a_summary_that_disagrees_with_its_records_is_refused(valid):
+    valid["runs"][0]["success_rate"] = 1.0
+    valid["runs"][0]["success_curve"][-1] = 1.0
+    valid["runs"][1]["success_curve"] = valid["runs"][1]["success_curve"][:-1]
+    valid["runs"][2]["env_steps"] += 1
+    assert _messages(valid) == [
+        "runs[0].success_curve: differs from the epoch records' success rates",
+        "runs[1].success_curve: 49 values, but epochs is 50; a run records one success rate per "
+        "epoch",
+        "runs[1].success_curve: differs from the epoch records' success rates",
+        "runs[1].success_rate: 0.02, but the success curve ends at 0.019591836734693877; the "
+        "final success is the last epoch's",
+        "runs[2].env_steps: 1505401, but the last epoch record has 1505400",
+    ]
+
+
+def test_missing_versions_are_refused(valid):
+    del valid["runs"][0]["versions"]["torch"]
+    valid["runs"][1]["versions"]["mujoco"] = "not installed"
+    assert _messages(valid) == [
+        "runs[0].versions: no version of torch; a run records every package that shapes its "
+        "results (gcrl-bench run does)",
+        "runs[1].versions: no version of mujoco; a run records every package that shapes its "
+        "results (gcrl-bench run does)",
+    ]
+
+
+def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
+    valid["name"] = "BR_MHER-n3"
+    assert _messages(valid) == [
+        "name: 'BR_MHER-n3' is the name of the built-in agent 'br-mher'; only its own code "
+        "(--agent br-mher) may be submitted under it, and this submission ran 'pkg.mod:Agent'"
+    ]
+    document = json.loads(real.read_text())
+    document["runs"][1]["config"]["relabel_prob"] = 0.5
+    document["label"] = "her-tuned"
+    assert _messages(document) == [
+        "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
+        "runs[1].config: differs from the built-in 'her''s in relabel_prob; a submission of a "
+        "built-in agent runs its defaults (a changed agent needs a name of its own)",
+    ]
+
+
+def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
+    valid["runs"][0]["isb"] = valid["runs"][0]["bias"]["isb"] = 1e308
+    valid["authors"] = ["  "]
+    valid["description"] = "\n"
+    messages = _messages(valid)
+    assert "authors[0]: '  ' does not match '\\\\S'" in messages
+    assert "description: '\\n' does not match '\\\\S'" in messages
+    assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
+
+
+def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch, capsys):
+    path = tmp_path / "big.json"
+    path.write_text(" " * 2000 + "{}")
+    monkeypatch.setattr(submission, "MAX_BYTES", 1000)
+    assert main(["leaderboard", "validate", str(path)]) == 1
+    assert "big.json: 2,002 bytes, over the 1,000 a submission may have" in capsys.readouterr().out
 
 
 def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
     seed_run = _index(valid, "SawyerReachXYZ", 333)
     valid["runs"][seed_run]["seed"] = "333"
-    valid["runs"][0]["success_rate"] = 1.5
-    valid["runs"][1]["success_curve"][7] = "high"
-    valid["runs"][2]["isb"] = "none"
+    valid["runs"][0]["success_curve"][7] = "high"
     valid["authors"] = "me"
     del valid["link"]
-    assert _messages(valid) == [
+    messages = _messages(valid)
+    assert messages[:3] == [
         "(top level): 'link' is a required property",
         "authors: 'me' is not of type 'array'",
-        "runs: task SawyerReachXYZ lacks study seed(s) 333 (it has 111, 222, 444, 555); every "
-        "suite task needs at least 111, 222, 333, 444, 555",
-        "runs[0].success_rate: 1.5 is greater than the maximum of 1",
-        "runs[0].success_rate: 1.5, but the success curve ends at 0.0; the final success is the "
-        "last epoch's",
-        "runs[1].success_curve[7]: 'high' is not of type 'number'",
-        "runs[2].isb: 'none' is not of type 'number', 'null'",
-        "runs[2].isb: 'none', but bias.isb is 1.0; they are the same number",
-        f"runs[{seed_run}].seed: '333' is not of type 'integer'",
+        "runs: task SawyerReachXYZ lacks seed(s) 333 (it has 111, 222, 444, 555); track paper "
+        "needs 111, 222, 333, 444, 555",
     ]
+    assert "runs[0].success_curve[7]: 'high' is not of type 'number'" in messages
+    assert f"runs[{seed_run}].seed: '333' is not of type 'integer'" in messages
 
 
 def test_a_duplicated_run_is_reported(valid):
@@ -143,112 +327,76 @@ def test_a_duplicated_run_is_reported(valid):
     ]
 
 
-def test_a_task_outside_the_suite_is_refused(valid):
-    valid["runs"][5]["task"] = "FetchReach"
-    messages = _messages(valid)
-    assert messages[1].startswith(
-        "runs[5].task: 'FetchReach' is not a task of the suite; the suite is "
-    )
-    assert messages[0].startswith("runs: task FetchSlide lacks study seed(s) 111 (it has 222, ")
-
-
-def test_validate_exits_non_zero_and_lists_every_problem_of_every_file(valid, tmp_path, capsys):
-    write_json(tmp_path / "good.json", valid)
-    broken = copy.deepcopy(valid)
-    broken["format"] = 2
-    broken["runs"][0]["seed"] = 1.5
-    write_json(tmp_path / "broken.json", broken)
-    (tmp_path / "nan.json").write_text('{"format": NaN}')
-    files = [str(tmp_path / name) for name in ("good.json", "broken.json", "nan.json")]
-    assert main(["leaderboard", "validate", *files]) == 1
-    out = capsys.readouterr().out
-    assert "good.json: valid" in out
-    assert "broken.json: 3 problem(s)\n  format: 1 was expected\n" in out
-    assert "  runs[0].seed: 1.5 is not of type 'integer'\n" in out
-    assert "  runs: task FetchPickAndPlace lacks study seed(s) 111" in out
-    assert (
-        "nan.json: not a readable JSON file (NaN is not JSON; write null for a missing value)"
-        in out
-    )
+def test_one_mistake_on_every_run_is_one_line(valid, tmp_path, capsys):
+    for run in valid["runs"]:
+        run["versions"].pop("numpy")
+    write_json(tmp_path / "v.json", valid)
+    assert main(["leaderboard", "validate", str(tmp_path / "v.json")]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out == [
+        f"{tmp_path / 'v.json'}: 40 problem(s)",
+        "  runs[*].versions (40 times: runs[0].versions, runs[1].versions, runs[2].versions, ...): "
+        "no version of numpy; a run records every package that shapes its results (gcrl-bench "
+        "run does)",
+    ]
 
 
 def test_the_name_pattern_is_the_schema_s():
     schema = submission.load_schema()
     assert schema["properties"]["name"]["pattern"] == submission.NAME_PATTERN
+    assert schema["properties"]["format"]["const"] == submission.FORMAT
 
 
-# -- submit: bundling a results folder -------------------------------------------------------------
-def _write_run(root: Path, task: str, label: str, seed: int, budget: dict, success: float) -> None:
-    """The files `gcrl-bench run` leaves for one finished run (numbers made up)."""
-    folder = RunFolder(root, task, label, seed)
-    epochs = [
-        {"epoch": e + 1, "success_rate": success, "env_steps": 10 * (e + 1), "updates": 5 * (e + 1),
-         "wall_time": 1.0 + e, "bias": {"isb": 0.5, "tsb": -0.5}, "train": {}}
-        for e in range(budget["epochs"])
-    ]  # fmt: skip
-    config = {"agent": label.split("-n")[0], "label": label, "task": task, "seed": seed,
-              "budget": budget, "config": {"n_steps": 3},
-              "versions": {"gcrl-bench": "0.1.0"}}  # fmt: skip
-    write_json(folder.config, config)
-    folder.write_epochs(epochs)
-    final = {"success_rate": success, "bias": epochs[-1]["bias"], "epochs": len(epochs),
-             "env_steps": epochs[-1]["env_steps"], "updates": epochs[-1]["updates"],
-             "wall_time": epochs[-1]["wall_time"],
-             "success_curve": [success] * len(epochs)}  # fmt: skip
-    write_json(folder.final, final)
-
-
-def test_submit_bundles_one_agent_of_a_results_folder_into_a_valid_file(tmp_path, capsys):
-    root = open_results(tmp_path / "results")
-    for task in TASKS:
-        for seed in SEEDS:
-            _write_run(root, task, "mher-n3", seed, PAPER, 0.25)
-    _write_run(root, TASKS[0], "her", 111, PAPER, 0.5)
-    out = tmp_path / "mine.json"
-    base = ["submit", str(root), "--name", "mine", "--out", str(out)]
-    assert main(base) == 2
-    assert (
-        "holds several agents: her (1 runs), mher-n3 (40 runs); choose one with --agent LABEL"
-        in (capsys.readouterr().err)
+def test_the_schema_ships_in_the_wheel(tmp_path):
+    repo = Path(__file__).resolve().parents[1]
+    build = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path),
+            str(repo),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
-    meta = [
-        "--authors",
-        "A. Person, B. Person",
-        "--link",
-        "https://example.org",
-        "--description",
-        "x",
-    ]
-    assert main([*base, "--agent", "mher-n3", *meta]) == 0
-    assert f"{out}: valid" in capsys.readouterr().out
-    document = json.loads(out.read_text())
-    assert document["authors"] == ["A. Person", "B. Person"]
-    assert (document["agent"], document["label"], len(document["runs"])) == ("mher", "mher-n3", 40)
-    run = document["runs"][0]
-    assert (run["task"], run["seed"], run["success_rate"], run["isb"], run["tsb"]) == (
-        "FetchPickAndPlace", 111, 0.25, 0.5, -0.5,
-    )  # fmt: skip
-    assert (
-        run["budget"] == PAPER
-        and run["n_steps"] == 3
-        and run["versions"] == {"gcrl-bench": "0.1.0"}
-    )
+    assert build.returncode == 0, build.stderr[-2000:]
+    (wheel,) = tmp_path.glob("gcrl_bench-*.whl")
+    assert "gcrl_bench/submission.schema.json" in zipfile.ZipFile(wheel).namelist()
 
 
-def test_submit_of_smoke_runs_writes_the_file_and_says_why_it_is_not_valid(tmp_path, capsys):
-    root = open_results(tmp_path / "results")
-    smoke = dataclasses.asdict(BUDGETS["smoke"])
-    _write_run(root, "GridEmpty25", "her", 111, smoke, 0.0)
-    out = tmp_path / "smoke.json"
-    assert main(["submit", str(root), "--name", "smoke", "--out", str(out)]) == 1
+# -- submit ----------------------------------------------------------------------------------------
+def test_submit_writes_nothing_invalid(smoke_results, tmp_path, capsys):
+    out = tmp_path / "sub" / "her.json"
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
+    argv = ["submit", str(smoke_results), "--name", "her", "--out", str(out), *meta]
+    assert main([*argv, "--track", "quick"]) == 1
     printed = capsys.readouterr().out
-    assert out.exists()
-    assert "is not (yet) a valid leaderboard submission" in printed
-    assert "(top level): 'authors' is a required property" in printed
-    assert (
-        "runs[0].budget.name: 'smoke', but the leaderboard takes the paper budget only" in printed
+    assert "not written: the runs of her are not a valid submission to track quick" in printed
+    assert "runs[*].budget.name (2 times: runs[0].budget.name, runs[1].budget.name): 'smoke'" in (
+        printed
     )
-    assert main(["submit", str(root), "--name", "../escape", "--out", str(out)]) == 2
+    assert not out.exists() and not out.parent.exists()
+    assert main([*argv, "--track", "lite"]) == 2
+    assert "unknown track 'lite'" in capsys.readouterr().err
+
+
+def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_path, capsys):
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
+    argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", *meta]
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    assert f"--out {tmp_path} is a folder" in capsys.readouterr().err
+    (tmp_path / "x.json").write_text("keep")
+    assert main([*argv, "--out", str(tmp_path / "x.json")]) == 2
+    assert "exists; pass --force to replace it" in capsys.readouterr().err
+    assert (tmp_path / "x.json").read_text() == "keep"
+    assert main([*argv, "--out", str(tmp_path / "x.json"), "--force"]) == 0
 
 
 # -- build -----------------------------------------------------------------------------------------
@@ -262,95 +410,140 @@ def _steady(t: int, s: int) -> float:
     return 0.28 + 0.01 * s
 
 
+def _put(folder: Path, document: dict) -> Path:
+    path = folder / "submissions" / document["track"] / f"{document['name']}.json"
+    write_json(path, document)
+    return path
+
+
 @pytest.fixture
 def board_folder(tmp_path):
     folder = tmp_path / "leaderboard"
-    steady = synthetic_submission("steady", _steady, isb=None)
-    steady["agent"] = "her"  # as if it were the built-in's own submission
-    write_json(folder / "submissions" / "steady.json", steady)
-    write_json(
-        folder / "submissions" / "mean-heavy.json", synthetic_submission("mean-heavy", _mean_heavy)
-    )
+    _put(folder, synthetic_submission("steady", _steady, isb=None))
+    _put(folder, synthetic_submission("mean-heavy", _mean_heavy))
+    _put(folder, synthetic_submission("fast", lambda t, s: 1.0, track=QUICK))
     return folder
 
 
-def test_build_ranks_by_iqm_and_writes_the_tables_and_plots(board_folder):
+def test_build_ranks_each_track_by_iqm_and_writes_the_tables_and_plots(board_folder):
     written = leaderboard.build(board_folder, reps=200)
     assert sorted(p.name for p in written) == [
         "README.md",
-        "aggregates.png",
         "index.html",
-        "profiles.png",
+        "paper-aggregates.png",
+        "paper-profiles.png",
+        "quick-aggregates.png",
+        "quick-profiles.png",
     ]
-    board = leaderboard.compute(
-        leaderboard.load_submissions(board_folder / "submissions"), reps=200
-    )
-    assert [row.name for row in board.rows] == [
-        "steady",
-        "mean-heavy",
-    ]  # the mean alone says otherwise
-    steady, heavy = board.rows
+    board = leaderboard.compute(leaderboard.load_entries(board_folder), reps=200)
+    paper, quick = board.tracks
+    assert [row.name for row in paper.rows] == ["steady", "mean-heavy"]  # the mean says otherwise
+    steady, heavy = paper.rows
     assert steady.aggregates["IQM"].value == pytest.approx(0.30)
     assert (heavy.aggregates["IQM"].value, heavy.aggregates["Mean"].value) == pytest.approx(
         (0.25, 0.375)
     )
     assert heavy.aggregates["Optimality Gap"].value == pytest.approx(0.625)
-    low, high = steady.aggregates["IQM"].low, steady.aggregates["IQM"].high
-    assert 0.28 <= low < 0.30 < high <= 0.32
+    assert 0.28 <= steady.aggregates["IQM"].low < 0.30 < steady.aggregates["IQM"].high <= 0.32
     assert heavy.tasks["FetchPickAndPlace"].value == 1.0 and heavy.tasks["GridEmpty50"].value == 0.0
-    assert steady.tasks["HandReach"].value == pytest.approx(0.30)
-    assert (heavy.isb, heavy.tsb) == (1.0, -1.0) and np.isnan(
-        steady.isb
-    )  # steady has no Q function
-    assert "her" not in board.pending and "br-mher" in board.pending
+    assert (heavy.isb, heavy.tsb) == (1.0, -1.0) and np.isnan(steady.isb)  # no Q function
+    # the quick track scores the mean over epochs: a linear climb to 1.00 over 5 epochs is 0.5
+    assert [row.name for row in quick.rows] == ["fast"]
+    assert quick.rows[0].tasks["FetchReach"].value == pytest.approx(0.5)
+    assert run_score(QUICK, [0.0, 0.25, 0.5, 0.75, 1.0]) == 0.5
 
     readme = (board_folder / "README.md").read_text()
-    rows = [
-        line for line in readme.splitlines() if line.startswith("| 1 ") or line.startswith("| 2 ")
-    ]
+    assert "## Track: paper" in readme and "## Track: quick" in readme
+    rows = [line for line in readme.splitlines() if line.startswith(("| 1 ", "| 2 "))]
     assert rows[0].startswith("| 1 | [steady](https://example.org/paper) | 0.30 [")
     assert rows[1].startswith("| 2 | [mean-heavy](https://example.org/paper) | 0.25 [")
     assert "| 0.38 [" in rows[1] and "| 1.00 | -1.00 |" in rows[1] and "| n/a | n/a |" in rows[0]
-    assert "![aggregates](plots/aggregates.png)" in readme
-    assert (
-        "do not exist yet for: mher, mher-lambda, mmher, is-mher, tmher-lambda, qr-mher, br-mher, "
-        "wgcsl." in readme
-    )
+    assert rows[2].startswith("| 1 | [fast](https://example.org/paper) | 0.50 ")
+    assert "![paper aggregates](plots/paper-aggregates.png)" in readme
+    assert "Pending on track paper, no submission yet: her, mher, " in readme
     page = (board_folder / "index.html").read_text()
     assert page.index('data-name="steady"') < page.index('data-name="mean-heavy"')
+    assert '<img src="plots/quick-profiles.png"' in page
     assert "http" not in page.replace("https://example.org/paper", "")  # nothing from the network
+
+
+def test_user_text_cannot_break_the_markdown(board_folder):
+    evil = synthetic_submission("evil", _steady, track=QUICK)
+    evil["authors"] = ["<img src=x onerror=alert(1)> | x"]
+    evil["description"] = "a | b ](javascript:alert(1)) <script>"
+    evil["link"] = "https://example.org/a)|b<c>"
+    _put(board_folder, evil)
+    leaderboard.build(board_folder, reps=10, draw=False)
+    readme = (board_folder / "README.md").read_text()
+    assert "<img" not in readme and "<script" not in readme
+    row = next(line for line in readme.splitlines() if line.startswith("| evil "))
+    assert row.count(" | ") == 5  # six cells: no | of the user's splits one
+    assert "a \\| b \\]\\(javascript:alert\\(1\\)\\) &lt;script\\>" in row
+    assert "[evil](https://example.org/a%29%7Cb%3Cc%3E)" in readme
 
 
 def test_build_refuses_invalid_submissions_and_lists_every_problem(board_folder):
     broken = synthetic_submission("broken", _steady)
     broken["runs"][0]["budget"]["epochs"] = 10
-    write_json(board_folder / "submissions" / "broken.json", broken)
-    write_json(
-        board_folder / "submissions" / "renamed.json", synthetic_submission("other", _steady)
-    )
+    _put(board_folder, broken)
+    renamed = _put(board_folder, synthetic_submission("other", _steady))
+    renamed.rename(renamed.with_name("renamed.json"))
+    write_json(board_folder / "submissions" / "loose.json", {})
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.build(board_folder, reps=10)
     message = str(error.value)
     assert "broken.json: runs[0].budget.epochs: 10, but the paper budget has 50" in message
-    assert "broken.json: runs[0].epochs: 50, but its budget has 10 epochs" in message
-    assert "renamed.json: name: 'other', but the file is renamed.json; name it NAME.json" in message
+    assert "renamed.json: name: 'other', but the file is renamed.json" in message
+    assert "loose.json: in no track's folder; move it to submissions/<track>/" in message
     assert not (board_folder / "README.md").exists()
+
+
+def test_build_refuses_a_missing_folder(tmp_path, capsys):
+    assert main(["leaderboard", "build", "--dir", str(tmp_path / "nope")]) == 1
+    assert "is not a leaderboard folder (it has no submissions/ folder)" in capsys.readouterr().err
+    assert not (tmp_path / "nope").exists()
+    assert main(["leaderboard", "build", "--dir", str(tmp_path)]) == 1  # no submissions/ in it
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(SystemExit) as exit_:
+        main(["leaderboard", "build", "--dir", str(tmp_path), "--reps", "0"])
+    assert exit_.value.code == 2
 
 
 def test_an_empty_leaderboard_lists_every_built_in_as_pending(tmp_path):
     from gcrl_bench.agents import builtin_agents
 
+    (tmp_path / "submissions").mkdir()
     leaderboard.build(tmp_path)
     readme = (tmp_path / "README.md").read_text()
-    assert "No submissions yet." in readme
-    assert f"do not exist yet for: {', '.join(builtin_agents())}." in readme
+    assert readme.count("No submissions yet.") == 2  # paper and quick
+    assert f"no submission yet: {', '.join(builtin_agents())}." in readme
     assert "No submissions yet." in (tmp_path / "index.html").read_text()
     assert not (tmp_path / "plots").exists()
 
 
-def test_the_committed_leaderboard_is_what_build_makes_of_the_committed_submissions(tmp_path):
+def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tmp_path, capsys):
+    board = tmp_path / "board"
+    path = board / "submissions" / "smoke" / "her.json"
+    path.parent.mkdir(parents=True)
+    shutil.copy(real, path)
+    argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--record", "--dir", str(board)]
+    assert main(argv) == 0
+    assert "2 of 2 runs match" in capsys.readouterr().out
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified.startswith("2 runs x 1 epochs (torch ")
+    document = json.loads(path.read_text())
+    document["description"] = "changed after the replay"
+    write_json(path, document)
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified == ""
+
+
+def test_the_committed_leaderboard_is_what_build_makes_of_the_committed_files(tmp_path):
     repo = Path(__file__).resolve().parents[1] / "leaderboard"
-    shutil.copytree(repo / "submissions", tmp_path / "submissions")
+    for part in ("submissions", "verified"):
+        if (repo / part).exists():
+            shutil.copytree(repo / part, tmp_path / part)
+    (tmp_path / "submissions").mkdir(exist_ok=True)
     leaderboard.build(tmp_path, draw=False)
     for name in ("README.md", "index.html"):
         assert (tmp_path / name).read_text() == (repo / name).read_text(), (
@@ -363,12 +556,13 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 SORT_CLICKS = """<script>
 (function () {
   var orders = {};
+  var table = document.getElementById("board-paper");
   function names() {
-    return Array.prototype.map.call(document.querySelectorAll("#leaderboard tbody tr"),
+    return Array.prototype.map.call(table.querySelectorAll("tbody tr"),
                                     function (tr) { return tr.getAttribute("data-name"); });
   }
   function click(title) {
-    Array.prototype.find.call(document.querySelectorAll("#leaderboard th button"),
+    Array.prototype.find.call(table.querySelectorAll("th button"),
                               function (b) { return b.textContent === title; }).click();
     return names();
   }
@@ -391,27 +585,40 @@ SORT_CLICKS = """<script>
 def _dump_dom(page: Path) -> str:
     """The page's DOM after its scripts ran, from headless Chromium."""
     with tempfile.TemporaryDirectory() as profile:
-        flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run",
-                 f"--user-data-dir={profile}", "--dump-dom"]  # fmt: skip
+        flags = [
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            "--dump-dom",
+        ]
         done = subprocess.run(
-            [CHROMIUM, *flags, page.as_uri()], capture_output=True, text=True, timeout=120,
+            [CHROMIUM, *flags, page.as_uri()],
+            capture_output=True,
+            text=True,
+            timeout=120,
             env={**os.environ, "HOME": profile},
-        )  # fmt: skip
+        )
     assert done.returncode == 0, done.stderr[-2000:]
     return done.stdout
 
 
-def _table_rows(dom: str) -> list[list[str]]:
+def _table_rows(dom: str, table_id: str) -> list[list[str]]:
     from html.parser import HTMLParser
 
     class Rows(HTMLParser):
         def __init__(self):
             super().__init__()
-            self.rows, self.cell, self.in_body = [], None, False
+            self.rows, self.cell, self.in_table, self.in_body = [], None, False, False
 
         def handle_starttag(self, tag, attrs):
-            if tag == "tbody":
+            if tag == "table":
+                self.in_table = dict(attrs).get("id") == table_id
+            elif tag == "tbody" and self.in_table:
                 self.in_body = True
             elif tag == "tr" and self.in_body:
                 self.rows.append([])
@@ -422,7 +629,7 @@ def _table_rows(dom: str) -> list[list[str]]:
             if tag == "td" and self.cell is not None:
                 self.rows[-1].append(self.cell)
                 self.cell = None
-            elif tag == "tbody":
+            elif tag in ("tbody", "table"):
                 self.in_body = False
 
         def handle_data(self, data):
@@ -434,17 +641,17 @@ def _table_rows(dom: str) -> list[list[str]]:
     return parser.rows
 
 
-@pytest.mark.skipif(
-    CHROMIUM is None, reason="no chromium on PATH: apt-get install chromium to run it"
-)
-def test_the_page_shows_the_table_and_sorts_by_its_headers_in_headless_chromium(board_folder):
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium on PATH: apt-get install chromium")
+def test_the_page_shows_the_tables_and_sorts_by_their_headers_in_headless_chromium(board_folder):
     leaderboard.build(board_folder, reps=200, draw=False)
     page = board_folder / "index.html"
-    rows = _table_rows(_dump_dom(page))
+    dom = _dump_dom(page)
+    rows = _table_rows(dom, "board-paper")
     assert [row[:2] for row in rows] == [["1", "steady"], ["2", "mean-heavy"]]
     assert rows[0][2].startswith("0.30 [") and rows[1][3].startswith("0.38 [")
     assert rows[1][6:8] == ["1.00", "-1.00"] and rows[0][6:8] == ["n/a", "n/a"]
-    assert len(rows[0]) == 2 + 4 + 2 + len(TASKS) + 2
+    assert len(rows[0]) == 2 + 4 + 2 + len(PAPER.tasks) + 3
+    assert [row[:2] for row in _table_rows(dom, "board-quick")] == [["1", "fast"]]
 
     clicked = board_folder / "clicked.html"
     clicked.write_text(page.read_text().replace("</body>", SORT_CLICKS + "</body>"))
@@ -462,10 +669,9 @@ def test_the_page_shows_the_table_and_sorts_by_its_headers_in_headless_chromium(
     }
 
 
-@pytest.mark.skipif(
-    CHROMIUM is None, reason="no chromium on PATH: apt-get install chromium to run it"
-)
+@pytest.mark.skipif(CHROMIUM is None, reason="no chromium on PATH: apt-get install chromium")
 def test_the_empty_page_loads_in_headless_chromium(tmp_path):
+    (tmp_path / "submissions").mkdir()
     leaderboard.build(tmp_path)
-    rows = _table_rows(_dump_dom(tmp_path / "index.html"))
+    rows = _table_rows(_dump_dom(tmp_path / "index.html"), "board-paper")
     assert rows == [["No submissions yet."]]

@@ -1,0 +1,133 @@
+"""Replay verification: re-run a submission's runs for their first epochs and compare the records.
+
+A run is deterministic per seed on the CPU for given library versions and torch thread count, so
+an honest submission's epoch records come back identical (wall times aside). A mismatch means
+the records were not made by this agent's code with this config and seed, or that the replay ran
+other versions of the libraries than the run did (the submission records them; the replay's are
+printed beside them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import hashlib
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from gcrl_bench.records import versions
+
+IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
+
+
+@dataclass(frozen=True)
+class Replay:
+    task: str
+    seed: int
+    epochs: int
+    differences: tuple[str, ...]  # "epoch 2 success_rate: submitted 0.9, replayed 0.8"
+
+    @property
+    def matches(self) -> bool:
+        return not self.differences
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def select_runs(
+    document: dict, seeds: Sequence[int] | None, tasks: Sequence[str] | None
+) -> list[dict]:
+    """The submission's runs of the given seeds and tasks (all when None)."""
+    chosen = [
+        run
+        for run in document["runs"]
+        if (seeds is None or run["seed"] in seeds) and (tasks is None or run["task"] in tasks)
+    ]
+    if not chosen:
+        have = sorted({(r["task"], r["seed"]) for r in document["runs"]})
+        raise ValueError(
+            f"no run of the submission has seed in {list(seeds or [])} and task in "
+            f"{list(tasks or [])}; it holds {', '.join(f'{t} seed {s}' for t, s in have)}"
+        )
+    return chosen
+
+
+def replay(agent: str, run: dict, epochs: int) -> Replay:
+    """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
+    budget and thread count, and compares every epoch record but the wall time."""
+    import torch
+
+    from gcrl_bench.agents import agent_class
+    from gcrl_bench.budgets import get_budget
+    from gcrl_bench.envs import task_spec
+    from gcrl_bench.trainer import Trainer
+
+    cls = agent_class(agent)
+    config = cls.Config(**run["config"])
+    epochs = min(epochs, len(run["epoch_records"]))
+    budget = dataclasses.replace(get_budget(run["budget"]["name"]), epochs=epochs)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(run.get("torch_threads") or 1)
+    try:
+        trainer = Trainer(
+            cls(task_spec(run["task"]), config, seed=run["seed"]), budget, run["seed"]
+        )
+        replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
+    finally:
+        torch.set_num_threads(threads)
+    differences = []
+    for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
+        differences += [f"epoch {epoch} {d}" for d in _differences(submitted, got)]
+    return Replay(run["task"], run["seed"], epochs, tuple(differences))
+
+
+def _as_json(value: Any) -> Any:
+    return json.loads(json.dumps(value))  # as a submission holds it
+
+
+def _differences(submitted: dict, replayed: dict, prefix: str = "") -> list[str]:
+    """ "bias.isb: submitted 1.0, replayed 1.5" for every field that differs."""
+    found = []
+    for key in sorted(set(submitted) | set(replayed)):
+        if key in IGNORED:
+            continue
+        a, b = submitted.get(key), replayed.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            found += _differences(a, b, f"{prefix}{key}.")
+        elif a != b:
+            found.append(f"{prefix}{key}: submitted {a!r}, replayed {b!r}")
+    return found
+
+
+def verify(
+    document: dict,
+    epochs: int,
+    seeds: Sequence[int] | None = None,
+    tasks: Sequence[str] | None = None,
+    report: Callable[[Replay], None] = lambda r: None,
+) -> list[Replay]:
+    """Replays the chosen runs of a valid submission; `report` hears of each as it ends."""
+    replays = []
+    for run in select_runs(document, seeds, tasks):
+        replays.append(replay(document["agent"], run, epochs))
+        report(replays[-1])
+    return replays
+
+
+def verification_record(path: Path, document: dict, replays: Sequence[Replay]) -> dict:
+    """What the board shows of a verification: which file, which runs, with which versions."""
+    return {
+        "submission": f"{document['track']}/{document['name']}.json",
+        "sha256": digest(path),
+        "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "versions": versions(),
+        "runs": [
+            {"task": r.task, "seed": r.seed, "epochs": r.epochs, "matches": r.matches}
+            for r in replays
+        ],
+    }
