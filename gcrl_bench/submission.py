@@ -28,9 +28,11 @@ from gcrl_bench.tracks import TRACKS, Track
 FORMAT = 2
 MAX_BYTES = 8 * 2**20  # a paper-track submission is about 2 MB
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # as in the schema: the name is a file name
-# No task here steps faster than this on a CPU (the grid, the fastest, about 6,000 steps/s), so a
-# run claiming more did not make its env steps.
-MAX_STEPS_PER_SECOND = 100_000
+# The fastest a run can make its env steps, per family: about 30 times the bare simulator's
+# random-action speed on the project's 2-core machine (benchmarks/env_speed.py: about 1,000
+# steps/s for MuJoCo tasks, 240,000 for the grid), before any policy or update runs. A run
+# claiming more did not make the steps it records.
+MAX_STEPS_PER_SECOND = {"fetch": 30_000, "hand": 30_000, "sawyer": 50_000, "grid": 8_000_000}
 _SEED_DIR = re.compile(r"seed(-?\d+)")
 
 
@@ -352,18 +354,26 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
                 "wall times do not grow from epoch to epoch (they add up)",
             )
         )
-    steps, seconds = last.get("env_steps"), last.get("wall_time")
-    if _is_int(steps) and _is_number(seconds) and seconds > 0:
-        if steps / seconds > MAX_STEPS_PER_SECOND:
-            problems.append(
-                Problem(
-                    f"{at}.wall_time",
-                    f"{seconds:.3g} s for {steps:,} env steps is {steps / seconds:,.0f} steps/s, "
-                    "over "
-                    f"the {MAX_STEPS_PER_SECOND:,} no task here reaches; it cannot be this run's",
-                )
-            )
+    problems += _speed_problems(at, run.get("task"), last)
     return problems
+
+
+def _speed_problems(at: str, task: Any, last: dict) -> list[Problem]:
+    """A wall time too short for the run's env steps on its task's family."""
+    from gcrl_bench.envs import TASKS
+
+    spec = next((t for t in TASKS if t.name == task), None)
+    steps, seconds = last.get("env_steps"), last.get("wall_time")
+    if spec is None or not (_is_int(steps) and _is_number(seconds) and seconds > 0):
+        return []
+    fastest = MAX_STEPS_PER_SECOND[spec.family]
+    if steps / seconds <= fastest:
+        return []
+    message = (
+        f"{seconds:.3g} s for {steps:,} env steps is {steps / seconds:,.0f} steps/s, over the "
+        f"{fastest:,} that no {spec.family} task reaches; these are not this run's steps"
+    )
+    return [Problem(f"{at}.wall_time", message)]
 
 
 def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:

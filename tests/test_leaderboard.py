@@ -228,8 +228,8 @@ def test_a_wall_time_too_short_for_the_env_steps_is_refused(valid):
     run["wall_time"] = run["epoch_records"][-1]["wall_time"]
     message = _messages(valid)
     assert message == [
-        "runs[2].wall_time: 3.01 s for 1,505,400 env steps is 500,000 steps/s, over the "
-        "100,000 no task here reaches; it cannot be this run's"
+        "runs[2].wall_time: 3.01 s for 1,505,400 env steps is 500,000 steps/s, over the 30,000 "
+        "that no fetch task reaches; these are not this run's steps"
     ]
 
 
