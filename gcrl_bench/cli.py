@@ -50,7 +50,7 @@ def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
 def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.agents import resolve_agents
     from gcrl_bench.envs import resolve_tasks
-    from gcrl_bench.progress import ProgressDisplay
+    from gcrl_bench.progress import ProgressDisplay, count, format_duration
     from gcrl_bench.records import open_results
     from gcrl_bench.runner import RunSpec, epochs_done, estimate_seconds, parse_seeds, run_many
 
@@ -70,13 +70,14 @@ def _run(args: argparse.Namespace) -> int:
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
     minutes = seconds / 60 / max(1, min(args.jobs, len(specs)))
     resumed = f" ({sum(done)} of {total_epochs} epochs done already)" if any(done) else ""
+    duration = ("roughly " if minutes >= 1 else "") + format_duration(minutes * 60)
     print(
-        f"plan: {len(specs)} runs ({len({s.agent for s in specs})} agents x "
-        f"{len({s.task for s in specs})} tasks x {len(seeds)} seeds), budget {args.budget}, "
-        f"{args.jobs} job(s) in parallel; roughly {minutes:.0f} min on a 2-core machine"
-        f"{resumed}; results in {root}"
+        f"plan: {count(len(specs), 'run')} ({count(len({s.agent for s in specs}), 'agent')} x "
+        f"{count(len({s.task for s in specs}), 'task')} x {count(len(seeds), 'seed')}), "
+        f"budget {args.budget}, {count(args.jobs, 'job')} at a time; "
+        f"{duration} on a 2-core machine{resumed}; results in {root}"
     )
-    with ProgressDisplay(total_epochs) as display:
+    with ProgressDisplay(total_epochs, total_runs=len(specs)) as display:
         results = run_many(specs, root, args.jobs, display)
     failures = [r for r in results if isinstance(r, BaseException)]
     if not args.no_report:
@@ -177,6 +178,33 @@ def _add_leaderboard_verbs(verbs) -> None:
     build.set_defaults(handler=_leaderboard_build)
 
 
+def _budget_help() -> str:
+    """What each budget means, from the budget table itself."""
+    from gcrl_bench.budgets import BUDGETS
+
+    lines = [
+        "budgets (--budget): a run first plays the agent's random episodes (100; 500 for MMHER),",
+        "then trains for EPOCHS epochs. An epoch is CYCLES cycles, each playing EPISODES training",
+        "episodes and then taking UPDATES gradient steps (batch 1024); it ends with TEST greedy",
+        "test episodes, which give its success rate and biases. --set FIELD=N overrides one.",
+        "",
+        "  budget   epochs  cycles  episodes  updates  test",
+    ]
+    for budget in BUDGETS.values():
+        lines.append(
+            f"  {budget.name:<7} {budget.epochs:>7} {budget.cycles_per_epoch or 'task':>7} "
+            f"{budget.episodes_per_cycle:>9} {budget.batches_per_cycle:>8} "
+            f"{budget.test_episodes:>5}"
+        )
+    lines += [
+        "",
+        "cycles 'task': the task's own, 50 on Fetch and Hand, 10 on Sawyer and grid. paper is the",
+        "study's protocol (Table 1); quick learns FetchReach and SawyerReachXYZ in minutes; smoke",
+        "(at most 2 random episodes) exercises every code path in seconds and learns nothing.",
+    ]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gcrl-bench",
@@ -185,22 +213,68 @@ def build_parser() -> argparse.ArgumentParser:
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="COMMAND")
     verbs.add_parser("list", help="list the tasks, suites and agents").set_defaults(handler=_list)
 
-    run = verbs.add_parser("run", help="train agents on tasks and write records and a report")
-    run.add_argument("--agent", default="her", help="an agent, 'all', a,b,c, or module:Class")
+    run = verbs.add_parser(
+        "run",
+        help="train agents on tasks and write records and a report",
+        description="Train agents on tasks, one run per (agent, task, seed), and write their\n"
+        "records, logs and a report. Rerunning a command skips the finished runs and resumes\n"
+        "an interrupted one from its last finished epoch.",
+        epilog=_budget_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     run.add_argument(
-        "--task", default="quick", help="a task, a suite (suite, quick, <family>), or a,b"
+        "--agent",
+        default="her",
+        help="an agent, 'all' (the built-in nine), a comma list, or module:Class for your own; "
+        "`gcrl-bench list` names them (default: %(default)s)",
+    )
+    run.add_argument(
+        "--task",
+        default="quick",
+        help="a task, a suite (suite: the study's eight; quick: FetchReach and SawyerReachXYZ; "
+        "all; or a family: fetch, hand, sawyer, grid), or a comma list (default: %(default)s)",
     )
     seeds = run.add_mutually_exclusive_group()
     seeds.add_argument(
-        "--seeds", default="5", help="a count of study seeds (111, 222, ...) or a list"
+        "--seeds",
+        default="5",
+        help="a count of the study's seeds (3 means 111, 222, 333) or a comma list of seeds "
+        "(default: %(default)s, i.e. 111 to 555)",
     )
-    seeds.add_argument("--seed", type=int, help="one seed")
-    run.add_argument("--steps", type=int, help="n, the window of the multi-step agents")
-    run.add_argument("--budget", default="quick", choices=("smoke", "quick", "paper"))
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override an agent setting or a budget field (repeatable)")  # fmt: skip
-    run.add_argument("--jobs", type=int, default=1, help="runs in parallel, one process each")
-    run.add_argument("--out", default="results", help="results folder")
+    seeds.add_argument("--seed", type=int, help="one seed, instead of --seeds")
+    run.add_argument(
+        "--steps",
+        type=int,
+        help="n, the window of the multi-step agents (default: 3; the study used 3, 5, 7 on "
+        "robotics, 10 on the grid); HER and WGCSL have no n",
+    )
+    run.add_argument(
+        "--budget",
+        default="quick",
+        choices=("smoke", "quick", "paper"),
+        help="how much each run trains and tests, below (default: %(default)s)",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override an agent setting (its defaults are the study's values) or a "
+        "budget field such as epochs=20; repeatable",
+    )
+    run.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="runs at a time, one process each, the cores shared between them "
+        "(default: %(default)s)",
+    )
+    run.add_argument(
+        "--out",
+        default="results",
+        help="results folder: OUT/runs/TASK/AGENT/seedS/ holds each run's records, progress.csv "
+        "and tensorboard/; OUT/report.md the report (default: %(default)s)",
+    )
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
     run.set_defaults(handler=_run)
 

@@ -133,7 +133,7 @@ def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path
     started = time.monotonic()
     assert main([*SUITE, "--out", str(out)]) == 0  # everything is skipped
     assert _finals(out) == finals and time.monotonic() - started < 30
-    assert "roughly 0 min on a 2-core machine (32 of 32 epochs done already)" in (
+    assert "under a minute on a 2-core machine (32 of 32 epochs done already)" in (
         capsys.readouterr().out
     )
 
