@@ -4,6 +4,9 @@
 >>> env = envs.make("FetchReach", seed=0)
 >>> obs, info = env.reset()
 >>> env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+
+Gymnasium ids, without importing this package first:
+>>> gymnasium.make("gcrl_bench.envs:gcrl_bench/FetchReach-v0")
 """
 
 from gcrl_bench.envs.goal_task import GoalTask

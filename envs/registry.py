@@ -149,7 +149,13 @@ def _make_for_gym(task_name: str, **kwargs: Any) -> GoalTask:
 
 
 def register_gym_ids() -> None:
-    """Registers every task as `gcrl_bench/<Task>-v0`, so `gym.make` builds it too."""
+    """Registers every task as `gcrl_bench/<Task>-v0`, so `gym.make` builds it too.
+
+    Importing gcrl_bench.envs registers them; where nothing imported it, Gymnasium's module prefix
+    does: `gym.make("gcrl_bench.envs:gcrl_bench/FetchPush-v0")`. The env comes back inside
+    Gymnasium's wrappers: `env.get_wrapper_attr("compute_reward")` and `("task")` reach the
+    GoalTask's.
+    """
     for spec in TASKS:
         if spec.gym_id not in gym.registry:
             gym.register(
