@@ -53,7 +53,7 @@ class EpochClock:
     def eta(self) -> str:
         left = max(0, self.total - self.done)
         if left == 0:
-            return "ETA done"
+            return "none left"
         if self.trained == 0:
             return "ETA after the first epoch"
         pace = (self.clock() - self.start) / self.trained  # seconds per epoch, all jobs together
@@ -135,7 +135,7 @@ class ProgressDisplay:
             self._print(
                 f"{run}: epoch {record['epoch']}/{self.run_epochs[run]}, success "
                 f"{record['success_rate']:.2f}, {record['env_steps']:,} env steps, "
-                f"{record['wall_time'] / 60:.1f} min; all runs: {self.epochs.done}/"
+                f"{record['wall_time'] / 60:.1f} min so far; all runs: {self.epochs.done}/"
                 f"{self.epochs.total} epochs, {self.epochs.eta()}"
             )
 

@@ -52,9 +52,9 @@ def test_a_log_gets_one_plain_line_per_epoch_and_run():
     lines = _show(console).splitlines()
     assert lines == [
         f"{RUN}: started, 2 epochs",
-        f"{RUN}: epoch 1/2, success 0.50, 1,000 env steps, 1.0 min; all runs: 1/8 epochs, "
+        f"{RUN}: epoch 1/2, success 0.50, 1,000 env steps, 1.0 min so far; all runs: 1/8 epochs, "
         "ETA 14 min",  # 7 epochs left at 2 min an epoch
-        f"{RUN}: epoch 2/2, success 1.00, 2,000 env steps, 1.0 min; all runs: 2/8 epochs, "
+        f"{RUN}: epoch 2/2, success 1.00, 2,000 env steps, 1.0 min so far; all runs: 2/8 epochs, "
         "ETA 12 min",
         f"{RUN}: success 1.00 after 2 epochs, 1.5 min (runs ended: 1 of 3)",
         f"{OTHER}: finished earlier, skipped (runs ended: 2 of 3)",
@@ -80,6 +80,8 @@ def test_the_eta_counts_only_epochs_trained_here():
     clock.now = 30.0
     display({"kind": "epoch", "run": RUN, "record": _record(9, 0.9)})
     assert console.file.getvalue().rstrip().endswith("9/10 epochs, ETA under a minute")
+    display({"kind": "epoch", "run": RUN, "record": _record(10, 0.9)})
+    assert console.file.getvalue().rstrip().endswith("10/10 epochs, none left")
 
 
 def test_durations_read_as_words():
