@@ -36,7 +36,7 @@ class TaskSpec:
     family: Family
     entry_point: str
     horizon: int  # T: every episode is truncated after exactly T steps
-    cycles_per_epoch: int  # DESIGN.md section 4: 50 (Fetch, Hand) or 10 (Sawyer, grid)
+    cycles_per_epoch: int  # Table 1 of the study: 50 (Fetch, Hand) or 10 (Sawyer, grid)
     action_kind: ActionKind
     obs_dim: int
     goal_dim: int

@@ -1,4 +1,4 @@
-"""Off-policy bias metrics on deterministic test episodes (DESIGN.md section 5)."""
+"""Off-policy bias metrics on deterministic test episodes (defined in docs/metrics.md)."""
 
 from __future__ import annotations
 

@@ -210,8 +210,8 @@ COLUMNS_NOTE = (
     "is better) are rliable's aggregates over every run on the {tasks} suite tasks, with 95% "
     "stratified-bootstrap intervals ({reps} resamples, numpy seeded with {seed}). A task's column "
     "is the mean over seeds with its 95% Student-t interval. ISB and TSB are the shooting and "
-    "shifting biases (DESIGN.md section 5) of the last epoch's test episodes, averaged over seeds, "
-    "then over tasks; n/a for agents without a Q function."
+    "shifting biases (defined in docs/metrics.md) of the last epoch's test episodes, averaged over "
+    "seeds, then over tasks; n/a for agents without a Q function."
 )
 
 

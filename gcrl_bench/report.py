@@ -252,8 +252,8 @@ def _header(results: Results) -> list[str]:
         "",
         "**Final success** is the success rate of the deterministic test episodes of a run's last "
         "epoch (success at the episode's last step). ISB and TSB are the shooting and shifting "
-        'biases (DESIGN.md section 5) of those same episodes; "n/a" where an agent has no Q '
-        "function.",
+        'biases (gcrl-bench defines them in docs/metrics.md) of those same episodes; "n/a" where '
+        "an agent has no Q function.",
         "",
     ] + (["No finished runs yet.", ""] if not runs else [])
 

@@ -16,7 +16,7 @@ that code the critic's goals are relabelled with the usual p = 0.8 while the pol
 relabelled; here they come from two draws of the sampler. A^ is a percentile of the last 50,000
 advantages, the percentile rising by 0.15 per batch up to 80 (the code's baw_delta and baw_max).
 
-DRW uses t' - t (DESIGN.md's gamma^(i-t)); the WGCSL code's offset is one step less, a constant
+DRW uses t' - t (the study's gamma^(i-t)); the WGCSL code's offset is one step less, a constant
 factor gamma on every weight.
 """
 
