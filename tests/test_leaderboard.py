@@ -347,8 +347,12 @@ def test_the_name_pattern_is_the_schema_s():
     assert schema["properties"]["format"]["const"] == submission.FORMAT
 
 
-def test_the_schema_ships_in_the_wheel(tmp_path):
+def test_a_wheel_install_validates_a_submission(valid, tmp_path):
     repo = Path(__file__).resolve().parents[1]
+    source = tmp_path / "source"  # setuptools builds in the tree: keep the checkout clean
+    shutil.copytree(
+        repo, source, ignore=shutil.ignore_patterns(".git", ".venv", "build", "results")
+    )
     build = subprocess.run(
         [
             sys.executable,
@@ -360,7 +364,7 @@ def test_the_schema_ships_in_the_wheel(tmp_path):
             "-q",
             "-w",
             str(tmp_path),
-            str(repo),
+            str(source),
         ],
         capture_output=True,
         text=True,
@@ -368,7 +372,24 @@ def test_the_schema_ships_in_the_wheel(tmp_path):
     )
     assert build.returncode == 0, build.stderr[-2000:]
     (wheel,) = tmp_path.glob("gcrl_bench-*.whl")
-    assert "gcrl_bench/submission.schema.json" in zipfile.ZipFile(wheel).namelist()
+    installed = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(installed)  # what pip puts in site-packages
+    write_json(tmp_path / "good.json", valid)
+    check = (
+        "import sys, gcrl_bench.submission as s; print(s.__file__); "
+        "from gcrl_bench.cli import main; sys.exit(main(['leaderboard', 'validate', 'good.json']))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", check],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(installed)},
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr[-2000:]
+    assert done.stdout.startswith(str(installed))  # the wheel's code, not the checkout's
+    assert "good.json: valid" in done.stdout
 
 
 # -- submit ----------------------------------------------------------------------------------------
