@@ -351,7 +351,9 @@ def test_a_wheel_install_validates_a_submission(valid, tmp_path):
     repo = Path(__file__).resolve().parents[1]
     source = tmp_path / "source"  # setuptools builds in the tree: keep the checkout clean
     shutil.copytree(
-        repo, source, ignore=shutil.ignore_patterns(".git", ".venv", "build", "results")
+        repo,
+        source,
+        ignore=shutil.ignore_patterns(".git", ".venv", "build", "results", "*.egg-info"),
     )
     build = subprocess.run(
         [
