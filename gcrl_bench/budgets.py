@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from gcrl_bench.envs import TaskSpec, UnknownNameError
+
+_OPTIONAL = ("cycles_per_epoch", "max_random_episodes")  # None has a meaning for these
+_LEAST = {"epochs": 1, "cycles_per_epoch": 1, "episodes_per_cycle": 1, "batches_per_cycle": 1,
+          "test_episodes": 1, "max_random_episodes": 0}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -16,6 +21,18 @@ class Budget:
     batches_per_cycle: int
     test_episodes: int
     max_random_episodes: int | None = None  # caps the agent's random episodes (smoke tests only)
+
+    def __post_init__(self) -> None:
+        for key, least in _LEAST.items():
+            value = getattr(self, key)
+            if value is None and key in _OPTIONAL:
+                continue
+            # a bool is an int to Python, but never a count
+            if not isinstance(value, int) or isinstance(value, bool) or value < least:
+                valid = f"a whole number of at least {least}" + (
+                    " or none" if key in _OPTIONAL else ""
+                )
+                raise ValueError(f"budget field {key}={value!r} is out of range; give {valid}")
 
     def cycles(self, spec: TaskSpec) -> int:
         return self.cycles_per_epoch or spec.cycles_per_epoch
@@ -33,9 +50,26 @@ BUDGETS = {
                     batches_per_cycle=2, test_episodes=2, max_random_episodes=2),
 }  # fmt: skip
 
+FIELDS = tuple(f.name for f in dataclasses.fields(Budget) if f.name != "name")  # --set keys
+
 
 def get_budget(name: str) -> Budget:
     try:
         return BUDGETS[name]
     except KeyError:
         raise UnknownNameError("budget", name, list(BUDGETS)) from None
+
+
+def with_settings(budget: Budget, settings: dict[str, str]) -> Budget:
+    """The budget with `--set` fields applied (typed text, checked by Budget itself)."""
+    values: dict[str, int | None] = {}
+    for key, text in settings.items():
+        if text.lower() in ("none", "null") and key in _OPTIONAL:
+            values[key] = None
+            continue
+        try:
+            values[key] = int(text)
+        except ValueError:
+            valid = "a whole number" + (" or none" if key in _OPTIONAL else "")
+            raise ValueError(f"--set {key}={text!r}: {key} takes {valid}") from None
+    return dataclasses.replace(budget, **values)
