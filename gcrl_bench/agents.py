@@ -12,9 +12,12 @@ import dataclasses
 import functools
 import importlib
 import json
+import math
 import os
 import re
 import sys
+import types
+import typing
 from importlib import metadata
 from typing import Any
 
@@ -67,10 +70,10 @@ def load_agent(entry: metadata.EntryPoint) -> type:
     """The Agent class an entry point names, or a PluginError saying which one failed and how."""
     try:
         agent = entry.load()
-    except Exception as error:  # a plug-in can fail in any way while it is imported
+    except (Exception, SystemExit) as error:  # a plug-in can fail in any way while it is imported
         raise PluginError(
-            f"the agent plug-in {_origin(entry)} failed to load: {type(error).__name__}: {error}; "
-            "fix that package or uninstall it"
+            f"the agent plug-in {_origin(entry)} failed to load: {type(error).__name__}: "
+            f"{_one_line(error)}; fix that package or uninstall it"
         ) from error
     return _check_agent(agent, _origin(entry))
 
@@ -116,7 +119,15 @@ def agent_class(name: str) -> type:
     return load_agent(entries[name])
 
 
+_MODULE_CLASS = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*")
+
+
 def _import_path(path: str) -> type:
+    if not _MODULE_CLASS.fullmatch(path):
+        raise PluginError(
+            f"--agent {path!r} is not package.module:Class; give a dotted module name, a colon "
+            "and the name of an Agent class, such as my_agents.fast:FastAgent"
+        )
     module_name, _, class_name = path.partition(":")
     if os.getcwd() not in sys.path:
         sys.path.append(os.getcwd())  # last, so the directory never shadows an installed package
@@ -128,12 +139,24 @@ def _import_path(path: str) -> type:
             "package.module:Class with the module importable (installed, on PYTHONPATH, or in "
             "the current directory)"
         ) from error
+    except (Exception, SystemExit) as error:  # the module's own code failed while importing
+        raise PluginError(
+            f"--agent {path}: importing module {module_name!r} failed: "
+            f"{type(error).__name__}: {_one_line(error)}; fix that module"
+        ) from error
     if not hasattr(module, class_name):
         raise PluginError(
             f"--agent {path}: module {module_name!r} ({module.__file__}) has no {class_name!r}; "
             f"give package.module:Class with the name of your Agent class"
         )
     return _check_agent(getattr(module, class_name), f"--agent {path}")
+
+
+def _one_line(error: BaseException) -> str:
+    """An exception's message on one line (a SyntaxError's says where)."""
+    if isinstance(error, SyntaxError):
+        return f"{error.msg} ({error.filename}, line {error.lineno})"
+    return " ".join(str(error).split()) or "(no message)"
 
 
 def resolve_agents(selection: str) -> list[str]:
@@ -155,7 +178,11 @@ def is_multi_step(agent: type) -> bool:
 
 
 def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> Any:
-    """The agent's config: study defaults, then `--steps` (multi-step agents), then `--set`."""
+    """The agent's config: study defaults, then `--steps` (multi-step agents), then `--set`.
+
+    A ValueError names the setting: an unknown key, a value of the wrong type, or one the
+    config itself refuses (its own range checks).
+    """
     fields = {f.name: f for f in dataclasses.fields(agent.Config)}
     values: dict[str, Any] = {}
     if steps is not None and is_multi_step(agent):
@@ -166,19 +193,60 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
                 f"unknown setting {key!r} for agent {agent.name!r}; valid settings: "
                 f"{', '.join(fields)}"
             )
-        values[key] = parse_value(text, fields[key].default)
-    return agent.Config(**values)
-
-
-def parse_value(text: str, default: Any) -> Any:
-    """Reads a `--set` value with the type of the field's default."""
-    if isinstance(default, bool):
-        if text.lower() not in ("true", "false", "1", "0"):
-            raise ValueError(f"expected true or false, got {text!r}")
-        return text.lower() in ("true", "1")
-    if isinstance(default, (int, float)):
-        return type(default)(text)
+        kind, optional = _field_kind(agent.Config, fields[key])
+        values[key] = parse_value(key, text, kind, optional)
     try:
-        return json.loads(text)
-    except json.JSONDecodeError:
-        return text
+        return agent.Config(**values)
+    except (TypeError, ValueError) as error:
+        given = ", ".join(f"{k}={v!r}" for k, v in values.items()) or "its defaults"
+        raise ValueError(
+            f"agent {agent.name!r} refuses the config {given}: {_one_line(error)}"
+        ) from None
+
+
+def _field_kind(config: type, field: dataclasses.Field) -> tuple[type | None, bool]:
+    """(bool, int, float or None for JSON, whether None is allowed) of a config field."""
+    try:
+        hint = typing.get_type_hints(config).get(field.name)
+    except Exception:  # a plug-in's annotation that does not evaluate: go by the default
+        hint = None
+    union = typing.get_origin(hint) in (typing.Union, types.UnionType)
+    args = typing.get_args(hint) if union else (hint,)
+    optional = type(None) in args
+    scalars = [a for a in args if a in (bool, int, float)]
+    if len(scalars) == 1 and len(args) - optional == 1:
+        return scalars[0], optional
+    if isinstance(field.default, (bool, int, float)):
+        return type(field.default), optional
+    return None, optional
+
+
+def parse_value(key: str, text: str, kind: type | None, optional: bool = False) -> Any:
+    """Reads a `--set key=text` as `kind` (bool, int or float; None: JSON, else the text).
+
+    The canonical value is what counts: "0.5" and ".5" give the same float, so the same run.
+    """
+    if optional and text.lower() in ("none", "null"):
+        return None
+    if kind is bool:
+        if text.lower() not in ("true", "false", "1", "0"):
+            raise ValueError(f"--set {key}={text!r}: {key} takes true or false")
+        return text.lower() in ("true", "1")
+    if kind is int:
+        try:
+            return int(text)
+        except ValueError:
+            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number") from None
+    if kind is float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise ValueError(f"--set {key}={text!r}: {key} takes a number") from None
+    else:
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            return text
+    if isinstance(value, float) and not math.isfinite(value):  # records are strict JSON
+        raise ValueError(f"--set {key}={text!r}: {key} takes a finite number")
+    return value
