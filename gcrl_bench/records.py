@@ -17,11 +17,13 @@ import io
 import json
 import os
 import pickle
-import tempfile
+import re
+import secrets
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+MARKER = "gcrl-bench.json"  # a results folder's format marker
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
 _PACKAGES = (
     "gcrl-bench", "numpy", "torch", "gymnasium", "gymnasium-robotics", "mujoco", "metaworld",
@@ -47,7 +49,7 @@ def versions() -> dict[str, str]:
 def write_atomic(path: Path, data: bytes) -> None:
     """Writes a file so that readers see the old or the new content, never a part."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    tmp, fd = _create_temp(path)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -55,8 +57,28 @@ def write_atomic(path: Path, data: bytes) -> None:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
+
+
+def _create_temp(path: Path) -> tuple[Path, int]:
+    """A new file `.NAME.xxxxxxxx` beside `path`, open for writing."""
+    while True:
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}")
+        try:
+            # mode 0o666 as open() uses, so the umask gives the usual 0644 (mkstemp's is 0600)
+            return tmp, os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+
+
+def remove_orphans(folder: Path, names: tuple[str, ...]) -> None:
+    """Deletes the temp files that a kill during write_atomic left beside these files."""
+    pattern = re.compile("|".join(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}" for name in names))
+    if folder.is_dir():
+        for path in folder.iterdir():
+            if pattern.fullmatch(path.name) and path.is_file():
+                path.unlink(missing_ok=True)
 
 
 def write_json(path: Path, value: Any) -> None:
@@ -78,7 +100,7 @@ def read_json(path: Path, required: tuple[str, ...] = ()) -> Any:
 
 def check_format(root: Path, advice: str) -> bool:
     """Whether `root` has a format marker; a marker of another format is a RecordError."""
-    marker = root / "gcrl-bench.json"
+    marker = root / MARKER
     if not marker.exists():
         return False
     found = read_json(marker, ("format",))["format"]
@@ -93,10 +115,12 @@ def check_format(root: Path, advice: str) -> bool:
 def open_results(root: Path) -> Path:
     """Creates or checks a results folder; refuses one written by an incompatible format."""
     if not check_format(root, "use another --out folder or the gcrl-bench version that wrote it"):
-        write_json(
-            root / "gcrl-bench.json", {"format": FORMAT, "written_by": versions()["gcrl-bench"]}
-        )
+        write_json(root / MARKER, {"format": FORMAT, "written_by": versions()["gcrl-bench"]})
+    remove_orphans(root, (MARKER, "report.md"))
     return root
+
+
+_RUN_FILES = ("config.json", "epochs.json", "progress.csv", "checkpoint.pkl", "final.json")
 
 
 class RunFolder:
@@ -114,18 +138,46 @@ class RunFolder:
     def is_finished(self) -> bool:
         return self.final.exists()
 
+    def has_records(self) -> bool:
+        return any(p.exists() for p in (self.epochs, self.checkpoint, self.final))
+
+    def remove_orphans(self) -> None:
+        remove_orphans(self.path, _RUN_FILES)
+
     def read_json_config(self) -> dict:
         return read_json(self.config, ("agent", "task", "seed", "budget", "config"))
 
     def read_epochs(self) -> list[dict]:
         if not self.epochs.exists():
             return []
-        return read_json(self.epochs, ("epochs",))["epochs"]
+        epochs = read_json(self.epochs, ("epochs",))["epochs"]
+        if not isinstance(epochs, list) or not all(isinstance(e, dict) for e in epochs):
+            raise RecordError(f"{self.epochs}: epochs is not a list of records; delete the run")
+        return epochs
 
     def read_final(self) -> dict:
-        final = read_json(self.final, ("success_rate", "epochs", "success_curve"))
-        if len(self.read_epochs()) != final["epochs"]:
-            raise RecordError(f"{self.final}: says {final['epochs']} epochs, epochs.json disagrees")
+        """final.json, checked against epochs.json: a hand edit of either is corruption."""
+        final = read_json(
+            self.final, ("success_rate", "epochs", "env_steps", "updates", "success_curve")
+        )
+        epochs = self.read_epochs()
+        if final["epochs"] != len(epochs) or not epochs:
+            raise RecordError(
+                f"{self.final}: epochs says {final['epochs']!r}, epochs.json holds {len(epochs)}"
+            )
+        last = epochs[-1]
+        expected = {
+            "success_rate": last.get("success_rate"),
+            "env_steps": last.get("env_steps"),
+            "updates": last.get("updates"),
+            "success_curve": [e.get("success_rate") for e in epochs],
+        }
+        for key, value in expected.items():
+            if final[key] != value:
+                raise RecordError(
+                    f"{self.final}: {key} is {final[key]!r}, but epochs.json gives {value!r}; "
+                    "one of the two was changed, delete the run to recompute it"
+                )
         return final
 
     def write_epochs(self, records: list[dict]) -> None:
