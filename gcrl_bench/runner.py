@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from gcrl_bench.agents import agent_class, build_config, is_multi_step
-from gcrl_bench.budgets import Budget, get_budget
+from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
+from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import task_spec
-from gcrl_bench.records import RecordError, RunFolder, versions, write_json
+from gcrl_bench.records import MARKER, RecordError, RunFolder, versions, write_json
 from gcrl_bench.tensorboard import TensorBoardLog
 
 STUDY_SEEDS = (111, 222, 333, 444, 555)
@@ -38,30 +39,60 @@ class RunSpec:
     @property
     def label(self) -> str:
         """The agent's name in records: its name, the window n of multi-step agents, and the
-        agent settings changed with --set (so a sweep over a setting keeps its runs apart)."""
+        agent settings --set changed from their defaults (so a sweep over a setting keeps its
+        runs apart). Values are shown as parsed, so `0.5` and `.5` name the same run."""
+        agent = agent_class(self.agent)
+        config = self.resolve()[1]
         label = self.agent.replace(":", ".")
-        if is_multi_step(agent_class(self.agent)):
-            label += f"-n{self.resolve()[1].n_steps}"
-        shown = {f.name for f in dataclasses.fields(Budget)} | {"n_steps"}
-        changed = sorted((k, v) for k, v in self.settings if k not in shown)
-        return label + "".join(f",{k}={v}" for k, v in changed)
+        if is_multi_step(agent):
+            label += f"-n{config.n_steps}"
+        default = build_config(agent, None, {})
+        keys = sorted({k for k, _ in self.settings} - set(BUDGET_FIELDS) - {"n_steps"})
+        changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
+        return label + "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
 
     def resolve(self) -> tuple[Budget, Any]:
         """The budget and the agent config, with `--set` keys applied to whichever has them."""
-        budget = get_budget(self.budget)
-        budget_keys = {f.name for f in dataclasses.fields(Budget)} - {"name"}
-        budget_values = {k: int(v) for k, v in self.settings if k in budget_keys}
-        agent_settings = {k: v for k, v in self.settings if k not in budget_keys}
+        settings = dict(self.settings)
+        budget = with_settings(
+            get_budget(self.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
+        )
+        agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
         config = build_config(agent_class(self.agent), self.steps, agent_settings)
-        return dataclasses.replace(budget, **budget_values), config
+        return budget, config
 
     def describe(self) -> str:
         return f"{self.label} on {self.task}, seed {self.seed}"
 
 
+def _label_text(key: str, value: Any) -> str:
+    text = value if isinstance(value, str) else json.dumps(value)
+    if any(c in text for c in "/\\") or not text.isprintable():  # the label is a folder name
+        raise ValueError(
+            f"--set {key}={text!r}: the value names the run's folder, so it cannot hold a slash, "
+            "a backslash or a control character"
+        )
+    return text
+
+
+MAX_SEED = 2**32 - 1  # numpy's and the envs' seeding takes 0 to 2**32 - 1 without surprises
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    if not 0 <= seed <= MAX_SEED:
+        raise ValueError(f"{option} {seed}: a seed is a whole number from 0 to {MAX_SEED}")
+    return seed
+
+
 def parse_seeds(text: str) -> list[int]:
     """`3` means the first three study seeds (111, 222, 333); `1,2,7` means those seeds."""
     parts = [p.strip() for p in text.split(",") if p.strip()]
+    bad = [p for p in parts if not p.isdecimal()]
+    if not parts or bad:
+        raise ValueError(
+            f"--seeds {text!r}: give a count of study seeds (such as 3) or a comma-separated "
+            f"list of seeds (such as 111,222){f', not {bad[0]!r}' if bad else ''}"
+        )
     if len(parts) == 1:
         count = int(parts[0])
         if not 1 <= count <= 50:  # `--seeds 111` is a seed, not 111 runs
@@ -70,7 +101,7 @@ def parse_seeds(text: str) -> list[int]:
                 f"a list such as 111,222, or one seed with --seed {count}"
             )
         return [111 * (i + 1) for i in range(count)]
-    return [int(p) for p in parts]
+    return list(dict.fromkeys(check_seed(int(p), "--seeds") for p in parts))  # drops repeats
 
 
 def resolved_config(spec: RunSpec) -> dict[str, Any]:
@@ -89,13 +120,16 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
 
     folder = RunFolder(root, spec.task, spec.label, spec.seed)
     wanted = resolved_config(spec)
+    # a results folder opened with its marker must keep it: writing on would recreate it bare
+    marker = root / MARKER if (root / MARKER).exists() else None
+    folder.remove_orphans()  # temp files of writes a kill interrupted
     if folder.config.exists():
-        recorded = folder.read_json_config()
-        if {k: recorded.get(k) for k in wanted} != wanted:
-            raise RecordError(
-                f"{folder.path} holds {spec.describe()} with another configuration; "
-                "use another --out folder, or delete that run to recompute it"
-            )
+        _check_config(folder, wanted, spec)
+    elif folder.has_records():
+        raise RecordError(
+            f"{folder.path} holds records of {spec.describe()} but no config.json, so its "
+            "budget and config are unknown; delete that folder to recompute the run"
+        )
     if folder.is_finished():
         final = folder.read_final()
         report({"kind": "skip", "run": spec.describe(), "final": final})
@@ -118,6 +152,7 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     while not trainer.done:
         record = trainer.run_epoch().to_dict()
         records.append(record)
+        _check_still_there(folder, wanted, spec, marker)
         folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
         folder.write_epochs(records)
         tensorboard.write(record)
@@ -132,10 +167,37 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
         "wall_time": records[-1]["wall_time"],
         "success_curve": [r["success_rate"] for r in records],
     }
+    _check_still_there(folder, wanted, spec, marker)
     write_json(folder.final, final)
     folder.checkpoint.unlink(missing_ok=True)  # the replay is large; a finished run needs none
     report({"kind": "done", "run": spec.describe(), "final": final})
     return final
+
+
+def _check_config(folder: RunFolder, wanted: dict, spec: RunSpec) -> None:
+    recorded = folder.read_json_config()
+    if {k: recorded.get(k) for k in wanted} != wanted:
+        raise RecordError(
+            f"{folder.path} holds {spec.describe()} with another configuration; "
+            "use another --out folder, or delete that run to recompute it"
+        )
+
+
+def _check_still_there(folder: RunFolder, wanted: dict, spec: RunSpec, marker: Path | None) -> None:
+    """Stops a run whose records were deleted under it: writing on would recreate its folder
+    without the config (or the results folder without its marker), and a rerun with another
+    budget would then mix two budgets in one run."""
+    if marker is not None and not marker.exists():
+        raise RecordError(
+            f"{marker} disappeared while {spec.describe()} was running; stopped the run rather "
+            "than recreate the results folder; rerun the command to start again"
+        )
+    if not folder.config.exists():
+        raise RecordError(
+            f"{folder.config} disappeared while the run was running; stopped it rather than "
+            "write records without their config; delete the folder and rerun to recompute it"
+        )
+    _check_config(folder, wanted, spec)
 
 
 def _start_worker() -> None:
