@@ -2,8 +2,8 @@
 
 Reads the run records (gcrl_bench.records), hands numbers to gcrl_bench.scoring and the results
 to gcrl_bench.plots, and writes RESULTS/report.md with its PNGs under RESULTS/plots/.
-Finished runs are scored; unfinished ones are listed and never scored; a corrupt record of a
-finished run raises RecordError naming the file.
+Finished runs are scored; unfinished ones are listed and never scored; a finished run with a
+corrupt record is listed with its problem (the file and field) and left out of every score.
 """
 
 from __future__ import annotations
@@ -44,10 +44,19 @@ class Unfinished:
 
 
 @dataclass
+class BadRun:
+    task: str
+    agent: str
+    seed: int
+    problem: str  # the RecordError: which file, which field
+
+
+@dataclass
 class Results:
     root: Path
     runs: list[Run]
     unfinished: list[Unfinished]
+    bad: list[BadRun] = dataclasses.field(default_factory=list)
 
 
 def _describe_budget(budget: dict) -> str:
@@ -73,7 +82,8 @@ def run_folders(root: Path) -> list[tuple[str, str, int]]:
 
 
 def load_results(root: Path) -> Results:
-    """Every run under `root`: finished runs with their records, and the unfinished ones."""
+    """Every run under `root`: finished runs with their records, the unfinished ones, and the
+    finished ones whose records are corrupt."""
     root = Path(root)
     has_marker = check_format(root, "report it with the gcrl-bench version that wrote it")
     if not has_marker and not (root / "runs").is_dir():
@@ -81,21 +91,30 @@ def load_results(root: Path) -> Results:
             f"{root} is not a results folder (no gcrl-bench.json, no runs/); "
             "give the --out folder of a gcrl-bench run"
         )
-    runs, unfinished = [], []
+    runs, unfinished, bad = [], [], []
     for task, label, seed in run_folders(root):
         folder = RunFolder(root, task, label, seed)
         if not folder.is_finished():
             unfinished.append(Unfinished(task, label, seed, _progress(folder)))
             continue
-        config = folder.read_json_config()
-        final = folder.read_final()  # checks epochs.json against it
-        epochs = folder.read_epochs()
-        _check_numbers(folder, final, epochs)
-        runs.append(Run(task, label, seed, _describe_budget(config["budget"]), final, epochs))
+        try:
+            runs.append(_load_run(folder, task, label, seed))
+        except RecordError as error:  # one bad run must not hide the others
+            bad.append(BadRun(task, label, seed, str(error)))
     if len({run.budget for run in runs}) > 1:  # agents are compared within one budget only
         for run in runs:
             run.agent = f"{run.agent}@{run.budget}"
-    return Results(root, runs, unfinished)
+    return Results(root, runs, unfinished, bad)
+
+
+def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
+    config = folder.read_json_config()
+    if not isinstance(config["budget"], dict):
+        raise RecordError(f"{folder.config}: budget {config['budget']!r} is not a budget's fields")
+    final = folder.read_final()  # checks epochs.json against it
+    epochs = folder.read_epochs()
+    _check_numbers(folder, final, epochs)
+    return Run(task, label, seed, _describe_budget(config["budget"]), final, epochs)
 
 
 def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
@@ -110,11 +129,29 @@ def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
     for key in ("env_steps", "wall_time"):
         if not number(final.get(key)):
             raise RecordError(f"{folder.final}: {key} {final.get(key)!r} is not a number")
+    if not _is_bias(final.get("bias")):
+        raise RecordError(f"{folder.final}: bias {final.get('bias')!r} is not a dict of numbers")
     for record in epochs:
         if not isinstance(record, dict) or not all(
             number(record.get(key)) for key in ("success_rate", "env_steps")
         ):
             raise RecordError(f"{folder.epochs}: epoch record {record!r} lacks its numbers")
+        if not _is_bias(record.get("bias")):
+            raise RecordError(
+                f"{folder.epochs}: epoch {record.get('epoch')!r} has bias {record['bias']!r}, "
+                "not a dict of numbers"
+            )
+
+
+def _is_bias(bias) -> bool:
+    """None, or {name: number or None} (ISB/TSB; None where no episode of that kind ran)."""
+    return bias is None or (
+        isinstance(bias, dict)
+        and all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+            for v in bias.values()
+        )
+    )
 
 
 def _progress(folder: RunFolder) -> str:
@@ -246,7 +283,9 @@ def _header(results: Results) -> list[str]:
         f"Results folder `{results.root}`: {_count(len(runs), 'finished run')} "
         f"({_count(len({r.agent for r in runs}), 'agent')} x "
         f"{_count(len({r.task for r in runs}), 'task')}), "
-        f"{len(results.unfinished)} unfinished; budget {', '.join(budgets) or 'n/a'}"
+        f"{len(results.unfinished)} unfinished"
+        + (f", {len(results.bad)} with bad records" if results.bad else "")
+        + f"; budget {', '.join(budgets) or 'n/a'}"
         + (" (each agent label carries its budget)" if len(budgets) > 1 else "")
         + ".",
         "",
@@ -478,14 +517,39 @@ def _unfinished_section(unfinished: list[Unfinished]) -> list[str]:
     return md + [""]
 
 
+def _bad_section(bad: list[BadRun]) -> list[str]:
+    if not bad:
+        return []
+    md = [
+        "## Runs with bad records",
+        "",
+        "Finished runs whose records are corrupt or disagree with each other, left out of every "
+        "score above; delete a run's folder and rerun the same `gcrl-bench run` command to "
+        "recompute it.",
+        "",
+    ]
+    md += _table(
+        ["task", "agent", "seed", "problem"],
+        [[b.task, b.agent, str(b.seed), b.problem.replace("|", "\\|")] for b in bad],
+        [False, False, True, False],
+    )
+    return md + [""]
+
+
 def write_report(
     root: Path, reps: int = REPORT_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
 ) -> Path:
     """Writes RESULTS/report.md (and, with `draw`, its PNGs under RESULTS/plots/); returns the
     report's path. `reps` bootstrap resamples per interval, drawn from `seed`."""
+    return render_report(load_results(Path(root)), reps, seed, draw)
+
+
+def render_report(
+    results: Results, reps: int = REPORT_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
+) -> Path:
+    """write_report of records already loaded with load_results."""
     from gcrl_bench import plots
 
-    results = load_results(Path(root))
     runs = results.runs
     figure = _Figures(results.root / "plots", draw)
     colors = plots.agent_colors(sorted({r.agent for r in runs}))
@@ -495,6 +559,7 @@ def write_report(
             scoring.final_scores(final_success(runs)), figure, colors, reps, seed
         )
     md += _curve_section(runs, figure, colors) + _unfinished_section(results.unfinished)
+    md += _bad_section(results.bad)
     path = results.root / "report.md"
     write_atomic(path, "\n".join(md).encode())
     return path

@@ -4,7 +4,6 @@ unfinished and corrupt runs. No training: records are written with gcrl_bench.re
 from __future__ import annotations
 
 import math
-import re
 import warnings
 
 import numpy as np
@@ -235,15 +234,25 @@ def test_unfinished_run_is_listed_not_scored(tmp_path):
     assert "| FetchReach | her | 3 | 0.60 |" in text  # still three seeds
 
 
-def test_corrupt_final_record_names_the_file(tmp_path):
+def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tmp_path):
     write_suite(tmp_path)
     final = RunFolder(tmp_path, "GridEmpty25", "mher-n3", 222).final
-    final.write_text('{"success_rate": 0.4, "epo')
-    with pytest.raises(RecordError, match=re.escape(str(final))):
-        write_report(tmp_path, reps=REPS, draw=False)
-    final.write_text('{"success_rate": null, "epochs": 2, "success_curve": [0.2, 0.4]}')
-    with pytest.raises(RecordError, match=re.escape(f"{final}: success_rate None")):
-        write_report(tmp_path, reps=REPS, draw=False)
+    cases = [
+        ('{"success_rate": 0.4, "epo', "unreadable record"),
+        ('{"success_rate": null, "epochs": 2, "env_steps": 200, "updates": 8, '
+         '"success_curve": [0.2, 0.4]}', "success_rate is None, but epochs.json gives 0.4"),
+    ]  # fmt: skip
+    for text, problem in cases:
+        final.write_text(text)
+        results = load_results(tmp_path)
+        assert [(b.task, b.agent, b.seed) for b in results.bad] == [("GridEmpty25", "mher-n3", 222)]
+        assert str(final) in results.bad[0].problem and problem in results.bad[0].problem
+        assert len(results.runs) == 17  # every other run is scored
+        report = write_report(tmp_path, reps=REPS, draw=False).read_text()
+        assert "17 finished runs (3 agents x 2 tasks), 0 unfinished, 1 with bad records" in report
+        assert "| GridEmpty25 | mher-n3 | 2 | 0.45 |" in report  # the two good seeds
+        bad = report[report.index("## Runs with bad records") :]
+        assert f"| GridEmpty25 | mher-n3 | 222 | {final}: " in bad
 
 
 def test_missing_task_single_agent_and_no_bias(tmp_path):
