@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
@@ -38,13 +39,49 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
-    settings = []
+    settings: dict[str, str] = {}
     for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--set takes key=value, got {pair!r}")
-        settings.append((key.strip(), value.strip()))
-    return tuple(settings)
+        key, sep, value = (part.strip() for part in pair.partition("="))
+        if not sep or not key or not value:
+            raise ValueError(f"--set takes key=value with both parts given, got {pair!r}")
+        if key in settings:
+            raise ValueError(
+                f"--set {key} is given twice ({settings[key]!r} and {value!r}); give it once"
+            )
+        settings[key] = value
+    return tuple(settings.items())
+
+
+def _names(option: str, names: list[str], valid: str) -> list[str]:
+    if not names:
+        raise ValueError(f"{option} names nothing; give {valid}")
+    return names
+
+
+def _check_out(text: str) -> Path:
+    """The --out folder, if gcrl-bench may write there: new, empty, or a results folder."""
+    from gcrl_bench.records import MARKER
+
+    if not text.strip():
+        raise ValueError("--out is empty; give the results folder, such as --out results")
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {text}: a file, not a folder; give a results folder")
+    if out.is_dir():
+        others = sorted(p.name for p in out.iterdir() if p.name not in (MARKER, "runs"))
+        if not (out / MARKER).exists() and others:
+            raise ValueError(
+                f"--out {text}: a folder holding other files ({', '.join(others[:3])}), not a "
+                "results folder; give a new or empty folder, or the --out of an earlier run"
+            )
+        place = out
+    else:
+        place = next(p for p in out.absolute().parents if p.exists())
+        if not place.is_dir():
+            raise ValueError(f"--out {text}: {place} is a file, so no folder can be made there")
+    if not os.access(place, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {text}: {place} is not writable; give a folder you can write to")
+    return out
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -52,19 +89,33 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.envs import resolve_tasks
     from gcrl_bench.progress import ProgressDisplay
     from gcrl_bench.records import open_results
-    from gcrl_bench.runner import RunSpec, epochs_done, estimate_seconds, parse_seeds, run_many
+    from gcrl_bench.runner import (
+        RunSpec,
+        check_seed,
+        epochs_done,
+        estimate_seconds,
+        parse_seeds,
+        resolved_config,
+        run_many,
+    )
 
-    seeds = [args.seed] if args.seed is not None else parse_seeds(args.seeds)
+    agents = _names("--agent", resolve_agents(args.agent), "an agent, all, a,b,c or module:Class")
+    tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
+    seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
     specs = [
         RunSpec(agent, task, seed, args.budget, args.steps, settings)
-        for task in resolve_tasks(args.task)
-        for agent in resolve_agents(args.agent)
+        for task in tasks
+        for agent in agents
         for seed in seeds
     ]
-    for spec in specs[:1]:
-        spec.resolve()  # bad --set keys fail before anything starts
-    root = open_results(Path(args.out))
+    for spec in specs:
+        resolved_config(spec)  # every bad setting fails before anything is written
+    out = _check_out(args.out)
+    try:
+        root = open_results(out)
+    except OSError as error:
+        raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
@@ -79,21 +130,26 @@ def _run(args: argparse.Namespace) -> int:
     with ProgressDisplay(total_epochs) as display:
         results = run_many(specs, root, args.jobs, display)
     failures = [r for r in results if isinstance(r, BaseException)]
-    if not args.no_report:
-        from gcrl_bench.report import write_report
-
-        print(f"report: {write_report(root)}")
+    status = 0 if args.no_report else _write_report(root)
     if failures:
         print(f"{len(failures)} of {len(specs)} runs failed; rerun the command to retry them")
         return 1
-    return 0
+    return status
+
+
+def _write_report(root: Path) -> int:
+    """Writes the report; 1 if runs with bad records were left out of it (listed)."""
+    from gcrl_bench.report import load_results, render_report
+
+    results = load_results(root)
+    print(f"report: {render_report(results)}")
+    for bad in results.bad:
+        print(f"left out, bad records: {bad.task} {bad.agent} seed {bad.seed}: {bad.problem}")
+    return 1 if results.bad else 0
 
 
 def _report(args: argparse.Namespace) -> int:
-    from gcrl_bench.report import write_report
-
-    print(f"report: {write_report(Path(args.results))}")
-    return 0
+    return _write_report(Path(args.results))
 
 
 def _authors(values: list[str]) -> list[str]:
@@ -177,8 +233,26 @@ def _add_leaderboard_verbs(verbs) -> None:
     build.set_defaults(handler=_leaderboard_build)
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors on one line, as every other error of the command."""
+
+    def error(self, message: str):
+        self.exit(2, f"gcrl-bench: error: {message}; see {self.prog} --help\n")
+
+
+def _count(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of at least 1")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gcrl-bench",
         description="Benchmark suite for multi-step off-policy goal-conditioned RL.",
     )
@@ -195,11 +269,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", default="5", help="a count of study seeds (111, 222, ...) or a list"
     )
     seeds.add_argument("--seed", type=int, help="one seed")
-    run.add_argument("--steps", type=int, help="n, the window of the multi-step agents")
+    run.add_argument("--steps", type=_count, help="n, the window of the multi-step agents")
     run.add_argument("--budget", default="quick", choices=("smoke", "quick", "paper"))
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override an agent setting or a budget field (repeatable)")  # fmt: skip
-    run.add_argument("--jobs", type=int, default=1, help="runs in parallel, one process each")
+    run.add_argument("--jobs", type=_count, default=1, help="runs in parallel, one process each")
     run.add_argument("--out", default="results", help="results folder")
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
     run.set_defaults(handler=_run)
@@ -223,7 +297,8 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return args.handler(args)
-    except (KeyError, ValueError, RecordError, PluginError) as error:  # names, settings, records
+    except (KeyError, ValueError, OSError, RecordError, PluginError) as error:
+        # names, settings, records, files: one line; a traceback is for bugs
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # every finished epoch is on disk already
