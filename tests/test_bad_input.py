@@ -1,0 +1,292 @@
+"""Bad input and damaged records: one-line errors (exit 2) with nothing written, one run per
+value, corruption and vanished folders detected, one bad run not hiding the others."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from gcrl_bench.cli import main
+from gcrl_bench.records import MARKER, RecordError, RunFolder, open_results, write_json
+from gcrl_bench.runner import RunSpec, resolved_config, run_one
+
+PLUGINS = {
+    "raises_agent": "raise RuntimeError('no GPU here')\n",
+    "syntax_agent": "def broken(:\n",
+    "exits_agent": "import sys\nsys.exit(3)\n",
+    "strict_agent": """
+from dataclasses import dataclass
+from gcrl_bench.baselines.agent import Agent, AgentConfig
+
+@dataclass
+class StrictConfig(AgentConfig):
+    rate: float = 0.5
+
+    def __post_init__(self):
+        if not 0.0 <= self.rate <= 1.0:
+            raise ValueError(f"rate must be in [0, 1], got {self.rate}")
+
+class Strict(Agent):
+    name = "strict"
+    Config = StrictConfig
+""",
+}
+
+
+@pytest.fixture
+def place(tmp_path, monkeypatch):
+    """An empty working directory holding the plug-in modules above; sys.path is restored."""
+    for name, text in PLUGINS.items():
+        (tmp_path / f"{name}.py").write_text(text)
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _snapshot(root: Path) -> dict[str, tuple[int, bytes]]:
+    return {
+        str(p.relative_to(root)): (p.stat().st_mtime_ns, p.read_bytes() if p.is_file() else b"")
+        for p in root.rglob("*")
+        if "__pycache__" not in p.parts
+    }
+
+
+def _cli(argv: list[str], capsys) -> tuple[int, str]:
+    """main's exit status (argparse's too) and its stderr."""
+    try:
+        status = main(argv)
+    except SystemExit as stop:  # argparse exits itself
+        status = stop.code
+    return status, capsys.readouterr().err
+
+
+SMOKE = ["run", "--task", "GridEmpty25", "--budget", "smoke", "--no-report"]
+BAD_RUNS = {
+    "epochs 0": (["--set", "epochs=0"], "budget field epochs=0 is out of range; give a whole"),
+    "test episodes 0": (["--set", "test_episodes=0"], "test_episodes=0 is out of range"),
+    "epochs not a number": (["--set", "epochs=2.5"], "--set epochs='2.5': epochs takes a whole"),
+    "cycles none is fine, -1 not": (
+        ["--set", "cycles_per_epoch=-1"],
+        "cycles_per_epoch=-1 is out of range; give a whole number of at least 1 or none",
+    ),
+    "NaN": (["--set", "relabel_prob=nan"], "--set relabel_prob='nan': relabel_prob takes a finite"),
+    "infinity": (["--set", "tau=inf"], "tau takes a finite number"),
+    "NaN in an optional int": (["--set", "hidden_size=NaN"], "hidden_size takes a whole number"),
+    "bad bool": (["--set", "clip_target=maybe"], "clip_target takes true or false"),
+    "int given a fraction": (["--set", "batch_size=1.5"], "batch_size takes a whole number"),
+    "no value": (
+        ["--set", "epochs="],
+        "--set takes key=value with both parts given, got 'epochs='",
+    ),
+    "no key": (["--set", "=3"], "both parts given, got '=3'"),
+    "no equals": (["--set", "epochs"], "got 'epochs'"),
+    "key twice": (["--set", "epochs=3", "--set", "epochs=4"], "--set epochs is given twice"),
+    "unknown key": (["--set", "lr=3"], "unknown setting 'lr' for agent 'her'"),
+    "a later agent's bad key": (
+        ["--agent", "mher-lambda,her", "--set", "lam=0.5"],
+        "unknown setting 'lam' for agent 'her'",
+    ),
+    "config refuses": (
+        ["--agent", "strict_agent:Strict", "--set", "rate=5"],
+        "agent 'strict' refuses the config rate=5.0: rate must be in [0, 1], got 5.0",
+    ),
+    "jobs 0": (["--jobs", "0"], "argument --jobs: '0' is not a whole number of at least 1"),
+    "jobs -1": (["--jobs", "-1"], "argument --jobs: '-1' is not a whole number"),
+    "steps 0": (["--steps", "0"], "argument --steps: '0' is not a whole number of at least 1"),
+    "seeds word": (["--seed", "x"], "argument --seed: invalid int value: 'x'"),
+    "seed negative": (["--seed", "-1"], "--seed -1: a seed is a whole number from 0 to"),
+    "seeds bad list": (["--seeds", "1,a"], "--seeds '1,a': give a count of study seeds"),
+    "seeds empty": (["--seeds", " , "], "--seeds ' , ': give a count"),
+    "seeds zero": (["--seeds", "0"], "--seeds 0 asks for 0 seeds"),
+    "agent empty": (["--agent", ""], "--agent names nothing; give an agent"),
+    "agent commas": (["--agent", ",,"], "--agent names nothing"),
+    "task empty": (["--task", " "], "--task names nothing; give a task"),
+    "plug-in raises": (
+        ["--agent", "raises_agent:Agent"],
+        "importing module 'raises_agent' failed: RuntimeError: no GPU here; fix that module",
+    ),
+    "plug-in syntax error": (
+        ["--agent", "syntax_agent:Agent"],
+        "importing module 'syntax_agent' failed: SyntaxError: ",
+    ),
+    "plug-in exits": (["--agent", "exits_agent:Agent"], "failed: SystemExit: 3"),
+    "plug-in path form": (["--agent", "strict_agent:"], "is not package.module:Class"),
+    "plug-in path colons": (["--agent", "a:b:c"], "'a:b:c' is not package.module:Class"),
+    "budget": (["--budget", "huge"], "argument --budget: invalid choice: 'huge'"),
+}
+
+
+@pytest.mark.parametrize("extra, message", BAD_RUNS.values(), ids=BAD_RUNS.keys())
+def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(place, capsys, extra, message):
+    before = _snapshot(place)
+    status, err = _cli([*SMOKE, "--out", str(place / "results"), *extra], capsys)
+    assert status == 2
+    assert err.startswith("gcrl-bench: error: ") and err.count("\n") == 1, err
+    assert message in err
+    assert _snapshot(place) == before  # no results folder, no marker, no run folder
+
+
+def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
+    (place / "a_file").write_text("keep me\n")
+    (place / "notes").mkdir()
+    (place / "notes" / "paper.tex").write_text("\\section{}\n")
+    before = _snapshot(place)
+    cases = {
+        "a_file": "--out a_file: a file, not a folder",
+        "a_file/results": "is a file, so no folder can be made there",
+        "notes": "a folder holding other files (paper.tex), not a results folder",
+        "": "--out is empty; give the results folder",
+        "/proc/gcrl-bench-results": "--out /proc/gcrl-bench-results: cannot make a results folder",
+    }
+    for out, message in cases.items():
+        status, err = _cli([*SMOKE, "--out", out], capsys)
+        assert status == 2 and err.count("\n") == 1 and message in err, (out, err)
+        assert _snapshot(place) == before
+    assert not Path("/proc/gcrl-bench-results").exists()
+
+
+def test_usage_errors_of_any_verb_are_one_line(capsys):
+    for argv, message in [([], "the following arguments are required: COMMAND"),
+                          (["report"], "the following arguments are required: results"),
+                          (["run", "--nope"], "unrecognized arguments: --nope")]:  # fmt: skip
+        status, err = _cli(argv, capsys)
+        assert status == 2 and err.count("\n") == 1 and err.startswith("gcrl-bench: error: ")
+        assert message in err
+
+
+# -- one value, one run ---------------------------------------------------------------------------
+def test_a_setting_names_its_run_by_its_parsed_value():
+    def spec(*settings: str, agent: str = "her", steps: int | None = None) -> RunSpec:
+        pairs = tuple(tuple(s.split("=")) for s in settings)
+        return RunSpec(agent, "FetchReach", 111, "smoke", steps, pairs)  # type: ignore[arg-type]
+
+    half = {spec(f"relabel_prob={text}").label for text in ("0.5", ".5", "5e-1", " 0.50")}
+    assert half == {"her,relabel_prob=0.5"}
+    assert resolved_config(spec("relabel_prob=.5")) == resolved_config(spec("relabel_prob=0.5"))
+    # the default typed out is the default run: same label, same config.json
+    for default in ("relabel_prob=0.8", "relabel_prob=.80", "clip_target=TRUE", "batch_size=1024"):
+        assert spec(default).label == "her"
+        assert resolved_config(spec(default)) == resolved_config(spec())
+    assert spec("relabel_prob=1").label == "her,relabel_prob=1.0"
+    assert spec("clip_target=0", "batch_size=256").label == "her,batch_size=256,clip_target=false"
+    assert spec("epochs=3").label == "her"  # budget fields show in the report's budget column
+    # no --set: today's labels
+    assert spec(agent="mher").label == "mher-n3"
+    assert spec(agent="mher", steps=5).label == spec("n_steps=5", agent="mher").label == "mher-n5"
+    assert spec(agent="her", steps=5).label == "her"  # --steps only concerns multi-step agents
+
+
+def test_a_run_without_settings_keeps_its_config_json():
+    from gcrl_bench.baselines.agents.mher import MHER
+
+    config = resolved_config(RunSpec("mher", "FetchReach", 111, "quick"))
+    assert config == {
+        "agent": "mher", "label": "mher-n3", "task": "FetchReach", "seed": 111,
+        "budget": {"name": "quick", "epochs": 5, "cycles_per_epoch": 5, "episodes_per_cycle": 12,
+                   "batches_per_cycle": 40, "test_episodes": 30, "max_random_episodes": None},
+        "config": dataclasses.asdict(MHER.Config()),
+    }  # fmt: skip
+
+
+# -- records --------------------------------------------------------------------------------------
+def _finished_run(root: Path) -> RunFolder:
+    folder = RunFolder(root, "GridEmpty25", "her", 1)
+    write_json(folder.config, {"agent": "her", "task": "GridEmpty25", "seed": 1,
+                               "budget": {"name": "smoke"}, "config": {}})  # fmt: skip
+    epochs = [{"epoch": e, "success_rate": 0.25 * e, "env_steps": 100 * e, "updates": 4 * e,
+               "wall_time": 1.0 * e, "bias": {}, "train": {}} for e in (1, 2)]  # fmt: skip
+    folder.write_epochs(epochs)
+    final = {"success_rate": 0.5, "bias": {}, "epochs": 2, "env_steps": 200, "updates": 8,
+             "wall_time": 2.0, "success_curve": [0.25, 0.5]}  # fmt: skip
+    write_json(folder.final, final)
+    return folder
+
+
+@pytest.mark.parametrize(
+    "key, value, expected",
+    [
+        ("success_rate", 0.75, "success_rate is 0.75, but epochs.json gives 0.5"),
+        ("success_curve", [0.5, 0.5], "success_curve is [0.5, 0.5], but epochs.json gives [0.25"),
+        ("env_steps", 2000, "env_steps is 2000, but epochs.json gives 200"),
+        ("updates", 9, "updates is 9, but epochs.json gives 8"),
+        ("epochs", 3, "epochs says 3, epochs.json holds 2"),
+    ],
+)
+def test_a_final_record_disagreeing_with_the_epochs_is_corruption(tmp_path, key, value, expected):
+    folder = _finished_run(tmp_path)
+    assert folder.read_final()["success_rate"] == 0.5
+    final = {**folder.read_final(), key: value}
+    write_json(folder.final, final)
+    with pytest.raises(RecordError, match=f"^{folder.final}: ") as error:
+        folder.read_final()
+    assert expected in str(error.value)
+
+
+def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys):
+    open_results(tmp_path)
+    bad = _finished_run(tmp_path)
+    good = RunFolder(tmp_path, "GridEmpty25", "her", 2)
+    shutil.copytree(bad.path, good.path)
+    write_json(bad.final, {**bad.read_final(), "success_rate": 1.0})  # a hand edit
+    status = main(["report", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert status == 1
+    assert f"left out, bad records: GridEmpty25 her seed 1: {bad.final}: success_rate is 1.0" in out
+    report = (tmp_path / "report.md").read_text()
+    assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in report
+    assert "| GridEmpty25 | her | 1 | 0.50 |" in report  # seed 2, scored
+
+
+# small networks: the smoke budget still trains for seconds with the study's
+SPEC = RunSpec("her", "FetchReach", 1, "smoke", None, (("batch_size", "64"), ("hidden_size", "32")))
+
+
+def _delete_after_first_epoch(path: Path):
+    def report(event: dict) -> None:
+        if event["kind"] == "epoch" and event["record"]["epoch"] == 1:
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+
+    return report
+
+
+def test_a_run_whose_config_is_deleted_mid_run_stops(tmp_path):
+    root = open_results(tmp_path / "results")
+    folder = RunFolder(root, "FetchReach", SPEC.label, 1)
+    folder.path.mkdir(parents=True)
+    orphans = [folder.path / ".epochs.json.k3x9_q0a", root / f".{MARKER}.abcd1234"]
+    kept = [folder.path / ".epochs.json.keep", folder.path / "notes.txt"]
+    for path in orphans + kept:
+        path.write_text("{")
+    open_results(root)
+    assert not orphans[1].exists()  # the marker's orphan, at the next open
+    with pytest.raises(RecordError, match="config.json disappeared while the run was running"):
+        run_one(SPEC, root, _delete_after_first_epoch(folder.config))
+    assert not orphans[0].exists() and all(path.exists() for path in kept)
+    assert not folder.config.exists() and not folder.is_finished()
+    assert len(folder.read_epochs()) == 1  # the second epoch was not written
+    with pytest.raises(RecordError, match="holds records of .* but no config.json"):
+        run_one(SPEC, root)  # and a rerun does not start it again under an unknown config
+
+
+def test_a_run_whose_results_folder_is_deleted_mid_run_stops(tmp_path):
+    root = open_results(tmp_path / "results")
+    with pytest.raises(RecordError, match=f"{MARKER} disappeared while her,.* on FetchReach"):
+        run_one(SPEC, root, _delete_after_first_epoch(root))
+    assert not root.exists()  # not recreated
+
+
+def test_records_are_written_with_the_usual_mode(tmp_path):
+    umask = os.umask(0o022)
+    try:
+        _finished_run(tmp_path)
+        modes = {p.name: p.stat().st_mode & 0o777 for p in tmp_path.rglob("*") if p.is_file()}
+    finally:
+        os.umask(umask)
+    assert modes == dict.fromkeys(
+        ["config.json", "epochs.json", "progress.csv", "final.json"], 0o644
+    )
