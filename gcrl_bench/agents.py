@@ -205,7 +205,7 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
 
 
 def _field_kind(config: type, field: dataclasses.Field) -> tuple[type | None, bool]:
-    """(bool, int, float or None for JSON, whether None is allowed) of a config field."""
+    """(bool, int, float, str or None for JSON; whether None is allowed) of a config field."""
     try:
         hint = typing.get_type_hints(config).get(field.name)
     except Exception:  # a plug-in's annotation that does not evaluate: go by the default
@@ -213,21 +213,23 @@ def _field_kind(config: type, field: dataclasses.Field) -> tuple[type | None, bo
     union = typing.get_origin(hint) in (typing.Union, types.UnionType)
     args = typing.get_args(hint) if union else (hint,)
     optional = type(None) in args
-    scalars = [a for a in args if a in (bool, int, float)]
+    scalars = [a for a in args if a in (bool, int, float, str)]
     if len(scalars) == 1 and len(args) - optional == 1:
         return scalars[0], optional
-    if isinstance(field.default, (bool, int, float)):
+    if isinstance(field.default, (bool, int, float, str)):
         return type(field.default), optional
     return None, optional
 
 
 def parse_value(key: str, text: str, kind: type | None, optional: bool = False) -> Any:
-    """Reads a `--set key=text` as `kind` (bool, int or float; None: JSON, else the text).
+    """Reads a `--set key=text` as `kind` (bool, int, float, str; None: JSON, else the text).
 
     The canonical value is what counts: "0.5" and ".5" give the same float, so the same run.
     """
     if optional and text.lower() in ("none", "null"):
         return None
+    if kind is str:
+        return text
     if kind is bool:
         if text.lower() not in ("true", "false", "1", "0"):
             raise ValueError(f"--set {key}={text!r}: {key} takes true or false")

@@ -29,10 +29,9 @@ class Budget:
                 continue
             # a bool is an int to Python, but never a count
             if not isinstance(value, int) or isinstance(value, bool) or value < least:
-                valid = f"a whole number of at least {least}" + (
-                    " or none" if key in _OPTIONAL else ""
-                )
-                raise ValueError(f"budget field {key}={value!r} is out of range; give {valid}")
+                valid = f"give a whole number of at least {least}"
+                valid += " or none" if key in _OPTIONAL else ""
+                raise ValueError(f"budget {self.name}: {key}={value!r} is out of range, {valid}")
 
     def cycles(self, spec: TaskSpec) -> int:
         return self.cycles_per_epoch or spec.cycles_per_epoch

@@ -75,7 +75,7 @@ def _label_text(key: str, value: Any) -> str:
     return text
 
 
-MAX_SEED = 2**32 - 1  # numpy's and the envs' seeding takes 0 to 2**32 - 1 without surprises
+MAX_SEED = 2**32 - 1  # numpy and Gymnasium refuse negative seeds; 32 bits suit every seeder
 
 
 def check_seed(seed: int, option: str = "--seed") -> int:
@@ -194,8 +194,9 @@ def _check_still_there(folder: RunFolder, wanted: dict, spec: RunSpec, marker: P
         )
     if not folder.config.exists():
         raise RecordError(
-            f"{folder.config} disappeared while the run was running; stopped it rather than "
-            "write records without their config; delete the folder and rerun to recompute it"
+            f"{folder.config} disappeared while {spec.describe()} was running; stopped it rather "
+            f"than write records without their config; delete {folder.path} and rerun to "
+            "recompute it"
         )
     _check_config(folder, wanted, spec)
 

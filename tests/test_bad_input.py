@@ -4,6 +4,7 @@ value, corruption and vanished folders detected, one bad run not hiding the othe
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import shutil
 import sys
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from gcrl_bench import report
 from gcrl_bench.cli import main
 from gcrl_bench.records import MARKER, RecordError, RunFolder, open_results, write_json
 from gcrl_bench.runner import RunSpec, resolved_config, run_one
@@ -67,12 +69,12 @@ def _cli(argv: list[str], capsys) -> tuple[int, str]:
 
 SMOKE = ["run", "--task", "GridEmpty25", "--budget", "smoke", "--no-report"]
 BAD_RUNS = {
-    "epochs 0": (["--set", "epochs=0"], "budget field epochs=0 is out of range; give a whole"),
+    "epochs 0": (["--set", "epochs=0"], "budget smoke: epochs=0 is out of range, give a whole"),
     "test episodes 0": (["--set", "test_episodes=0"], "test_episodes=0 is out of range"),
     "epochs not a number": (["--set", "epochs=2.5"], "--set epochs='2.5': epochs takes a whole"),
     "cycles none is fine, -1 not": (
         ["--set", "cycles_per_epoch=-1"],
-        "cycles_per_epoch=-1 is out of range; give a whole number of at least 1 or none",
+        "cycles_per_epoch=-1 is out of range, give a whole number of at least 1 or none",
     ),
     "NaN": (["--set", "relabel_prob=nan"], "--set relabel_prob='nan': relabel_prob takes a finite"),
     "infinity": (["--set", "tau=inf"], "tau takes a finite number"),
@@ -141,12 +143,14 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
         "a_file/results": "is a file, so no folder can be made there",
         "notes": "a folder holding other files (paper.tex), not a results folder",
         "": "--out is empty; give the results folder",
-        "/proc/gcrl-bench-results": "--out /proc/gcrl-bench-results: cannot make a results folder",
+        # not writable (as root, access() allows it and the mkdir fails)
+        "/proc/gcrl-bench-results": "--out /proc/gcrl-bench-results: ",
     }
     for out, message in cases.items():
         status, err = _cli([*SMOKE, "--out", out], capsys)
         assert status == 2 and err.count("\n") == 1 and message in err, (out, err)
         assert _snapshot(place) == before
+    assert "/proc is not writable" in err or "cannot make a results folder ([Errno" in err
     assert not Path("/proc/gcrl-bench-results").exists()
 
 
@@ -227,7 +231,9 @@ def test_a_final_record_disagreeing_with_the_epochs_is_corruption(tmp_path, key,
     assert expected in str(error.value)
 
 
-def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys):
+def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeypatch):
+    fast = functools.partial(report.render_report, reps=100, draw=False)  # plots: test_report
+    monkeypatch.setattr(report, "render_report", fast)
     open_results(tmp_path)
     bad = _finished_run(tmp_path)
     good = RunFolder(tmp_path, "GridEmpty25", "her", 2)
@@ -237,9 +243,10 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys):
     out = capsys.readouterr().out
     assert status == 1
     assert f"left out, bad records: GridEmpty25 her seed 1: {bad.final}: success_rate is 1.0" in out
-    report = (tmp_path / "report.md").read_text()
-    assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in report
-    assert "| GridEmpty25 | her | 1 | 0.50 |" in report  # seed 2, scored
+    text = (tmp_path / "report.md").read_text()
+    assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in text
+    assert "| GridEmpty25 | her | 1 | 0.50 |" in text  # seed 2, scored
+    assert f"| GridEmpty25 | her | 1 | {bad.final}: success_rate is 1.0" in text  # the bad one
 
 
 # small networks: the smoke budget still trains for seconds with the study's
@@ -247,11 +254,11 @@ SPEC = RunSpec("her", "FetchReach", 1, "smoke", None, (("batch_size", "64"), ("h
 
 
 def _delete_after_first_epoch(path: Path):
-    def report(event: dict) -> None:
+    def on_event(event: dict) -> None:
         if event["kind"] == "epoch" and event["record"]["epoch"] == 1:
             shutil.rmtree(path) if path.is_dir() else path.unlink()
 
-    return report
+    return on_event
 
 
 def test_a_run_whose_config_is_deleted_mid_run_stops(tmp_path):
@@ -264,7 +271,8 @@ def test_a_run_whose_config_is_deleted_mid_run_stops(tmp_path):
         path.write_text("{")
     open_results(root)
     assert not orphans[1].exists()  # the marker's orphan, at the next open
-    with pytest.raises(RecordError, match="config.json disappeared while the run was running"):
+    lost = "config.json disappeared while her,.* on FetchReach, seed 1 was running"
+    with pytest.raises(RecordError, match=lost):
         run_one(SPEC, root, _delete_after_first_epoch(folder.config))
     assert not orphans[0].exists() and all(path.exists() for path in kept)
     assert not folder.config.exists() and not folder.is_finished()
