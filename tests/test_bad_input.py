@@ -154,6 +154,16 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
     assert not Path("/proc/gcrl-bench-results").exists()
 
 
+def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place, capsys):
+    before = _snapshot(place)
+    cases = {"missing": "missing is not a results folder (no gcrl-bench.json",
+             "syntax_agent.py": "syntax_agent.py is not a results folder"}  # fmt: skip
+    for folder, message in cases.items():
+        status, err = _cli(["report", folder], capsys)
+        assert status == 2 and err.count("\n") == 1 and message in err
+    assert _snapshot(place) == before
+
+
 def test_usage_errors_of_any_verb_are_one_line(capsys):
     for argv, message in [([], "the following arguments are required: COMMAND"),
                           (["report"], "the following arguments are required: results"),
@@ -243,6 +253,9 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
     out = capsys.readouterr().out
     assert status == 1
     assert f"left out, bad records: GridEmpty25 her seed 1: {bad.final}: success_rate is 1.0" in out
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "report.md").stat().st_mode & 0o777 == 0o666 & ~umask  # not 0600
     text = (tmp_path / "report.md").read_text()
     assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in text
     assert "| GridEmpty25 | her | 1 | 0.50 |" in text  # seed 2, scored
