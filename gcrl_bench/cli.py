@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from pathlib import Path
@@ -38,13 +39,49 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
-    settings = []
+    settings: dict[str, str] = {}
     for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--set takes key=value, got {pair!r}")
-        settings.append((key.strip(), value.strip()))
-    return tuple(settings)
+        key, sep, value = (part.strip() for part in pair.partition("="))
+        if not sep or not key or not value:
+            raise ValueError(f"--set takes key=value with both parts given, got {pair!r}")
+        if key in settings:
+            raise ValueError(
+                f"--set {key} is given twice ({settings[key]!r} and {value!r}); give it once"
+            )
+        settings[key] = value
+    return tuple(settings.items())
+
+
+def _names(option: str, names: list[str], valid: str) -> list[str]:
+    if not names:
+        raise ValueError(f"{option} names nothing; give {valid}")
+    return names
+
+
+def _check_out(text: str) -> Path:
+    """The --out folder, if gcrl-bench may write there: new, empty, or a results folder."""
+    from gcrl_bench.records import MARKER
+
+    if not text.strip():
+        raise ValueError("--out is empty; give the results folder, such as --out results")
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {text}: a file, not a folder; give a results folder")
+    if out.is_dir():
+        others = sorted(p.name for p in out.iterdir() if p.name not in (MARKER, "runs"))
+        if not (out / MARKER).exists() and others:
+            raise ValueError(
+                f"--out {text}: a folder holding other files ({', '.join(others[:3])}), not a "
+                "results folder; give a new or empty folder, or the --out of an earlier run"
+            )
+        place = out
+    else:
+        place = next(p for p in out.absolute().parents if p.exists())
+        if not place.is_dir():
+            raise ValueError(f"--out {text}: {place} is a file, so no folder can be made there")
+    if not os.access(place, os.W_OK | os.X_OK):
+        raise ValueError(f"--out {text}: {place} is not writable; give a folder you can write to")
+    return out
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -52,19 +89,33 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.envs import resolve_tasks
     from gcrl_bench.progress import ProgressDisplay, count, format_duration
     from gcrl_bench.records import open_results
-    from gcrl_bench.runner import RunSpec, epochs_done, estimate_seconds, parse_seeds, run_many
+    from gcrl_bench.runner import (
+        RunSpec,
+        check_seed,
+        epochs_done,
+        estimate_seconds,
+        parse_seeds,
+        resolved_config,
+        run_many,
+    )
 
-    seeds = [args.seed] if args.seed is not None else parse_seeds(args.seeds)
+    agents = _names("--agent", resolve_agents(args.agent), "an agent, all, a,b,c or module:Class")
+    tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
+    seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
     specs = [
         RunSpec(agent, task, seed, args.budget, args.steps, settings)
-        for task in resolve_tasks(args.task)
-        for agent in resolve_agents(args.agent)
+        for task in tasks
+        for agent in agents
         for seed in seeds
     ]
-    for spec in specs[:1]:
-        spec.resolve()  # bad --set keys fail before anything starts
-    root = open_results(Path(args.out))
+    for spec in specs:
+        resolved_config(spec)  # every bad setting fails before anything is written
+    out = _check_out(args.out)
+    try:
+        root = open_results(out)
+    except OSError as error:
+        raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
@@ -80,21 +131,26 @@ def _run(args: argparse.Namespace) -> int:
     with ProgressDisplay(total_epochs, total_runs=len(specs)) as display:
         results = run_many(specs, root, args.jobs, display)
     failures = [r for r in results if isinstance(r, BaseException)]
-    if not args.no_report:
-        from gcrl_bench.report import write_report
-
-        print(f"report: {write_report(root)}")
+    status = 0 if args.no_report else _write_report(root)
     if failures:
         print(f"{len(failures)} of {len(specs)} runs failed; rerun the command to retry them")
         return 1
-    return 0
+    return status
+
+
+def _write_report(root: Path) -> int:
+    """Writes the report; 1 if runs with bad records were left out of it (listed)."""
+    from gcrl_bench.report import load_results, render_report
+
+    results = load_results(root)
+    print(f"report: {render_report(results)}")
+    for bad in results.bad:
+        print(f"left out, bad records: {bad.task} {bad.agent} seed {bad.seed}: {bad.problem}")
+    return 1 if results.bad else 0
 
 
 def _report(args: argparse.Namespace) -> int:
-    from gcrl_bench.report import write_report
-
-    print(f"report: {write_report(Path(args.results))}")
-    return 0
+    return _write_report(Path(args.results))
 
 
 def _authors(values: list[str]) -> list[str]:
@@ -236,13 +292,6 @@ def _seed(text: str) -> int:
         raise ValueError(f"--seeds {text!r}: give seeds as whole numbers, e.g. 111,222") from None
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not a positive whole number")
-    return value
-
-
 def _add_leaderboard_verbs(verbs) -> None:
     submit = verbs.add_parser("submit", help="bundle one agent's runs into a submission file")
     submit.add_argument("results", help="a results folder written by gcrl-bench run")
@@ -267,7 +316,7 @@ def _add_leaderboard_verbs(verbs) -> None:
         "verify", help="re-run a submission's seeds for a few epochs and compare the records"
     )
     replay.add_argument("file", metavar="FILE")
-    replay.add_argument("--epochs", type=_positive, default=2, help="epochs replayed per run")
+    replay.add_argument("--epochs", type=_count, default=2, help="epochs replayed per run")
     replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
     replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")
     replay.add_argument("--record", action="store_true",
@@ -276,7 +325,7 @@ def _add_leaderboard_verbs(verbs) -> None:
     replay.set_defaults(handler=_leaderboard_verify)
     build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
     build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
-    build.add_argument("--reps", type=_positive, default=2000,
+    build.add_argument("--reps", type=_count, default=2000,
                        help="bootstrap resamples per interval")
     build.set_defaults(handler=_leaderboard_build)
     tracks = actions.add_parser("tracks", help="the tracks: tasks, budget, seeds, score")
@@ -310,8 +359,26 @@ def _budget_help() -> str:
     return "\n".join(lines)
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors on one line, as every other error of the command."""
+
+    def error(self, message: str):
+        self.exit(2, f"gcrl-bench: error: {message}; see {self.prog} --help\n")
+
+
+def _count(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of at least 1")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gcrl-bench",
         description="Benchmark suite for multi-step off-policy goal-conditioned RL.",
     )
@@ -349,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     seeds.add_argument("--seed", type=int, help="one seed, instead of --seeds")
     run.add_argument(
         "--steps",
-        type=int,
+        type=_count,
         help="n, the window of the multi-step agents (default: 3; the study used 3, 5, 7 on "
         "robotics, 10 on the grid); HER and WGCSL have no n",
     )
@@ -369,7 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--jobs",
-        type=int,
+        type=_count,
         default=1,
         help="runs at a time, one process each, the cores shared between them "
         "(default: %(default)s)",
@@ -406,7 +473,8 @@ def main(argv: list[str] | None = None) -> int:
     except LeaderboardError as error:  # a list of problems, one per line
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 1
-    except (KeyError, ValueError, RecordError, PluginError) as error:  # names, settings, records
+    except (KeyError, ValueError, OSError, RecordError, PluginError) as error:
+        # names, settings, records, files: one line; a traceback is for bugs
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # every finished epoch is on disk already
