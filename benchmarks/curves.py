@@ -16,8 +16,7 @@ import statistics
 from collections import defaultdict
 from pathlib import Path
 
-from gcrl_bench.records import RunFolder
-from gcrl_bench.report import run_folders
+from gcrl_bench.records import RunFolder, run_folders
 
 Curves = dict[str, dict[str, dict[int, list[dict]]]]  # task -> label -> seed -> epoch records
 

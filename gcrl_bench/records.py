@@ -123,6 +123,19 @@ def open_results(root: Path) -> Path:
 _RUN_FILES = ("config.json", "epochs.json", "progress.csv", "checkpoint.pkl", "final.json")
 
 
+_SEED_DIR = re.compile(r"seed(-?\d+)")
+
+
+def run_folders(root: Path, label: str | None = None) -> list[tuple[str, str, int]]:
+    """(task, agent label, seed) of every run folder under RESULTS/runs (of one label), sorted."""
+    found = []
+    for seed_dir in sorted((root / "runs").glob("*/*/seed*")):
+        match = _SEED_DIR.fullmatch(seed_dir.name)
+        if seed_dir.is_dir() and match and label in (None, seed_dir.parent.name):
+            found.append((seed_dir.parent.parent.name, seed_dir.parent.name, int(match.group(1))))
+    return found
+
+
 class RunFolder:
     """The files of one run."""
 

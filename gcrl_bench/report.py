@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from gcrl_bench import scoring
-from gcrl_bench.records import RecordError, RunFolder, check_format, write_atomic
+from gcrl_bench.records import RecordError, RunFolder, check_format, run_folders, write_atomic
+from gcrl_bench.tables import fmt, fmt_interval, md_table, ranked
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
-_SEED_DIR = re.compile(r"seed(-?\d+)")
 
 
 # -- loading --------------------------------------------------------------------------------------
@@ -69,16 +69,6 @@ def _describe_budget(budget: dict) -> str:
         f"{k}={v}" for k, v in sorted(budget.items()) if k != "name" and registered.get(k, v) != v
     ]
     return ",".join([name, *changed])
-
-
-def run_folders(root: Path) -> list[tuple[str, str, int]]:
-    """(task, agent label, seed) of every run folder under RESULTS/runs, sorted."""
-    found = []
-    for seed_dir in sorted((root / "runs").glob("*/*/seed*")):
-        match = _SEED_DIR.fullmatch(seed_dir.name)
-        if seed_dir.is_dir() and match:
-            found.append((seed_dir.parent.parent.name, seed_dir.parent.name, int(match.group(1))))
-    return found
 
 
 def load_results(root: Path) -> Results:
@@ -233,25 +223,6 @@ def task_curves(runs: Sequence[Run], task: str) -> dict[str, dict[str, tuple]]:
 
 
 # -- Markdown -------------------------------------------------------------------------------------
-def _num(x: float | None, digits: int = 2) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
-
-
-def _ci(low: float, high: float, digits: int = 2) -> str:
-    return "[n/a]" if math.isnan(low) else f"[{low:.{digits}f}, {high:.{digits}f}]"
-
-
-def _table(
-    header: Sequence[str], rows: Sequence[Sequence[str]], right: Sequence[bool]
-) -> list[str]:
-    lines = [
-        "| " + " | ".join(header) + " |",
-        "|" + "|".join("---:" if r else ":---" for r in right) + "|",
-    ]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return lines
-
-
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
@@ -314,7 +285,7 @@ def _task_section(rows: list[dict]) -> list[str]:
         "over seeds of each run's final-epoch mean, and of its mean absolute value (|ISB|, |TSB|).",
         "",
     ]
-    md += _table(
+    md += md_table(
         [
             "task",
             "agent",
@@ -334,15 +305,15 @@ def _task_section(rows: list[dict]) -> list[str]:
                 r["task"],
                 r["agent"],
                 str(len(r["seeds"])),
-                _num(r["success"].mean),
-                _ci(r["success"].low, r["success"].high),
-                _num(r["isb"]),
-                _num(r["isb_abs"]),
-                _num(r["tsb"]),
-                _num(r["tsb_abs"]),
+                fmt(r["success"].mean),
+                fmt_interval(r["success"].low, r["success"].high),
+                fmt(r["isb"]),
+                fmt(r["isb_abs"]),
+                fmt(r["tsb"]),
+                fmt(r["tsb_abs"]),
                 "/".join(map(str, r["epochs"])),
                 f"{r['env_steps']:.0f}",
-                _num(r["minutes"], 1),
+                fmt(r["minutes"], 1),
             ]
             for r in rows
         ],
@@ -360,7 +331,7 @@ def _aggregate_sections(
     if not table.scores:
         return md + ["None: no task has a finished run of every agent.", ""] + _left_out(table)
     points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
-    ranked = sorted(table.scores, key=lambda a: (-points[a][0], -points[a][1], a))  # IQM, mean
+    order = ranked(list(table.scores), points)
     md += [
         f"rliable over the final success of every run on the {len(table.tasks)} task(s) every "
         f"agent has: {', '.join(table.tasks)}. 95% stratified-bootstrap intervals (percentile, "
@@ -370,7 +341,7 @@ def _aggregate_sections(
         + _few_seeds_note(min(len(seeds) for seeds in table.seeds.values())),
         "",
     ]
-    md += _table(
+    md += md_table(
         [
             "rank",
             "agent",
@@ -390,11 +361,11 @@ def _aggregate_sections(
                 cell
                 for m in range(4)
                 for cell in (
-                    _num(points[a][m]),
-                    _ci(*intervals[a][:, m]) if len(table.seeds[a]) > 1 else "[n/a]",
+                    fmt(points[a][m]),
+                    fmt_interval(*intervals[a][:, m]) if len(table.seeds[a]) > 1 else "[n/a]",
                 )
             ]
-            for i, a in enumerate(ranked)
+            for i, a in enumerate(order)
         ],
         [True, False] + [True] * 9,
     )
@@ -406,12 +377,12 @@ def _aggregate_sections(
         points,
         intervals,
         scoring.METRICS,
-        ranked,
+        order,
         colors,
     )
 
     md += ["## Probability of improvement of BR-MHER", ""]
-    pairs = scoring.improvement_pairs(ranked)
+    pairs = scoring.improvement_pairs(order)
     if pairs:
         p_points, p_intervals = scoring.improvement_intervals(table.scores, pairs, reps, seed)
         md += [
@@ -420,9 +391,9 @@ def _aggregate_sections(
             "intervals. Above 0.5 favours X.",
             "",
         ]
-        md += _table(
+        md += md_table(
             ["X", "Y", "P(X > Y)", "95% CI"],
-            [[x, y, _num(p_points[(x, y)]), _ci(*p_intervals[(x, y)])] for x, y in pairs],
+            [[x, y, fmt(p_points[(x, y)]), fmt_interval(*p_intervals[(x, y)])] for x, y in pairs],
             [False, False, True, True],
         )
         md += [""] + figure(
@@ -509,7 +480,7 @@ def _unfinished_section(unfinished: list[Unfinished]) -> list[str]:
     if not unfinished:
         return md + ["None.", ""]
     md += ["Not scored anywhere above; rerun the same `gcrl-bench run` command to finish them.", ""]
-    md += _table(
+    md += md_table(
         ["task", "agent", "seed", "progress"],
         [[u.task, u.agent, str(u.seed), u.note] for u in unfinished],
         [False, False, True, False],
@@ -528,7 +499,7 @@ def _bad_section(bad: list[BadRun]) -> list[str]:
         "recompute it.",
         "",
     ]
-    md += _table(
+    md += md_table(
         ["task", "agent", "seed", "problem"],
         [[b.task, b.agent, str(b.seed), b.problem.replace("|", "\\|")] for b in bad],
         [False, False, True, False],

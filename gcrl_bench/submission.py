@@ -22,7 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import PACKAGES, RunFolder
+from gcrl_bench.records import PACKAGES, RunFolder, run_folders
 from gcrl_bench.tracks import TRACKS, Track
 
 FORMAT = 2
@@ -33,7 +33,6 @@ NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # as in the schema: the nam
 # steps/s for MuJoCo tasks, 240,000 for the grid), before any policy or update runs. A run
 # claiming more did not make the steps it records.
 MAX_STEPS_PER_SECOND = {"fetch": 30_000, "hand": 30_000, "sawyer": 50_000, "grid": 8_000_000}
-_SEED_DIR = re.compile(r"seed(-?\d+)")
 
 
 class SubmissionError(ValueError):
@@ -53,9 +52,9 @@ class Problem:
 def labels(results: Path) -> dict[str, int]:
     """Agent label -> number of finished runs, in RESULTS/runs/<task>/<label>/seed<seed>."""
     found: dict[str, int] = {}
-    for seed_dir in sorted((results / "runs").glob("*/*/seed*")):
-        if _SEED_DIR.fullmatch(seed_dir.name) and (seed_dir / "final.json").exists():
-            found[seed_dir.parent.name] = found.get(seed_dir.parent.name, 0) + 1
+    for task, label, seed in run_folders(results):
+        if RunFolder(results, task, label, seed).is_finished():
+            found[label] = found.get(label, 0) + 1
     return found
 
 
@@ -125,12 +124,8 @@ def bundle(
         )
     label = choose_label(results, label)
     runs, left_out, agent = [], [], None
-    for seed_dir in sorted((results / "runs").glob(f"*/{glob_escape(label)}/seed*")):
-        match = _SEED_DIR.fullmatch(seed_dir.name)
-        if not match:
-            continue
-        task, seed = seed_dir.parent.parent.name, match.group(1)
-        folder = RunFolder(results, task, label, int(seed))
+    for task, _, seed in run_folders(results, label):
+        folder = RunFolder(results, task, label, seed)
         if task not in track.tasks:
             left_out.append(f"{task} seed {seed} (not a task of track {track.name})")
         elif not folder.is_finished():
@@ -151,10 +146,6 @@ def bundle(
         "runs": runs,
     }
     return document, left_out
-
-
-def glob_escape(text: str) -> str:
-    return re.sub(r"([*?\[])", r"[\1]", text)
 
 
 # -- reading a submission --------------------------------------------------------------------------
