@@ -131,9 +131,3 @@ class Trainer:
             env.unwrapped.np_random.bit_generator.state = rng_state
         self.agent.load_state_dict(state["agent"])
         self.agent.load_buffer_state(state["buffer"])
-
-
-def train(agent: Agent, budget: Budget, seed: int) -> list[EpochRecord]:
-    """Trains `agent` for the whole budget in one go and returns one record per epoch."""
-    trainer = Trainer(agent, budget, seed)
-    return [trainer.run_epoch() for _ in range(budget.epochs)]
