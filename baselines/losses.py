@@ -18,6 +18,10 @@ def expectile_huber_loss(
     below. For |u| <= kappa it is rho-weighted squared error, whose minimiser is the rho-expectile
     of the target; it is not divided by kappa as QR-DQN's quantile Huber loss is. With rho = 0.5
     it is half the critic loss of the other agents (F.huber_loss with delta = kappa).
+
+    It is half the original code's form, w * u^2 inside kappa and w * kappa * (2|u| - kappa)
+    outside: the same minimiser, and Adam's steps are unchanged by a constant factor on the loss
+    (up to its epsilon), so the factor is immaterial.
     """
     u = y - q  # [B]
     weight = torch.where(u < 0, 1.0 - rho, rho)  # [B]
