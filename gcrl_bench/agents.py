@@ -88,7 +88,7 @@ def _check_agent(agent: Any, origin: str) -> type:
 
 def builtin_agents() -> dict[str, type]:
     """The agents gcrl-bench itself declares (its own entry points), in the study's order."""
-    from gcrl_bench.baselines.agents import AGENTS  # the study's order: HER first
+    from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first
 
     builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
     if not builtins:
@@ -96,7 +96,7 @@ def builtin_agents() -> dict[str, type]:
             f"no built-in agents found: the {DISTRIBUTION} distribution declares no entry points "
             f"in group {GROUP}; reinstall it (pip install -e . in the repository) so they exist"
         )
-    order = list(AGENTS)
+    order = list(STUDY_ORDER)
     names = sorted(builtins, key=lambda name: order.index(name) if name in order else len(order))
     return {name: load_agent(builtins[name]) for name in names}
 

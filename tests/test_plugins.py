@@ -34,13 +34,15 @@ def _install_fake(root: Path, entry_points: dict[str, str]) -> None:
 
 
 def test_the_built_in_agents_are_found_through_their_entry_points():
-    from gcrl_bench.baselines.agents import AGENTS
+    from gcrl_bench.baselines.agents import STUDY_ORDER
+    from gcrl_bench.baselines.agents.mher_lambda import MHERLambda
 
     found = builtin_agents()
-    assert found == AGENTS  # pyproject.toml declares exactly the agents baselines/agents registers
+    assert tuple(found) == STUDY_ORDER  # pyproject.toml's entry points, in the study's order
+    assert all(agent.name == name for name, agent in found.items())
     assert all(agents.is_builtin(agent_entry_points()[name]) for name in found)
-    assert agents.resolve_agents("all") == list(AGENTS)  # in the study's order, HER first
-    assert agent_class("mher-lambda") is AGENTS["mher-lambda"]
+    assert agents.resolve_agents("all") == list(STUDY_ORDER)  # HER first
+    assert agent_class("mher-lambda") is MHERLambda
 
 
 def test_an_installed_plugin_is_found_by_its_entry_point_name(plugin_path, capsys):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from gcrl_bench.baselines.agents import AGENTS
+from gcrl_bench.agents import builtin_agents
 from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.agents.is_mher import clipped_gaussian_log_prob, is_mher_target
 from gcrl_bench.baselines.agents.mher import mher_target
@@ -234,6 +234,7 @@ def test_batched_targets_equal_one_transition_at_a_time(name):
 
 
 # -- the agents ------------------------------------------------------------------------------------
+AGENTS = builtin_agents()
 MULTI_STEP = ["mher", "mher-lambda", "is-mher", "tmher-lambda", "qr-mher", "br-mher"]
 
 

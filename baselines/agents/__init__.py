@@ -1,16 +1,18 @@
-"""The built-in agents, by the names the command line uses."""
+"""The built-in agents, one module each.
 
-from gcrl_bench.baselines.agents.br_mher import BRMHER
-from gcrl_bench.baselines.agents.her import HER
-from gcrl_bench.baselines.agents.is_mher import ISMHER
-from gcrl_bench.baselines.agents.mher import MHER
-from gcrl_bench.baselines.agents.mher_lambda import MHERLambda
-from gcrl_bench.baselines.agents.mmher import MMHER
-from gcrl_bench.baselines.agents.qr_mher import QRMHER
-from gcrl_bench.baselines.agents.tmher_lambda import TMHERLambda
-from gcrl_bench.baselines.agents.wgcsl import WGCSL
+pyproject.toml's entry points (group gcrl_bench.agents) are the one list of them, by the names the
+command line uses; `gcrl_bench.agents.builtin_agents()` loads them. Only the order the study
+presents them in is kept here, for listings; an agent missing from it is listed last.
+"""
 
-AGENTS = {
-    agent.name: agent
-    for agent in (HER, MHER, MHERLambda, MMHER, ISMHER, TMHERLambda, QRMHER, BRMHER, WGCSL)
-}
+STUDY_ORDER = (
+    "her",
+    "mher",
+    "mher-lambda",
+    "mmher",
+    "is-mher",
+    "tmher-lambda",
+    "qr-mher",
+    "br-mher",
+    "wgcsl",
+)
