@@ -62,14 +62,15 @@ class EpisodeBuffer:
         """The filled part of the buffer and its pointers, for checkpoints."""
         n = self.size
         return {
-            "obs": self.obs[:n], "achieved_goals": self.achieved_goals[:n], "goal": self.goal[:n],
-            "actions": self.actions[:n], "log_mu": self.log_mu[:n],
-            "size": n, "next_index": self.next_index, "episodes_seen": self.episodes_seen,
-        }  # fmt: skip
+            **{key: getattr(self, key)[:n] for key in Episodes._fields},  # obs ... log_mu
+            "size": n,
+            "next_index": self.next_index,
+            "episodes_seen": self.episodes_seen,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         n = int(state["size"])
-        for key in ("obs", "achieved_goals", "goal", "actions", "log_mu"):
+        for key in Episodes._fields:
             getattr(self, key)[:n] = state[key]
         self.size, self.next_index = n, int(state["next_index"])
         self.episodes_seen = int(state["episodes_seen"])

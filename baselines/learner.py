@@ -30,8 +30,13 @@ class ReplayLearner(Agent):
 
     max_u = 1.0  # every task's actions lie in [-1, 1]
     _MODULES: ClassVar[tuple[str, ...]] = (
-        "actor", "critic", "actor_target", "critic_target", "actor_optim", "critic_optim",
-    )  # fmt: skip
+        "actor",
+        "critic",
+        "actor_target",
+        "critic_target",
+        "actor_optim",
+        "critic_optim",
+    )
 
     def __init__(self, spec: TaskSpec, config: LearnerConfig, seed: int):
         super().__init__(spec, config, seed)
@@ -80,10 +85,9 @@ class ReplayLearner(Agent):
         return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)
 
     def sample_batch(self, n_steps: int, relabel_prob: float) -> Batch:
-        batch = sample_windows(
+        return sample_windows(
             self.buffer, self.config.batch_size, n_steps, relabel_prob, self.reward_fn, self.rng
         )
-        return Batch(*(torch.as_tensor(field) for field in batch))
 
     def soft_update(self) -> None:
         tau = self.config.tau

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+import torch
 
 from gcrl_bench.baselines.buffer import EpisodeBuffer
 
@@ -18,21 +19,21 @@ class Batch(NamedTuple):
     Window position i (0 <= i < n) holds r_i = r(ag_{t+i+1}, g), s_{t+i+1}, a_{t+i} and
     mu(a_{t+i}). Positions past the episode's end (i >= steps_left) hold reward 0 and repeat the
     last observation; every target cuts its window at n' = min(n, steps_left).
-    Fields are numpy arrays from the sampler, torch tensors inside the learner.
+    Floats are float32, steps_left and goal_offset int64.
     """
 
-    obs: np.ndarray  # [B, obs_dim]           s_t
-    action: np.ndarray  # [B, action_dim]     a_t
-    goal: np.ndarray  # [B, goal_dim]         g, relabelled or not
-    rewards: np.ndarray  # [B, n]             r_i
-    next_obs: np.ndarray  # [B, n, obs_dim]   s_{t+i+1}
-    actions: np.ndarray  # [B, n, action_dim] a_{t+i}
-    log_mu: np.ndarray  # [B, n]              log mu(a_{t+i} | s_{t+i})
-    steps_left: np.ndarray  # [B]             T - t >= 1
-    goal_offset: np.ndarray  # [B]            t' - t when g = ag_{t'} (relabelled), else 0
+    obs: torch.Tensor  # [B, obs_dim]           s_t
+    action: torch.Tensor  # [B, action_dim]     a_t
+    goal: torch.Tensor  # [B, goal_dim]         g, relabelled or not
+    rewards: torch.Tensor  # [B, n]             r_i
+    next_obs: torch.Tensor  # [B, n, obs_dim]   s_{t+i+1}
+    actions: torch.Tensor  # [B, n, action_dim] a_{t+i}
+    log_mu: torch.Tensor  # [B, n]              log mu(a_{t+i} | s_{t+i})
+    steps_left: torch.Tensor  # [B]             T - t >= 1
+    goal_offset: torch.Tensor  # [B]            t' - t when g = ag_{t'} (relabelled), else 0
 
     @property
-    def is_relabelled(self) -> np.ndarray:
+    def is_relabelled(self) -> torch.Tensor:
         return self.goal_offset > 0
 
 
@@ -48,7 +49,8 @@ def sample_windows(
 
     With probability `relabel_prob` the goal becomes the achieved goal ag_{t'} of a later step
     t' drawn uniformly from {t+1, ..., T} ("future" strategy). Rewards are recomputed with the
-    task's vectorized reward function for the goal actually used.
+    task's vectorized reward function for the goal actually used. The draws and the rewards are
+    numpy; the batch comes back as torch tensors (sharing the arrays' memory).
     """
     if buffer.size == 0:
         raise RuntimeError("cannot sample from an empty replay buffer")
@@ -69,14 +71,15 @@ def sample_windows(
     next_achieved = buffer.achieved_goals[episode[:, None], step + 1]  # [B, n, goal_dim]
     rewards = reward_fn(next_achieved, goal[:, None, :]) * in_window  # [B, n]
 
+    tensor = torch.as_tensor
     return Batch(
-        obs=buffer.obs[episode, t],
-        action=buffer.actions[episode, t],
-        goal=goal.astype(np.float32),
-        rewards=rewards.astype(np.float32),
-        next_obs=buffer.obs[episode[:, None], step + 1],
-        actions=buffer.actions[episode[:, None], step],
-        log_mu=buffer.log_mu[episode[:, None], step],
-        steps_left=steps_left,
-        goal_offset=np.where(relabel, future_t - t, 0),
+        obs=tensor(buffer.obs[episode, t]),
+        action=tensor(buffer.actions[episode, t]),
+        goal=tensor(goal.astype(np.float32)),
+        rewards=tensor(rewards.astype(np.float32)),
+        next_obs=tensor(buffer.obs[episode[:, None], step + 1]),
+        actions=tensor(buffer.actions[episode[:, None], step]),
+        log_mu=tensor(buffer.log_mu[episode[:, None], step]),
+        steps_left=tensor(steps_left),
+        goal_offset=tensor(np.where(relabel, future_t - t, 0)),
     )

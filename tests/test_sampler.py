@@ -1,12 +1,24 @@
 """Hindsight relabelling and n-step windows of the sampler."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
+import torch
 
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.sampler import sample_windows
 
 T, EPISODES = 5, 4
+
+
+def sample(buffer, batch_size, n_steps, relabel_prob, seed):
+    """sample_windows' batch, its tensors as numpy arrays (the expected values are numpy)."""
+    batch = sample_windows(
+        buffer, batch_size, n_steps, relabel_prob, threshold_reward, np.random.default_rng(seed)
+    )
+    assert all(isinstance(field, torch.Tensor) for field in batch)
+    return SimpleNamespace(**{key: field.numpy() for key, field in batch._asdict().items()})
 
 
 def threshold_reward(achieved, desired):
@@ -29,14 +41,14 @@ def buffer():
 
 
 def test_about_80_percent_of_goals_are_relabelled(buffer):
-    batch = sample_windows(buffer, 20_000, 1, 0.8, threshold_reward, np.random.default_rng(0))
-    relabelled = batch.is_relabelled
+    batch = sample(buffer, 20_000, 1, 0.8, seed=0)
+    relabelled = batch.goal_offset > 0
     assert abs(relabelled.mean() - 0.8) < 0.015
     np.testing.assert_array_equal(batch.goal[~relabelled], -9.0)  # the original goal
 
 
 def test_a_relabelled_goal_is_a_later_achieved_goal_of_the_same_episode(buffer):
-    batch = sample_windows(buffer, 5_000, 1, 1.0, threshold_reward, np.random.default_rng(1))
+    batch = sample(buffer, 5_000, 1, 1.0, seed=1)
     episode, t = batch.obs[:, 0], batch.obs[:, 1]
     goal_episode, goal_step = batch.goal[:, 0], batch.goal[:, 1]
     np.testing.assert_array_equal(goal_episode, episode)
@@ -49,7 +61,7 @@ def test_a_relabelled_goal_is_a_later_achieved_goal_of_the_same_episode(buffer):
 
 def test_window_rewards_are_the_reward_function_of_the_pair(buffer):
     n = 3
-    batch = sample_windows(buffer, 2_000, n, 0.8, threshold_reward, np.random.default_rng(2))
+    batch = sample(buffer, 2_000, n, 0.8, seed=2)
     episode, t = batch.obs[:, 0].astype(int), batch.obs[:, 1].astype(int)
     assert np.all(batch.steps_left == T - t)
     for i in range(n):
