@@ -9,6 +9,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from gcrl_bench.baselines.buffer import Episodes
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.envs import TaskSpec
 
 ActMode = Literal["random", "explore", "greedy"]
@@ -16,9 +17,13 @@ ActMode = Literal["random", "explore", "greedy"]
 
 @dataclass
 class AgentConfig:
-    """Settings every agent has. Agents extend it with their own dataclass."""
+    """Settings every agent has. Agents extend it with their own dataclass; each class checks the
+    fields it declares in `__post_init__` (calling its parent's first), with `check_range`."""
 
     random_episodes: int = 100  # Table 1: random init episodes before learning
+
+    def __post_init__(self) -> None:
+        check_range(self, "random_episodes", 0, integer=True)
 
 
 @dataclass
@@ -39,6 +44,17 @@ class LearnerConfig(AgentConfig):
     norm_eps: float = 1e-4
     norm_clip: float = 5.0
     obs_clip: float = 200.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "hidden_size", 1, integer=True, none="256 robotics, 512 grid")
+        check_range(self, "hidden_layers", 0, integer=True)
+        for name in ("actor_lr", "critic_lr", "noise_eps", "norm_eps", "norm_clip", "obs_clip"):
+            check_range(self, name, 0, above=True)
+        check_range(self, "batch_size", 1, integer=True)
+        check_range(self, "buffer_size", 1, integer=True)
+        for name in ("tau", "random_eps", "relabel_prob"):
+            check_range(self, name, 0, 1)
 
     def hidden_for(self, spec: TaskSpec) -> int:
         return self.hidden_size or (512 if spec.discrete else 256)

@@ -16,6 +16,7 @@ from torch.nn import functional as F
 from gcrl_bench.baselines.agent import LearnerConfig
 from gcrl_bench.baselines.learner import ReplayLearner
 from gcrl_bench.baselines.networks import TwinCritic
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.envs import TaskSpec
 
@@ -30,6 +31,14 @@ class TD3Config(LearnerConfig):
     target_noise: float = 0.0  # TD3 target policy smoothing, off as in the study
     target_noise_clip: float = 0.5
     n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "actor_delay", 1, integer=True)
+        check_range(self, "huber_delta", 0, above=True)
+        for name in ("action_l2", "target_noise", "target_noise_clip"):
+            check_range(self, name, 0)
+        check_range(self, "n_steps", 1, integer=True)
 
 
 class GoalTD3(ReplayLearner):

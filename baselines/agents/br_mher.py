@@ -6,16 +6,27 @@ from dataclasses import dataclass
 
 import torch
 
-from gcrl_bench.baselines.agents.qr_mher import QRMHERConfig
 from gcrl_bench.baselines.agents.tmher_lambda import tmher_lambda_target
 from gcrl_bench.baselines.losses import expectile_huber_loss
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
-from gcrl_bench.baselines.td3 import GoalTD3
+from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
 
 
 @dataclass
-class BRMHERConfig(QRMHERConfig):
+class BRMHERConfig(TD3Config):
     """Algorithm 1: n, lambda (Eq. A13), rho and kappa (Eq. 7), the values of QR-MHER."""
+
+    n_steps: int = 3  # n; the study used 3, 5, 7 on robotics and 10 on the grid (Sect. D)
+    lam: float = 0.7  # lambda of Eq. A13 (Sect. C.2)
+    rho: float = 0.75  # weight on positive errors y - Q > 0 (Eq. 7, Algorithm 1)
+    kappa: float = 10.0  # Huber threshold of the asymmetric loss (Eq. 7, Algorithm 1)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "lam", 0, 1)
+        check_range(self, "rho", 0, 1)
+        check_range(self, "kappa", 0, above=True)
 
 
 class BRMHER(GoalTD3):

@@ -39,20 +39,27 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
-from gcrl_bench.baselines.agents.mher import MHERConfig
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn, window_length
-from gcrl_bench.baselines.td3 import GoalTD3
+from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
 
 # (s [B, k, obs_dim], g [B, goal_dim], a [B, k, action_dim]) -> [B, k]
 ActionFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
 
 @dataclass
-class ISMHERConfig(MHERConfig):
+class ISMHERConfig(TD3Config):
+    n_steps: int = 3  # n; the study used 3, 5, 7 on robotics and 10 on the grid (Sect. D)
     lam: float = 0.7  # lambda of the traces c_i (Eq. A9, Sect. C.2)
     pi_noise: float = 0.2  # std of pi's Gaussian noise around pi'(s, g), times max_u (Sect. C.2)
     pi_noise_clip: float = 0.5  # pi's noise is clipped to +-this, times max_u (Sect. C.2)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "lam", 0, 1)
+        check_range(self, "pi_noise", 0, above=True)  # the density divides by it
+        check_range(self, "pi_noise_clip", 0, above=True)
 
 
 def is_mher_target(
@@ -94,9 +101,13 @@ class ISMHER(GoalTD3):
 
     def target(self, batch: Batch) -> torch.Tensor:
         return is_mher_target(
-            batch, self.bootstrap_value, self.taken_value, self.target_log_prob,
-            self.gamma, self.config.lam,
-        )  # fmt: skip
+            batch,
+            self.bootstrap_value,
+            self.taken_value,
+            self.target_log_prob,
+            self.gamma,
+            self.config.lam,
+        )
 
     def taken_value(
         self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor

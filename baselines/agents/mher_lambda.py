@@ -6,15 +6,20 @@ from dataclasses import dataclass
 
 import torch
 
-from gcrl_bench.baselines.agents.mher import MHERConfig
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn, lambda_mixture, n_step_targets, window_length
-from gcrl_bench.baselines.td3 import GoalTD3
+from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
 
 
 @dataclass
-class MHERLambdaConfig(MHERConfig):
+class MHERLambdaConfig(TD3Config):
+    n_steps: int = 3  # n; the study used 3, 5, 7 on robotics and 10 on the grid (Sect. D)
     lam: float = 0.7  # lambda of Eq. A5 (Sect. C.2)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "lam", 0, 1)
 
 
 def mher_lambda_target(batch: Batch, q_next: ValueFn, gamma: float, lam: float) -> torch.Tensor:

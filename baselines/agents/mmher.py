@@ -17,6 +17,7 @@ from typing import Any
 import torch
 
 from gcrl_bench.baselines.agents.her import her_target
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch, RewardFn, sample_windows
 from gcrl_bench.baselines.targets import ValueFn
 from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
@@ -104,6 +105,16 @@ class MMHERConfig(TD3Config):
     model_warmup: int = 500  # Table 2: model updates once the random episodes are stored
     model_updates_per_batch: int = 1  # model updates with each agent update (the original code's 1)
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "alpha", 0)
+        check_range(self, "model_hidden_size", 1, integer=True)
+        check_range(self, "model_hidden_layers", 0, integer=True)
+        check_range(self, "model_lr", 0, above=True)
+        check_range(self, "model_batch_size", 1, integer=True)
+        check_range(self, "model_warmup", 0, integer=True)
+        check_range(self, "model_updates_per_batch", 0, integer=True)
+
 
 class MMHER(GoalTD3):
     name = "mmher"
@@ -125,9 +136,15 @@ class MMHER(GoalTD3):
 
     def target(self, batch: Batch) -> torch.Tensor:
         return mmher_target(
-            batch, self.model, self.target_action, self.bootstrap_value, self.imagined_reward,
-            self.gamma, self.config.n_steps, self.config.alpha,
-        )  # fmt: skip
+            batch,
+            self.model,
+            self.target_action,
+            self.bootstrap_value,
+            self.imagined_reward,
+            self.gamma,
+            self.config.n_steps,
+            self.config.alpha,
+        )
 
     def train(self, batches: int) -> dict[str, float]:
         if self.model_updates == 0:  # the first call comes once the random episodes are stored
@@ -145,10 +162,7 @@ class MMHER(GoalTD3):
             batch = sample_windows(
                 self.buffer, self.config.model_batch_size, 1, 0.0, self.reward_fn, self.rng
             )
-            obs, action, next_obs = (
-                torch.as_tensor(x) for x in (batch.obs, batch.action, batch.next_obs[:, 0])
-            )
-            loss = self.model.loss(obs, action, next_obs)
+            loss = self.model.loss(batch.obs, batch.action, batch.next_obs[:, 0])
             self.model_optim.zero_grad(set_to_none=True)
             loss.backward()
             self.model_optim.step()

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 
-from gcrl_bench.baselines.agents.mher_lambda import MHERLambdaConfig
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import (
     ValueFn,
@@ -12,8 +14,20 @@ from gcrl_bench.baselines.targets import (
     n_step_targets,
     truncated_length,
     window_length,
-)  # fmt: skip
-from gcrl_bench.baselines.td3 import GoalTD3
+)
+from gcrl_bench.baselines.td3 import GoalTD3, TD3Config
+
+
+@dataclass
+class TMHERLambdaConfig(TD3Config):
+    """n and lambda, with the values of MHER(lambda) (the ablation of Sect. D.2)."""
+
+    n_steps: int = 3  # n; the study used 3, 5, 7 on robotics and 10 on the grid (Sect. D)
+    lam: float = 0.7  # lambda of Eq. A13 (Sect. C.2)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "lam", 0, 1)
 
 
 def tmher_lambda_target(batch: Batch, q_next: ValueFn, gamma: float, lam: float) -> torch.Tensor:
@@ -32,7 +46,7 @@ def tmher_lambda_target(batch: Batch, q_next: ValueFn, gamma: float, lam: float)
 
 class TMHERLambda(GoalTD3):
     name = "tmher-lambda"
-    Config = MHERLambdaConfig  # n and lambda, as MHER(lambda) (ablation of Sect. D.2)
+    Config = TMHERLambdaConfig
 
     def target(self, batch: Batch) -> torch.Tensor:
         return tmher_lambda_target(batch, self.bootstrap_value, self.gamma, self.config.lam)

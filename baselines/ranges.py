@@ -1,0 +1,45 @@
+"""Range checks of agent settings, run when a config is built, so bad values fail before a run.
+
+A config's `__post_init__` calls `check_range` for each field it declares; the error is one line
+naming the field, the value and the valid range.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+
+def check_range(
+    config: object,
+    name: str,
+    low: float = -math.inf,
+    high: float = math.inf,
+    *,
+    above: bool = False,
+    integer: bool = False,
+    none: str | None = None,
+) -> None:
+    """Raises ValueError unless low <= config.name <= high (low < value with `above`).
+
+    `integer` asks for a whole number; `none`, when given, says what None means and allows it.
+    NaN and non-numbers (bools included) are never in range.
+    """
+    value = getattr(config, name)
+    if value is None and none is not None:
+        return
+    is_number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if integer:
+        is_number = is_number and isinstance(value, numbers.Integral)
+    # written so that NaN, which compares false with everything, fails
+    if is_number and (low < value if above else low <= value) and value <= high:
+        return
+    if high == math.inf:
+        valid = f"{name} {'>' if above else '>='} {low:g}"
+    else:
+        lower = "" if low == -math.inf else f"{low:g} {'<' if above else '<='} "
+        valid = f"{lower}{name} <= {high:g}"
+    valid += ", a whole number" if integer else ""
+    if none is not None:
+        valid += f", or None ({none})"
+    raise ValueError(f"{name} = {value!r} is out of range; valid: {valid}")
