@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 
@@ -13,6 +13,7 @@ from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.envs import TaskSpec
 
 ActMode = Literal["random", "explore", "greedy"]
+ConfigT = TypeVar("ConfigT", bound="AgentConfig")
 
 
 @dataclass
@@ -24,6 +25,14 @@ class AgentConfig:
 
     def __post_init__(self) -> None:
         check_range(self, "random_episodes", 0, integer=True)
+
+    def for_task(self: ConfigT, spec: TaskSpec) -> ConfigT:
+        """The config as it runs on `spec`: settings whose value depends on the task are filled in.
+
+        The harness runs and records what this returns. As it is by default: no setting depends
+        on the task.
+        """
+        return self
 
 
 @dataclass

@@ -53,6 +53,7 @@ class RunSpec:
         budget_values = {k: int(v) for k, v in self.settings if k in budget_keys}
         agent_settings = {k: v for k, v in self.settings if k not in budget_keys}
         config = build_config(agent_class(self.agent), self.steps, agent_settings)
+        config = config.for_task(task_spec(self.task))  # task-dependent defaults, as recorded
         return dataclasses.replace(budget, **budget_values), config
 
     def describe(self) -> str:

@@ -1,4 +1,4 @@
-"""The agents' configs: the study's defaults pinned, range checks."""
+"""The agents' configs: the study's defaults pinned, range checks, task-dependent settings."""
 
 import dataclasses
 import math
@@ -7,7 +7,7 @@ import pytest
 
 from gcrl_bench.agents import builtin_agents
 from gcrl_bench.cli import main
-from gcrl_bench.runner import RunSpec
+from gcrl_bench.runner import RunSpec, resolved_config
 
 AGENTS = builtin_agents()
 
@@ -41,7 +41,7 @@ DEFAULTS = {
     "br-mher": {**TD3, **N3, **LAM, **EXPECTILE},
     "wgcsl": {
         **LEARNER, "policy_relabel_prob": 1.0, "adv_clip": 10.0, "eps_min": 0.05,
-        "baw_step": 0.15, "baw_max": 80.0, "advantage_queue": 50_000,
+        "baw_step": None, "baw_max": 80.0, "advantage_queue": 50_000,
     },
 }
 # fmt: on
@@ -79,6 +79,10 @@ BAD = [
     ("br-mher", "lam", 1.01, "0 <= lam <= 1"),
     ("mmher", "alpha", -0.5, "alpha >= 0"),
     ("mmher", "model_batch_size", 0, "model_batch_size >= 1, a whole number"),
+    ("wgcsl", "policy_relabel_prob", 2.0, "0 <= policy_relabel_prob <= 1"),
+    ("wgcsl", "eps_min", math.nan, "0 <= eps_min <= 1"),
+    ("wgcsl", "baw_step", -0.01, "0 <= baw_step <= 100, or None (per task, as the WGCSL code)"),
+    ("wgcsl", "baw_max", 101.0, "0 <= baw_max <= 100"),
 ]
 
 
@@ -95,7 +99,7 @@ def test_an_out_of_range_setting_is_refused_naming_field_value_and_range(name, f
         ("mher-lambda", {"lam": 0.0}),
         ("br-mher", {"lam": 1.0, "rho": 0.5}),
         ("her", {"relabel_prob": 0.0, "random_eps": 1.0, "random_episodes": 0}),
-        ("wgcsl", {"hidden_size": 64}),
+        ("wgcsl", {"baw_step": 0.0, "hidden_size": 64}),
     ],
 )
 def test_the_ends_of_each_range_are_accepted(name, settings):
@@ -109,6 +113,33 @@ def test_a_bad_set_value_stops_the_command_before_anything_is_written(tmp_path, 
     assert main([*argv, "--set", "lam=5", "--out", str(out), "--no-report"]) == 2
     assert "lam = 5.0 is out of range; valid: 0 <= lam <= 1" in capsys.readouterr().err
     assert not out.exists()
+
+
+# -- WGCSL's percentile step per task ------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("task", "step"),
+    [
+        ("FetchReach", 0.15),
+        ("FetchPush", 0.01),
+        ("FetchPickAndPlace", 0.01),
+        ("FetchSlide", 0.01),
+        ("HandReach", 0.01),
+        ("HandManipulateBlockRotateXYZ", 0.01),
+        ("SawyerReachXYZ", 0.15),
+        ("SawyerPushAndReachEasy", 0.15),
+        ("GridEmpty25", 0.15),
+        ("GridEmpty50", 0.15),
+    ],
+)
+def test_wgcsl_records_the_public_codes_percentile_step_for_the_task(task, step):
+    spec = RunSpec("wgcsl", task, seed=1, budget="smoke")
+    assert spec.resolve()[1].baw_step == step
+    assert resolved_config(spec)["config"]["baw_step"] == step  # what config.json records
+
+
+def test_an_explicit_percentile_step_wins_over_the_tasks():
+    spec = RunSpec("wgcsl", "FetchPush", seed=1, budget="smoke", settings=(("baw_step", "0.15"),))
+    assert spec.resolve()[1].baw_step == 0.15
 
 
 def test_configs_without_task_settings_resolve_unchanged():

@@ -14,14 +14,17 @@ V(s, g) = Q(s, pi(s, g), g) from the current actor and a single critic Q learned
 0/1-shifted rewards r + 1 with target networks (no clipped double Q, no delayed updates). As in
 that code the critic's goals are relabelled with the usual p = 0.8 while the policy's are all
 relabelled; here they come from two draws of the sampler. A^ is a percentile of the last 50,000
-advantages, the percentile rising by 0.15 per batch up to 80 (the code's baw_delta and baw_max).
+advantages, the percentile rising with every batch up to 80 (the code's baw_delta and baw_max):
+by 0.01 on FetchPush, FetchPickAndPlace, FetchSlide and the Hand tasks, by 0.15 on FetchReach,
+Sawyer and the grid, the WGCSL code's steps for those task families.
 
-DRW uses t' - t (DESIGN.md's gamma^(i-t)); the WGCSL code's offset is one step less, a constant
-factor gamma on every weight.
+DRW uses t' - t, the gamma^(i-t) of Eq. A8; the WGCSL code's offset is one step less, a constant
+factor gamma on every weight (docs/fidelity.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +36,7 @@ from torch.nn import functional as F
 from gcrl_bench.baselines.agent import LearnerConfig
 from gcrl_bench.baselines.learner import ReplayLearner
 from gcrl_bench.baselines.networks import mlp
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import ValueFn  # here V(s, g) = Q(s, pi(s, g), g)
 from gcrl_bench.envs import TaskSpec
@@ -134,9 +138,31 @@ class WGCSLConfig(LearnerConfig):
     policy_relabel_prob: float = 1.0  # the policy learns from fully relabelled transitions
     adv_clip: float = 10.0  # K of GEAW (Sect. C.2)
     eps_min: float = 0.05  # BAW below the threshold
-    baw_step: float = 0.15  # percentile rise per batch (the WGCSL code's baw_delta)
+    baw_step: float | None = None  # percentile rise per batch (baw_delta); None: `baw_step_for`
     baw_max: float = 80.0  # the percentile's cap (baw_max)
     advantage_queue: int = 50_000  # FIFO of recent advantages for the threshold
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "policy_relabel_prob", 0, 1)
+        check_range(self, "adv_clip", 0, above=True)
+        check_range(self, "eps_min", 0, 1)
+        check_range(self, "baw_step", 0, 100, none="per task, as the WGCSL code")
+        check_range(self, "baw_max", 0, 100)
+        check_range(self, "advantage_queue", 1, integer=True)
+
+    def for_task(self, spec: TaskSpec) -> WGCSLConfig:
+        """The config with baw_step filled in for the task, unless it was set."""
+        if self.baw_step is not None:
+            return self
+        return dataclasses.replace(self, baw_step=baw_step_for(spec))
+
+
+def baw_step_for(spec: TaskSpec) -> float:
+    """The WGCSL code's baw_delta for the task: 0.01 per batch on the hard Fetch tasks (all but
+    FetchReach) and the Hand tasks, 0.15 on FetchReach, Sawyer and the grid."""
+    slow = spec.family == "hand" or (spec.family == "fetch" and spec.name != "FetchReach")
+    return 0.01 if slow else 0.15
 
 
 class WGCSL(ReplayLearner):
@@ -144,6 +170,7 @@ class WGCSL(ReplayLearner):
     Config = WGCSLConfig
 
     def __init__(self, spec: TaskSpec, config: WGCSLConfig, seed: int):
+        config = config.for_task(spec)  # the harness passes it filled in already; others may not
         super().__init__(spec, config, seed)
         self.build_networks(
             lambda: mlp(self.in_size + spec.action_dim, self.hidden, config.hidden_layers, 1)
@@ -214,10 +241,14 @@ class WGCSL(ReplayLearner):
         self.soft_update()
         self.updates += 1
         return {
-            "actor_loss": actor_loss.item(), "critic_loss": critic_loss.item(),
-            "q": q.mean().item(), "target": y.mean().item(), "advantage": A.mean().item(),
-            "threshold": threshold, "weight": w.mean().item(),
-        }  # fmt: skip
+            "actor_loss": actor_loss.item(),
+            "critic_loss": critic_loss.item(),
+            "q": q.mean().item(),
+            "target": y.mean().item(),
+            "advantage": A.mean().item(),
+            "threshold": threshold,
+            "weight": w.mean().item(),
+        }
 
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Q(s, pi(s, g), g) - 1 / (1 - gamma): the critic's value on the task's -1/0 reward scale.
