@@ -73,7 +73,15 @@ def test_threshold_queue_is_a_fifo_whose_percentile_rises_by_a_step_up_to_its_ca
     assert queue.update(np.array([0.0])) == pytest.approx(np.percentile([0, 14, 15, 16, 17], 80))
 
 
-def test_default_schedule_reaches_the_80th_percentile_after_534_batches():
+def test_the_agent_built_directly_takes_the_tasks_percentile_step():
+    for task, step in (("FetchPush", 0.01), ("GridEmpty25", 0.15)):
+        agent = WGCSL(task_spec(task), WGCSL.Config(batch_size=8, hidden_size=8), seed=0)
+        assert agent.config.baw_step == agent.advantages.step == step
+    agent = WGCSL(task_spec("FetchPush"), WGCSL.Config(hidden_size=8, baw_step=0.5), seed=0)
+    assert agent.advantages.step == 0.5  # a value given wins
+
+
+def test_the_0_15_schedule_reaches_the_80th_percentile_after_534_batches():
     queue = AdvantageQueue(capacity=50_000, step=0.15, max_percentile=80.0)
     rng = np.random.default_rng(0)
     for _ in range(533):
