@@ -4,21 +4,35 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 
 from gcrl_bench.baselines.buffer import Episodes
+from gcrl_bench.baselines.ranges import check_range
 from gcrl_bench.envs import TaskSpec
 
 ActMode = Literal["random", "explore", "greedy"]
+ConfigT = TypeVar("ConfigT", bound="AgentConfig")
 
 
 @dataclass
 class AgentConfig:
-    """Settings every agent has. Agents extend it with their own dataclass."""
+    """Settings every agent has. Agents extend it with their own dataclass; each class checks the
+    fields it declares in `__post_init__` (calling its parent's first), with `check_range`."""
 
     random_episodes: int = 100  # Table 1: random init episodes before learning
+
+    def __post_init__(self) -> None:
+        check_range(self, "random_episodes", 0, integer=True)
+
+    def for_task(self: ConfigT, spec: TaskSpec) -> ConfigT:
+        """The config as it runs on `spec`: settings whose value depends on the task are filled in.
+
+        The harness runs and records what this returns. As it is by default: no setting depends
+        on the task.
+        """
+        return self
 
 
 @dataclass
@@ -39,6 +53,17 @@ class LearnerConfig(AgentConfig):
     norm_eps: float = 1e-4
     norm_clip: float = 5.0
     obs_clip: float = 200.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range(self, "hidden_size", 1, integer=True, none="256 robotics, 512 grid")
+        check_range(self, "hidden_layers", 0, integer=True)
+        for name in ("actor_lr", "critic_lr", "noise_eps", "norm_eps", "norm_clip", "obs_clip"):
+            check_range(self, name, 0, above=True)
+        check_range(self, "batch_size", 1, integer=True)
+        check_range(self, "buffer_size", 1, integer=True)
+        for name in ("tau", "random_eps", "relabel_prob"):
+            check_range(self, name, 0, 1)
 
     def hidden_for(self, spec: TaskSpec) -> int:
         return self.hidden_size or (512 if spec.discrete else 256)

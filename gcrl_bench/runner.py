@@ -59,6 +59,7 @@ class RunSpec:
         )
         agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
         config = build_config(agent_class(self.agent), self.steps, agent_settings)
+        config = config.for_task(task_spec(self.task))  # task-dependent defaults, as recorded
         return budget, config
 
     def describe(self) -> str:
