@@ -47,6 +47,12 @@ def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
     return tuple(settings)
 
 
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"takes a whole number of at least 1, got {text!r}")
+    return int(text)
+
+
 def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.agents import resolve_agents
     from gcrl_bench.envs import resolve_tasks
@@ -54,6 +60,12 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.records import open_results
     from gcrl_bench.runner import RunSpec, epochs_done, estimate_seconds, parse_seeds, run_many
 
+    if args.address and args.backend != "ray":
+        raise ValueError(f"--address {args.address} joins a Ray cluster: add --backend ray")
+    if args.backend == "ray":
+        from gcrl_bench.executors import require_ray
+
+        require_ray()  # before the results folder is made
     seeds = [args.seed] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
     specs = [
@@ -77,7 +89,9 @@ def _run(args: argparse.Namespace) -> int:
         f"{resumed}; results in {root}"
     )
     with ProgressDisplay(total_epochs) as display:
-        results = run_many(specs, root, args.jobs, display)
+        results = run_many(
+            specs, root, args.jobs, display, args.backend, args.address, args.cpus_per_run
+        )
     failures = [r for r in results if isinstance(r, BaseException)]
     if not args.no_report:
         from gcrl_bench.report import write_report
@@ -177,6 +191,22 @@ def _add_leaderboard_verbs(verbs) -> None:
     build.set_defaults(handler=_leaderboard_build)
 
 
+def _add_backend_options(run) -> None:
+    run.add_argument(
+        "--backend", default="local", choices=("local", "ray"),
+        help="local processes, or Ray tasks (pip install -e '.[bench,ray]')",
+    )  # fmt: skip
+    run.add_argument(
+        "--address", metavar="ADDR",
+        help="with --backend ray: join this cluster (host:port or 'auto'); without it a Ray "
+        "instance of --jobs x --cpus-per-run CPUs starts here",
+    )  # fmt: skip
+    run.add_argument(
+        "--cpus-per-run", type=_positive, metavar="N",
+        help="CPUs, and torch threads, of each run (default: cores / jobs; 1 with Ray)",
+    )  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="gcrl-bench",
@@ -201,6 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override an agent setting or a budget field (repeatable)")  # fmt: skip
     run.add_argument("--jobs", type=int, default=1, help="runs in parallel, one process each")
     run.add_argument("--out", default="results", help="results folder")
+    _add_backend_options(run)
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
     run.set_defaults(handler=_run)
 

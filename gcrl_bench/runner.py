@@ -5,10 +5,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import signal
-import threading
-import time
+import sys
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -16,12 +15,14 @@ from typing import Any
 from gcrl_bench.agents import agent_class, build_config, is_multi_step
 from gcrl_bench.budgets import Budget, get_budget
 from gcrl_bench.envs import task_spec
+from gcrl_bench.locks import RunBusy, run_lock
 from gcrl_bench.records import RecordError, RunFolder, versions, write_json
 from gcrl_bench.tensorboard import TensorBoardLog
 
 STUDY_SEEDS = (111, 222, 333, 444, 555)
 
-Event = dict[str, Any]  # {"kind": "start" | "epoch" | "done" | "skip", "run": label, ...}
+# {"kind": "start" | "epoch" | "done" | "skip" | "error" | "busy", "run": label, ...}
+Event = dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -83,7 +84,13 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
 
 
 def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda e: None) -> dict:
-    """Runs (or resumes, or skips) one run and returns its final record."""
+    """Runs (or resumes, or skips) one run and returns its final record; RunBusy, before
+    anything is read or written, if another process holds the run."""
+    with run_lock(RunFolder(root, spec.task, spec.label, spec.seed).path, spec.describe()):
+        return _run_locked(spec, root, report)
+
+
+def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> dict:
     from gcrl_bench.baselines.threads import torch_threads
     from gcrl_bench.trainer import Trainer  # imports the learner
 
@@ -138,87 +145,112 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     return final
 
 
-def _start_worker() -> None:
-    """A pool worker: ends with the main process, and leaves Ctrl-C to it."""
-    # Ctrl-C reaches the whole process group; the main process stops the pool, and a worker's
-    # own KeyboardInterrupt would only print a traceback
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _exit_with_parent()
-
-
-def _start_queue_server() -> None:
-    """The progress queue's server: as a worker, and deaf to SIGTERM too."""
-    # A signal to the whole process group (Ctrl-C, `timeout`, a cluster's SIGTERM) must not end
-    # it before the main process stops the pool, which still unpickles the queue's proxy in the
-    # tasks left waiting; leaving the `with` shuts it down.
-    _start_worker()
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-
-
-def _exit_with_parent() -> None:
-    """Ends this helper process within a second of the main process's death (a SIGKILL): workers
-    left behind would go on training, and writing, runs that a rerun resumes at the same time."""
-    parent = os.getppid()
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(1)  # as abrupt as the kill that ended the parent: the last epoch on disk stands
-
-    threading.Thread(target=watch, daemon=True).start()
-
-
-def _worker(spec: RunSpec, root: Path, queue, threads: int) -> dict:
-    from gcrl_bench.baselines.threads import set_torch_threads
-
-    set_torch_threads(threads)
-    return run_one(spec, root, queue.put)
-
-
 def run_many(
-    specs: list[RunSpec], root: Path, jobs: int, report: Callable[[Event], None]
-) -> list[dict | BaseException]:
-    """Runs every spec, `jobs` at a time in separate processes (in this one when jobs == 1).
-
-    A run that fails is returned as its exception; the others go on.
+    specs: list[RunSpec],
+    root: Path,
+    jobs: int,
+    report: Callable[[Event], None],
+    backend: str = "local",
+    address: str | None = None,
+    cpus_per_run: int | None = None,
+) -> list[dict | BaseException | None]:
+    """Runs every spec: in this process (local, jobs == 1), `jobs` at a time in local processes,
+    or as Ray tasks. A run that fails is returned as its exception, one that another process is
+    training as None; the others go on.
     """
-    if jobs <= 1:
-        results: list[dict | BaseException] = []
-        for spec in specs:
-            try:
-                results.append(run_one(spec, root, report))
-            except Exception as error:
-                report({"kind": "error", "run": spec.describe(), "error": str(error)})
-                results.append(error)
-        return results
+    if backend == "local" and jobs <= 1:
+        return _run_here(specs, root, report, cpus_per_run)
+    from gcrl_bench.executors import LocalExecutor, RayExecutor
 
-    import multiprocessing as mp
-    from multiprocessing.managers import SyncManager
-
-    threads = max(1, (os.cpu_count() or 1) // jobs)
-    context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
-    # leaving the `with` for any reason, an interruption included, terminates the workers
-    manager = SyncManager(ctx=context)
-    manager.start(_start_queue_server)
-    with manager, context.Pool(jobs, initializer=_start_worker) as pool:
-        queue = manager.Queue()
-        pending = [pool.apply_async(_worker, (spec, root, queue, threads)) for spec in specs]
-        while not all(r.ready() for r in pending) or not queue.empty():
-            while not queue.empty():
-                report(queue.get())
-            time.sleep(0.2)
-        results = [_outcome(r) for r in pending]
-        for spec, result in zip(specs, results, strict=True):
-            if isinstance(result, BaseException):
-                report({"kind": "error", "run": spec.describe(), "error": str(result)})
-        return results
-
-
-def _outcome(result) -> dict | BaseException:
+    if backend == "local":
+        threads = cpus_per_run or max(1, (os.cpu_count() or 1) // jobs)
+        executor = LocalExecutor(root, jobs, threads)
+    else:
+        cpus = cpus_per_run or 1
+        executor = RayExecutor(root.resolve(), address, cpus, local_cpus=jobs * cpus)
     try:
-        return result.get()
-    except Exception as error:
-        return error
+        futures = [executor.submit(spec) for spec in specs]
+        show = _once_started(report)
+        while not all(future.done() for future in futures):
+            wait(futures, timeout=0.2, return_when=FIRST_COMPLETED)
+            for event in executor.events():
+                show(event)
+            _stop_if_unreachable(futures)
+        for event in executor.events():  # the last runs' last events
+            show(event)
+    except BaseException:  # an interruption: stop every run; the finished epochs are on disk
+        executor.close(cancel=True)
+        raise
+    executor.close(cancel=False)
+    return [_outcome(spec, future, report) for spec, future in zip(specs, futures, strict=True)]
+
+
+def _run_here(
+    specs: list[RunSpec], root: Path, report: Callable[[Event], None], threads: int | None
+) -> list[dict | BaseException | None]:
+    if threads:
+        from gcrl_bench.baselines.threads import set_torch_threads
+
+        set_torch_threads(threads)
+    results: list[dict | BaseException | None] = []
+    for spec in specs:
+        try:
+            results.append(run_one(spec, root, report))
+        except RunBusy as busy:
+            _report_busy(spec, busy, report)
+            results.append(None)
+        except Exception as error:
+            report({"kind": "error", "run": spec.describe(), "error": str(error)})
+            results.append(error)
+    return results
+
+
+def _once_started(report: Callable[[Event], None]) -> Callable[[Event], None]:
+    """`report`, less the second start of a run: a retried Ray task starts its run again."""
+    started: set[str] = set()
+
+    def show(event: Event) -> None:
+        if event["kind"] == "start":
+            if event["run"] in started:
+                return
+            started.add(event["run"])
+        report(event)
+
+    return show
+
+
+def _stop_if_unreachable(futures: list[Future]) -> None:
+    """A worker that cannot write the results folder ends the command: every run would fail."""
+    from gcrl_bench.executors import ResultsUnreachable
+
+    for future in futures:
+        if future.done() and not future.cancelled():
+            error = _cause(future.exception())
+            if isinstance(error, ResultsUnreachable):
+                raise ResultsUnreachable(str(error))
+
+
+def _cause(error: BaseException | None) -> BaseException | None:
+    # Ray wraps a task's exception, with its traceback in the message; the cause is the error
+    return getattr(error, "cause", None) or error
+
+
+def _outcome(
+    spec: RunSpec, future: Future, report: Callable[[Event], None]
+) -> dict | BaseException | None:
+    error = _cause(future.exception())
+    if error is None:
+        return future.result()
+    if isinstance(error, RunBusy):
+        _report_busy(spec, error, report)
+        return None
+    report({"kind": "error", "run": spec.describe(), "error": str(error)})
+    return error
+
+
+def _report_busy(spec: RunSpec, busy: RunBusy, report: Callable[[Event], None]) -> None:
+    report({"kind": "busy", "run": spec.describe(), "message": str(busy)})
+    print(busy, file=sys.stderr)  # above the progress display, which has no line for it
 
 
 # Rough costs on a 2-core machine, for the plan's time estimate: env steps per second while

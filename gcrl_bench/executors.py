@@ -1,0 +1,182 @@
+"""Where runs execute: local processes (concurrent.futures) or Ray tasks, behind one interface.
+
+An executor starts one job per run and hands back a `concurrent.futures.Future` for its final
+record; the runs' events (start, epoch, done) come back to the driver through `events`.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import socket
+import tempfile
+import threading
+import time
+from abc import ABC, abstractmethod
+from concurrent.futures import Future, ProcessPoolExecutor
+from pathlib import Path
+
+from gcrl_bench.records import RecordError
+from gcrl_bench.runner import Event, RunSpec, run_one
+
+RAY_RETRIES = 2  # a run whose worker or node is lost starts again this often, from its checkpoint
+INSTALL_RAY = 'pip install -e ".[bench,ray]"'
+
+
+class Executor(ABC):
+    """Runs specs elsewhere, one job per run."""
+
+    @abstractmethod
+    def submit(self, spec: RunSpec) -> Future: ...
+
+    @abstractmethod
+    def events(self) -> list[Event]:
+        """The events the runs reported since the last call; never blocks."""
+
+    @abstractmethod
+    def close(self, cancel: bool) -> None:
+        """Releases the workers; `cancel` stops the runs still going (their epochs stay on disk)."""
+
+
+class LocalExecutor(Executor):
+    """`jobs` spawned processes on this machine, `threads` torch threads each."""
+
+    def __init__(self, root: Path, jobs: int, threads: int):
+        context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
+        # A SimpleQueue writes each event before the worker's result goes back: the driver never
+        # sees a run finish before its last epoch.
+        self._queue = context.SimpleQueue()
+        self._root = root
+        self._pool = ProcessPoolExecutor(
+            jobs, context, initializer=_start_local_worker, initargs=(self._queue, threads)
+        )
+
+    def submit(self, spec: RunSpec) -> Future:
+        return self._pool.submit(_run_local, spec, self._root)
+
+    def events(self) -> list[Event]:
+        found = []
+        while not self._queue.empty():
+            found.append(self._queue.get())
+        return found
+
+    def close(self, cancel: bool) -> None:
+        if cancel:
+            # the pool's own shutdown waits for running jobs: end their processes first
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=cancel)
+        self._queue.close()
+
+
+_worker_queue = None  # a local worker's channel to the driver, set when the worker starts
+
+
+def _start_local_worker(queue, threads: int) -> None:
+    """A pool worker: leaves Ctrl-C to the driver, and ends with it."""
+    global _worker_queue
+    from gcrl_bench.baselines.threads import set_torch_threads
+
+    # Ctrl-C reaches the whole process group; the driver ends the workers, and a worker's own
+    # KeyboardInterrupt would only print a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent()
+    _worker_queue = queue
+    set_torch_threads(threads)
+
+
+def _run_local(spec: RunSpec, root: Path) -> dict:
+    return run_one(spec, root, _worker_queue.put)
+
+
+def _exit_with_parent() -> None:
+    """Ends this worker within a second of the driver's death (a SIGKILL): a worker left behind
+    would go on training, and writing, a run that a rerun would then find locked."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)  # as abrupt as the kill that ended the parent: the last epoch on disk stands
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+class RayExecutor(Executor):
+    """One Ray task per run, `cpus` CPUs (and torch threads) each, retried if its worker dies.
+
+    Without an address it starts a Ray instance on this machine with `local_cpus` CPUs.
+    """
+
+    def __init__(self, root: Path, address: str | None, cpus: int, local_cpus: int):
+        require_ray()
+        import ray
+        from ray.util.queue import Queue
+
+        self._ray = ray
+        if address:
+            ray.init(address=address, log_to_driver=False, configure_logging=False)
+        else:
+            ray.init(
+                num_cpus=local_cpus, include_dashboard=False, log_to_driver=False,
+                configure_logging=False,
+            )  # fmt: skip
+        self._queue = Queue(actor_options={"num_cpus": 0})
+        self._task = ray.remote(_run_ray).options(num_cpus=cpus, max_retries=RAY_RETRIES)
+        self._root, self._cpus = root, cpus
+        self._refs: list = []
+
+    def submit(self, spec: RunSpec) -> Future:
+        ref = self._task.remote(spec, self._root, self._cpus, self._queue)
+        self._refs.append(ref)
+        return ref.future()
+
+    def events(self) -> list[Event]:
+        return self._queue.get_nowait_batch(self._queue.qsize())
+
+    def close(self, cancel: bool) -> None:
+        if cancel:  # a forced cancel ends the worker processes; the lock goes with them
+            for ref in self._refs:
+                try:
+                    self._ray.cancel(ref, force=True)
+                except Exception:  # finished already: nothing to stop
+                    pass
+        self._ray.shutdown()
+
+
+def require_ray() -> None:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        raise ValueError(f"--backend ray needs Ray, not installed here: {INSTALL_RAY}") from None
+
+
+def _run_ray(spec: RunSpec, root: Path, threads: int, queue) -> dict:
+    from gcrl_bench.baselines.threads import set_torch_threads
+
+    check_results_writable(root)
+    set_torch_threads(threads)
+    return run_one(spec, root, queue.put)
+
+
+class ResultsUnreachable(RecordError):
+    """A worker cannot reach or write the results folder: no run can go on there."""
+
+
+def check_results_writable(root: Path) -> None:
+    """On a cluster the results folder must be one shared path that every node can write."""
+    host = socket.gethostname()
+    if not (root / "gcrl-bench.json").exists():
+        raise ResultsUnreachable(
+            f"results folder {root} does not exist on host {host}; on a cluster --out must be "
+            "a shared path every node mounts at the same place (NFS, a mounted bucket)"
+        )
+    try:
+        with tempfile.TemporaryFile(dir=root):
+            pass
+    except OSError as error:
+        raise ResultsUnreachable(
+            f"results folder {root} is not writable on host {host} ({error.strerror}); on a "
+            "cluster --out must be a shared path every node can write"
+        ) from None
