@@ -1,0 +1,131 @@
+"""The Ray backend: the same records as local processes, a lost worker's run retried from its
+checkpoint, a results folder a worker cannot write refused, a clear message without Ray."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from gcrl_bench import executors
+from gcrl_bench.cli import main
+from gcrl_bench.locks import holder
+from gcrl_bench.records import RunFolder, open_results
+from gcrl_bench.runner import RunSpec, run_one
+
+try:
+    import ray  # noqa: F401
+
+    RAY = True
+except ImportError:
+    RAY = False
+needs_ray = pytest.mark.skipif(not RAY, reason="ray is not installed (the 'ray' extra)")
+
+SMOKE = ["run", "--budget", "smoke", "--no-report", "--cpus-per-run", "1"]
+
+
+@pytest.fixture(autouse=True)
+def _keep_torch_threads():  # --cpus-per-run sets them for the whole process
+    threads = torch.get_num_threads()
+    yield
+    torch.set_num_threads(threads)
+
+
+def _without_wall_time(value):
+    if isinstance(value, dict):
+        return {k: _without_wall_time(v) for k, v in value.items() if k != "wall_time"}
+    if isinstance(value, list):
+        return [_without_wall_time(v) for v in value]
+    return value
+
+
+def _records(root: Path) -> dict[str, object]:
+    """Every file of every run, wall times aside (TensorBoard's event files: how many)."""
+    found: dict[str, object] = {}
+    for path in sorted((root / "runs").rglob("*")):
+        name = str(path.relative_to(root))
+        if path.is_dir():
+            continue
+        if path.parent.name == "tensorboard":  # named by time, host and pid: count them
+            name = str(path.parent.relative_to(root))
+            found[name] = found.get(name, 0) + 1
+        elif path.suffix == ".json":
+            found[name] = _without_wall_time(json.loads(path.read_text()))
+        elif path.suffix == ".csv":
+            rows = [line.split(",") for line in path.read_text().splitlines()]
+            wall = rows[0].index("wall_time")
+            found[name] = [row[:wall] + row[wall + 1 :] for row in rows]
+        else:
+            found[name] = path.read_bytes()
+    return found
+
+
+@needs_ray
+def test_a_smoke_suite_on_ray_writes_the_records_local_processes_write(tmp_path):
+    suite = [*SMOKE, "--agent", "her,mher", "--task", "FetchReach,GridEmpty25", "--seeds", "2",
+             "--jobs", "2", "--set", "epochs=1"]  # fmt: skip
+    assert main([*suite, "--out", str(tmp_path / "local")]) == 0
+    assert main([*suite, "--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
+    local, on_ray = _records(tmp_path / "local"), _records(tmp_path / "ray")
+    assert len([name for name in local if name.endswith("final.json")]) == 8
+    assert on_ray == local
+
+
+@needs_ray
+def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoint(tmp_path):
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "gcrl_bench.cli", *SMOKE, "--agent", "her", "--task",
+               "GridEmpty25", "--seed", "7", "--set", "epochs=4", "--backend", "ray", "--out",
+               str(out)]  # fmt: skip
+    driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    folder = RunFolder(out, "GridEmpty25", "her", 7)
+    killed = None
+    deadline = time.monotonic() + 120
+    while killed is None and time.monotonic() < deadline and driver.poll() is None:
+        epochs = folder.read_epochs() if folder.epochs.exists() else []
+        worker = holder(folder.path)
+        if 1 <= len(epochs) < 4 and worker is not None:
+            os.kill(worker["pid"], signal.SIGKILL)  # the Ray worker process training the run
+            killed = (worker["pid"], epochs)
+        time.sleep(0.05)
+    _, stderr = driver.communicate(timeout=120)
+    assert killed is not None, f"the run was not caught mid-way: {stderr}"
+    assert killed[0] != driver.pid
+    assert driver.returncode == 0, stderr
+    after = folder.read_epochs()
+    assert after[: len(killed[1])] == killed[1]  # the finished epochs stand, none redone
+
+    torch.set_num_threads(1)  # as the Ray task ran it
+    spec = RunSpec("her", "GridEmpty25", seed=7, budget="smoke", settings=(("epochs", "4"),))
+    straight = run_one(spec, tmp_path / "straight")
+    assert _without_wall_time(after) == _without_wall_time(
+        RunFolder(tmp_path / "straight", "GridEmpty25", "her", 7).read_epochs()
+    )
+    assert _without_wall_time(folder.read_final()) == _without_wall_time(straight)
+
+
+def test_a_results_folder_a_worker_cannot_reach_or_write_is_refused(tmp_path, monkeypatch):
+    with pytest.raises(executors.ResultsUnreachable, match="does not exist on host .*shared"):
+        executors.check_results_writable(tmp_path / "elsewhere")
+    root = open_results(tmp_path / "results")
+    executors.check_results_writable(root)
+
+    def read_only(**_):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(executors.tempfile, "TemporaryFile", read_only)
+    with pytest.raises(executors.ResultsUnreachable, match="not writable on host .*Permission"):
+        executors.check_results_writable(root)
+
+
+def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` fails as if not installed
+    out = tmp_path / "results"
+    assert main([*SMOKE, "--task", "FetchReach", "--backend", "ray", "--out", str(out)]) == 2
+    assert 'pip install -e ".[bench,ray]"' in capsys.readouterr().err
+    assert not out.exists()
