@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from gcrl_bench.cli import main
+from gcrl_bench.locks import run_lock
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
 from gcrl_bench.runner import RunSpec, parse_seeds, run_one
 
@@ -160,12 +161,12 @@ def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
     assert "bias/isb" in events.Tags()["scalars"]
 
 
-def _start_parallel_runs(out: Path) -> subprocess.Popen:
-    """Three long grid runs, two at a time, in a process group of their own; returns once the
-    first epoch is on disk."""
+def _start_parallel_runs(out: Path, seeds: str = "3") -> subprocess.Popen:
+    """Long grid runs (three by default), two at a time, in a process group of their own;
+    returns once the first epoch is on disk."""
     command = [sys.executable, "-m", "gcrl_bench.cli", "run", "--agent", "her", "--task",
-               "GridEmpty25", "--seeds", "3", "--budget", "smoke", "--set", "epochs=50",
-               "--jobs", "2", "--no-report", "--out", str(out)]  # fmt: skip
+               "GridEmpty25", "--seeds", seeds, "--budget", "smoke", "--set", "epochs=50",
+               "--jobs", "2", "--cpus-per-run", "1", "--no-report", "--out", str(out)]  # fmt: skip
     process = subprocess.Popen(
         command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
@@ -174,6 +175,18 @@ def _start_parallel_runs(out: Path) -> subprocess.Popen:
     while time.monotonic() < deadline and not list(out.glob("runs/*/*/*/epochs.json")):
         time.sleep(0.05)
     return process
+
+
+def _assert_group_ends(process: subprocess.Popen, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(process.pid, 0)  # anyone left in the group?
+        except ProcessLookupError:
+            return
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    pytest.fail(f"workers outlived the main process by {seconds} s")
 
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -190,17 +203,29 @@ def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly
     assert list(out.glob("runs/*/*/*/epochs.json"))  # what finished is on disk
 
 
-def test_the_helpers_of_a_parallel_suite_end_when_its_main_process_is_killed(tmp_path):
+def test_the_workers_of_a_parallel_suite_end_when_its_main_process_is_killed(tmp_path):
     process = _start_parallel_runs(tmp_path / "results")
-    process.kill()  # SIGKILL to the main process alone: workers and queue server are orphaned
+    process.kill()  # SIGKILL to the main process alone: its workers are orphaned
     process.wait()
     process.stderr.close()
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        try:
-            os.killpg(process.pid, 0)  # anyone left in the group?
-        except ProcessLookupError:
-            return
-        time.sleep(0.2)
-    os.killpg(process.pid, signal.SIGKILL)
-    pytest.fail("workers or the queue server outlived the main process by 20 s")
+    _assert_group_ends(process, 20)
+
+
+@pytest.mark.parametrize("group", [False, True], ids=["main-process", "process-group"])
+def test_sigterm_to_a_parallel_command_with_one_run_exits_within_10_s_resumable(tmp_path, group):
+    # one run and two jobs: a worker never started, which once left the main process blocked
+    out = tmp_path / "results"
+    process = _start_parallel_runs(out, seeds="1")
+    (os.killpg if group else os.kill)(process.pid, signal.SIGTERM)
+    started = time.monotonic()
+    _, stderr = process.communicate(timeout=30)
+    assert time.monotonic() - started < 10, stderr
+    assert process.returncode == 130, stderr
+    assert "interrupted; rerun the same command to resume" in stderr
+    _assert_group_ends(process, 5)  # its worker too
+    folder = RunFolder(out, "GridEmpty25", "her", 111)
+    epochs = folder.read_epochs()
+    checkpoint = folder.load_checkpoint()
+    assert epochs and checkpoint["records"][: len(epochs)] == epochs  # a resume starts there
+    with run_lock(folder.path, "the rerun"):  # and nothing holds the run any more
+        pass
