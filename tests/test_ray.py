@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from concurrent.futures import Future
 from pathlib import Path
 
 import pytest
@@ -16,7 +17,7 @@ from gcrl_bench import executors
 from gcrl_bench.cli import main
 from gcrl_bench.locks import holder
 from gcrl_bench.records import RunFolder, open_results
-from gcrl_bench.runner import RunSpec, run_one
+from gcrl_bench.runner import RunSpec, _stop_if_unreachable, run_one
 
 try:
     import ray  # noqa: F401
@@ -119,8 +120,15 @@ def test_a_results_folder_a_worker_cannot_reach_or_write_is_refused(tmp_path, mo
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr(executors.tempfile, "TemporaryFile", read_only)
-    with pytest.raises(executors.ResultsUnreachable, match="not writable on host .*Permission"):
+    with pytest.raises(
+        executors.ResultsUnreachable, match="not writable on host .*Permission"
+    ) as e:
         executors.check_results_writable(root)
+
+    failed, running = Future(), Future()  # the driver stops the command at the first such run
+    failed.set_exception(e.value)
+    with pytest.raises(executors.ResultsUnreachable, match="not writable"):
+        _stop_if_unreachable([running, failed])
 
 
 def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatch, capsys):
