@@ -115,6 +115,7 @@ class RayExecutor(Executor):
         from ray.util.queue import Queue
 
         self._ray = ray
+        handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
         if address:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         else:
@@ -122,6 +123,8 @@ class RayExecutor(Executor):
                 num_cpus=local_cpus, include_dashboard=False, log_to_driver=False,
                 configure_logging=False,
             )  # fmt: skip
+        for number, handler in handlers.items():  # Ray's own would end the driver uncleanly
+            signal.signal(number, handler)
         self._queue = Queue(actor_options={"num_cpus": 0})
         self._task = ray.remote(_run_ray).options(num_cpus=cpus, max_retries=RAY_RETRIES)
         self._root, self._cpus = root, cpus
