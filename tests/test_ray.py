@@ -137,3 +137,32 @@ def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatc
     assert main([*SMOKE, "--task", "FetchReach", "--backend", "ray", "--out", str(out)]) == 2
     assert 'pip install -e ".[bench,ray]"' in capsys.readouterr().err
     assert not out.exists()
+
+
+@needs_ray
+def test_sigterm_to_a_ray_driver_cancels_its_tasks_and_leaves_the_run_resumable(tmp_path):
+    # ray.init installs SIGTERM and SIGINT handlers of its own; the command's must win
+    out = tmp_path / "results"
+    command = [sys.executable, "-m", "gcrl_bench.cli", *SMOKE, "--agent", "her", "--task",
+               "GridEmpty25", "--seed", "7", "--set", "epochs=50", "--backend", "ray", "--out",
+               str(out)]  # fmt: skip
+    driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    folder = RunFolder(out, "GridEmpty25", "her", 7)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not folder.epochs.exists():
+        time.sleep(0.05)
+    worker = holder(folder.path)
+    driver.send_signal(signal.SIGTERM)
+    _, stderr = driver.communicate(timeout=30)
+    assert driver.returncode == 130, stderr
+    assert "interrupted; rerun the same command to resume" in stderr
+    assert not _alive(worker["pid"])  # the cancelled task's worker is gone
+    assert folder.load_checkpoint()["records"][:1] == folder.read_epochs()[:1]
+
+
+def _alive(pid: int) -> bool:
+    """Whether the process runs (a zombie, dead and not yet reaped, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except (FileNotFoundError, IndexError):
+        return False
