@@ -168,21 +168,22 @@ def run_many(
     else:
         cpus = cpus_per_run or 1
         executor = RayExecutor(root.resolve(), address, cpus, local_cpus=jobs * cpus)
+    outcomes: dict[Future, dict | BaseException | None] = {}
     try:
-        futures = [executor.submit(spec) for spec in specs]
+        futures = {executor.submit(spec): spec for spec in specs}
         show = _once_started(report)
-        while not all(future.done() for future in futures):
-            wait(futures, timeout=0.2, return_when=FIRST_COMPLETED)
-            for event in executor.events():
+        while len(outcomes) < len(futures):
+            pending = [future for future in futures if future not in outcomes]
+            finished, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for event in executor.events():  # a run's events are all in before its outcome
                 show(event)
-            _stop_if_unreachable(futures)
-        for event in executor.events():  # the last runs' last events
-            show(event)
+            for future in finished:
+                outcomes[future] = _outcome(futures[future], future, report)
     except BaseException:  # an interruption: stop every run; the finished epochs are on disk
         executor.close(cancel=True)
         raise
     executor.close(cancel=False)
-    return [_outcome(spec, future, report) for spec, future in zip(specs, futures, strict=True)]
+    return [outcomes[future] for future in futures]
 
 
 def _run_here(
@@ -219,17 +220,6 @@ def _once_started(report: Callable[[Event], None]) -> Callable[[Event], None]:
     return show
 
 
-def _stop_if_unreachable(futures: list[Future]) -> None:
-    """A worker that cannot write the results folder ends the command: every run would fail."""
-    from gcrl_bench.executors import ResultsUnreachable
-
-    for future in futures:
-        if future.done() and not future.cancelled():
-            error = _cause(future.exception())
-            if isinstance(error, ResultsUnreachable):
-                raise ResultsUnreachable(str(error))
-
-
 def _cause(error: BaseException | None) -> BaseException | None:
     # Ray wraps a task's exception, with its traceback in the message; the cause is the error
     return getattr(error, "cause", None) or error
@@ -238,9 +228,13 @@ def _cause(error: BaseException | None) -> BaseException | None:
 def _outcome(
     spec: RunSpec, future: Future, report: Callable[[Event], None]
 ) -> dict | BaseException | None:
+    from gcrl_bench.executors import ResultsUnreachable
+
     error = _cause(future.exception())
     if error is None:
         return future.result()
+    if isinstance(error, ResultsUnreachable):  # so would every run be: stop the command
+        raise error
     if isinstance(error, RunBusy):
         _report_busy(spec, error, report)
         return None

@@ -17,7 +17,7 @@ from gcrl_bench import executors
 from gcrl_bench.cli import main
 from gcrl_bench.locks import holder
 from gcrl_bench.records import RunFolder, open_results
-from gcrl_bench.runner import RunSpec, _stop_if_unreachable, run_one
+from gcrl_bench.runner import RunSpec, _outcome, run_one
 
 try:
     import ray  # noqa: F401
@@ -125,10 +125,10 @@ def test_a_results_folder_a_worker_cannot_reach_or_write_is_refused(tmp_path, mo
     ) as e:
         executors.check_results_writable(root)
 
-    failed, running = Future(), Future()  # the driver stops the command at the first such run
+    failed = Future()  # the driver stops the command at the first such run
     failed.set_exception(e.value)
     with pytest.raises(executors.ResultsUnreachable, match="not writable"):
-        _stop_if_unreachable([running, failed])
+        _outcome(RunSpec("her", "FetchReach", 1), failed, lambda event: None)
 
 
 def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatch, capsys):
