@@ -84,8 +84,8 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
 
 
 def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda e: None) -> dict:
-    """Runs (or resumes, or skips) one run and returns its final record; RunBusy, before
-    anything is read or written, if another process holds the run."""
+    """Runs (or resumes, or skips) one run and returns its final record; RunBusy, before any
+    record is read or written, if another process holds the run's lock."""
     with run_lock(RunFolder(root, spec.task, spec.label, spec.seed).path, spec.describe()):
         return _run_locked(spec, root, report)
 
