@@ -62,10 +62,12 @@ class LocalExecutor(Executor):
         return found
 
     def close(self, cancel: bool) -> None:
-        if cancel:
-            # the pool's own shutdown waits for running jobs: end their processes first
-            for process in list(getattr(self._pool, "_processes", {}).values()):
-                process.terminate()
+        if cancel:  # the pool's own shutdown waits for running jobs: end their processes first
+            if hasattr(self._pool, "terminate_workers"):  # Python 3.14
+                self._pool.terminate_workers()
+            else:
+                for process in list(getattr(self._pool, "_processes", {}).values()):
+                    process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=cancel)
         self._queue.close()
 
