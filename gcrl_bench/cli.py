@@ -99,6 +99,12 @@ def _run(args: argparse.Namespace) -> int:
         run_many,
     )
 
+    if args.address and args.backend != "ray":
+        raise ValueError(f"--address {args.address} joins a Ray cluster: add --backend ray")
+    if args.backend == "ray":
+        from gcrl_bench.executors import require_ray
+
+        require_ray()  # before the results folder is made
     agents = _names("--agent", resolve_agents(args.agent), "an agent, all, a,b,c or module:Class")
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
@@ -129,7 +135,9 @@ def _run(args: argparse.Namespace) -> int:
         f"{duration} on a 2-core machine{resumed}; results in {root}"
     )
     with ProgressDisplay(total_epochs, total_runs=len(specs)) as display:
-        results = run_many(specs, root, args.jobs, display)
+        results = run_many(
+            specs, root, args.jobs, display, args.backend, args.address, args.cpus_per_run
+        )
     failures = [r for r in results if isinstance(r, BaseException)]
     status = 0 if args.no_report else _write_report(root)
     if failures:
@@ -377,6 +385,27 @@ def _count(text: str) -> int:
     return value
 
 
+def _add_backend_options(run) -> None:
+    run.add_argument(
+        "--backend",
+        default="local",
+        choices=("local", "ray"),
+        help="local processes, or Ray tasks (pip install -e '.[bench,ray]'); default: %(default)s",
+    )
+    run.add_argument(
+        "--address",
+        metavar="ADDR",
+        help="with --backend ray: join this cluster (host:port or 'auto'); without it a Ray "
+        "instance of --jobs x --cpus-per-run CPUs starts here",
+    )
+    run.add_argument(
+        "--cpus-per-run",
+        type=_count,
+        metavar="N",
+        help="CPUs, and torch threads, of each run (default: cores / jobs; 1 with Ray)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gcrl-bench",
@@ -447,6 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="results folder: OUT/runs/TASK/AGENT/seedS/ holds each run's records, progress.csv "
         "and tensorboard/; OUT/report.md the report (default: %(default)s)",
     )
+    _add_backend_options(run)
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
     run.set_defaults(handler=_run)
 

@@ -113,6 +113,8 @@ class ProgressDisplay:
         elif kind == "error":
             self._drop_line(run)
             self._ended(f"{run}: failed: {event['error']}", style="red")
+        elif kind == "busy":  # another process trains it: nothing of it is ours to count
+            self._ended(event["message"], style="yellow")
         self.progress.update(self.overall, status=self.epochs.eta())
 
     def _start(self, run: str, epochs: int, done: int) -> None:
