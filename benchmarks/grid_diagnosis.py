@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from gcrl_bench.agents import agent_class
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.envs import task_spec
 from gcrl_bench.envs.grid import ACTION_NAMES, MOVES, STAY
+from gcrl_bench.plugins import agent_class
 from gcrl_bench.records import read_json
 
 BUCKET = 5  # distances are grouped 1-4, 5-9, ...

@@ -33,7 +33,6 @@ import numpy as np
 import torch
 from grid_diagnosis import ON_GOAL, diagnose, q_of_every_move
 
-from gcrl_bench.agents import agent_class, build_config
 from gcrl_bench.baselines.agents.mmher import MMHER, Dynamics, mmher_target
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.baselines.td3 import GoalTD3
@@ -41,6 +40,7 @@ from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.envs import grid_task
 from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
+from gcrl_bench.plugins import agent_class, build_config
 from gcrl_bench.trainer import Trainer
 
 

@@ -23,11 +23,11 @@ from pathlib import Path
 
 import torch
 
-from gcrl_bench.agents import builtin_agents
 from gcrl_bench.baselines.agents.mmher import MMHER
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import task_spec
+from gcrl_bench.plugins import builtin_agents
 from gcrl_bench.trainer import seeded_envs
 
 AGENTS = builtin_agents()

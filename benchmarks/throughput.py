@@ -16,9 +16,9 @@ import time
 import numpy as np
 import torch
 
-from gcrl_bench.agents import agent_class
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
+from gcrl_bench.plugins import agent_class
 
 
 def raw_env_rate(task: str, steps: int) -> float:

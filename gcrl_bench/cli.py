@@ -27,7 +27,7 @@ def _list(args: argparse.Namespace) -> int:
     for suite, names in envs.suites().items():
         print(f"  {suite:<7} {', '.join(names)}")
     try:
-        from gcrl_bench.agents import builtin_agents, plugin_agents
+        from gcrl_bench.plugins import builtin_agents, plugin_agents
 
         print(f"\nagents: {', '.join(builtin_agents())}")
     except ImportError:  # an environments-only install has no torch
@@ -85,8 +85,8 @@ def _check_out(text: str) -> Path:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from gcrl_bench.agents import resolve_agents
     from gcrl_bench.envs import resolve_tasks
+    from gcrl_bench.plugins import resolve_agents
     from gcrl_bench.progress import ProgressDisplay, count, format_duration
     from gcrl_bench.records import open_results
     from gcrl_bench.runner import (
@@ -494,8 +494,8 @@ def _interrupt(signum, frame) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
-    from gcrl_bench.agents import PluginError
     from gcrl_bench.leaderboard import LeaderboardError
+    from gcrl_bench.plugins import PluginError
     from gcrl_bench.records import RecordError
 
     try:

@@ -146,7 +146,7 @@ def verification(folder: Path, path: Path, document: dict) -> str:
 
 def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
     """The built-in agents (gcrl-bench's entry points) that no submission was run with."""
-    from gcrl_bench.agents import builtin_agents
+    from gcrl_bench.plugins import builtin_agents
 
     submitted = {d["agent"] for d in documents}
     return tuple(name for name in builtin_agents() if name not in submitted)

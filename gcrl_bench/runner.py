@@ -11,11 +11,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.agents import agent_class, build_config, is_multi_step
 from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
 from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import task_spec
 from gcrl_bench.locks import RunBusy, run_lock
+from gcrl_bench.plugins import agent_class, build_config, is_multi_step
 from gcrl_bench.records import MARKER, RecordError, RunFolder, versions, write_json
 from gcrl_bench.tensorboard import TensorBoardLog
 

@@ -478,7 +478,7 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
 def builtin_problems(document: dict, track: Track) -> list[Problem]:
     """A submission named like a built-in agent, or run with one, is that agent's own code: its
     runs' configs are the built-in's defaults (n aside) and its label is the built-in's."""
-    from gcrl_bench.agents import builtin_agents
+    from gcrl_bench.plugins import builtin_agents
     from gcrl_bench.runner import RunSpec, resolved_config
 
     builtins = builtin_agents()

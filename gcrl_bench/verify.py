@@ -62,9 +62,9 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
     budget and thread count, and compares every epoch record but the wall time."""
     import torch
 
-    from gcrl_bench.agents import agent_class
     from gcrl_bench.budgets import get_budget
     from gcrl_bench.envs import task_spec
+    from gcrl_bench.plugins import agent_class
     from gcrl_bench.trainer import Trainer
 
     cls = agent_class(agent)

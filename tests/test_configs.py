@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from gcrl_bench.agents import builtin_agents
 from gcrl_bench.cli import main
+from gcrl_bench.plugins import builtin_agents
 from gcrl_bench.runner import RunSpec, resolved_config
 
 AGENTS = builtin_agents()

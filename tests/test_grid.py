@@ -179,8 +179,8 @@ def test_horizon_is_three_times_size(name, size):
 
 def test_a_grid_of_another_size_trains_from_its_spec_alone():
     """grid_task(n) builds unregistered sizes; the trainer and a TD3 agent take the spec itself."""
-    from gcrl_bench.agents import agent_class
     from gcrl_bench.budgets import BUDGETS
+    from gcrl_bench.plugins import agent_class
     from gcrl_bench.trainer import Trainer
 
     spec = envs.grid_task(6)

@@ -533,7 +533,7 @@ def test_build_refuses_a_missing_folder(tmp_path, capsys):
 
 
 def test_an_empty_leaderboard_lists_every_built_in_as_pending(tmp_path):
-    from gcrl_bench.agents import builtin_agents
+    from gcrl_bench.plugins import builtin_agents
 
     (tmp_path / "submissions").mkdir()
     leaderboard.build(tmp_path)

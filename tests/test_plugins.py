@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import agents
-from gcrl_bench.agents import PluginError, agent_class, agent_entry_points, builtin_agents
+from gcrl_bench import plugins
 from gcrl_bench.cli import main
+from gcrl_bench.plugins import PluginError, agent_class, agent_entry_points, builtin_agents
 from gcrl_bench.records import RunFolder
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "random_agent"
@@ -40,8 +40,8 @@ def test_the_built_in_agents_are_found_through_their_entry_points():
     found = builtin_agents()
     assert tuple(found) == STUDY_ORDER  # pyproject.toml's entry points, in the study's order
     assert all(agent.name == name for name, agent in found.items())
-    assert all(agents.is_builtin(agent_entry_points()[name]) for name in found)
-    assert agents.resolve_agents("all") == list(STUDY_ORDER)  # HER first
+    assert all(plugins.is_builtin(agent_entry_points()[name]) for name in found)
+    assert plugins.resolve_agents("all") == list(STUDY_ORDER)  # HER first
     assert agent_class("mher-lambda") is MHERLambda
 
 
@@ -50,9 +50,9 @@ def test_an_installed_plugin_is_found_by_its_entry_point_name(plugin_path, capsy
 
     _install_fake(plugin_path, {"random": "random_agent:RandomAgent"})
     assert agent_class("random") is RandomAgent
-    assert list(agents.plugin_agents()) == ["random"]
-    assert "random" not in agents.resolve_agents("all")  # `all` is the built-in agents
-    assert agents.resolve_agents("her,random") == ["her", "random"]
+    assert list(plugins.plugin_agents()) == ["random"]
+    assert "random" not in plugins.resolve_agents("all")  # `all` is the built-in agents
+    assert plugins.resolve_agents("her,random") == ["her", "random"]
     assert main(["list"]) == 0
     assert "plug-in agents: random (random_agent:RandomAgent)" in capsys.readouterr().out
 

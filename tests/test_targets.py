@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch
 
-from gcrl_bench.agents import builtin_agents
 from gcrl_bench.baselines.agents.her import her_target
 from gcrl_bench.baselines.agents.is_mher import clipped_gaussian_log_prob, is_mher_target
 from gcrl_bench.baselines.agents.mher import mher_target
@@ -22,6 +21,7 @@ from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import truncated_length
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
+from gcrl_bench.plugins import builtin_agents
 
 GAMMA, LAM, T = 0.5, 0.5, 4
 V = torch.tensor([100.0, -4.0, -2.0, -1.0, -8.0])  # Q'(s_k); s_0 is never bootstrapped
