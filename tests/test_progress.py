@@ -91,7 +91,7 @@ def test_durations_read_as_words():
 
 
 def test_a_run_to_a_pipe_prints_its_plan_and_epochs(tmp_path, capsys, monkeypatch):
-    def run_many(specs, root, jobs, report):  # the runner's events, without the training
+    def run_many(specs, root, jobs, report, *backend):  # the runner's events, no training
         final = {"success_rate": 1.0, "epochs": 1, "wall_time": 3.0}
         for spec in specs:
             report({"kind": "start", "run": spec.describe(), "epochs": 1, "done": 0})
