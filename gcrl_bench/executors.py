@@ -114,7 +114,6 @@ class RayExecutor(Executor):
     def __init__(self, root: Path, address: str | None, cpus: int, local_cpus: int):
         require_ray()
         import ray
-        from ray.util.queue import Queue
 
         self._ray = ray
         handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -127,18 +126,18 @@ class RayExecutor(Executor):
             )  # fmt: skip
         for number, handler in handlers.items():  # Ray's own would end the driver uncleanly
             signal.signal(number, handler)
-        self._queue = Queue(actor_options={"num_cpus": 0})
+        self._mailbox = ray.remote(_Mailbox).options(num_cpus=0).remote()
         self._task = ray.remote(_run_ray).options(num_cpus=cpus, max_retries=RAY_RETRIES)
         self._root, self._cpus = root, cpus
         self._refs: list = []
 
     def submit(self, spec: RunSpec) -> Future:
-        ref = self._task.remote(spec, self._root, self._cpus, self._queue)
+        ref = self._task.remote(spec, self._root, self._cpus, self._mailbox)
         self._refs.append(ref)
         return ref.future()
 
     def events(self) -> list[Event]:
-        return self._queue.get_nowait_batch(self._queue.qsize())
+        return self._ray.get(self._mailbox.take.remote())
 
     def close(self, cancel: bool) -> None:
         if cancel:  # a forced cancel ends the worker processes; the lock goes with them
@@ -157,12 +156,38 @@ def require_ray() -> None:
         raise ValueError(f"--backend ray needs Ray, not installed here: {INSTALL_RAY}") from None
 
 
-def _run_ray(spec: RunSpec, root: Path, threads: int, queue) -> dict:
+class _Mailbox:
+    """The runs' events for the driver, a Ray actor. Synchronous, so it keeps each run's events in
+    the order the run sent them; a run sends without waiting, because a task blocked in ray.get
+    lends its CPU to the next task, and waiting on every event ran more runs than CPUs."""
+
+    def __init__(self) -> None:
+        self.events: list[Event] = []
+
+    def put(self, event: Event) -> None:
+        self.events.append(event)
+
+    def take(self) -> list[Event]:
+        events, self.events = self.events, []
+        return events
+
+
+def _run_ray(spec: RunSpec, root: Path, threads: int, mailbox) -> dict:
+    import ray
+
     from gcrl_bench.baselines.threads import set_torch_threads
 
     check_results_writable(root)
     set_torch_threads(threads)
-    return run_one(spec, root, queue.put)
+    sent = []
+
+    def send(event: Event) -> None:
+        sent[:] = [mailbox.put.remote(event)]
+
+    try:
+        return run_one(spec, root, send)
+    finally:
+        ray.get(sent)  # the last event is in, so all are (one caller's calls run in order)
 
 
 class ResultsUnreachable(RecordError):
