@@ -115,8 +115,10 @@ def main() -> None:
     for who in ("actor", "critic"):
         print(f"| {who} right | " + " | ".join(f"{result[who][b]:.2f}" for b in buckets) + " |")
     value = result["value"]
-    print(f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
-          f"correlation {value['corr']:.2f}")  # fmt: skip
+    print(
+        f"Q(s, pi(s, g), g): mean {value['mean']:.2f}, optimal {value['optimal']:.2f}, "
+        f"correlation {value['corr']:.2f}"
+    )
     print(f"critic's margin for stay on the goal: {result['stay margin']:.2f} (optimal 1.00)")
     shares = zip(ACTION_NAMES, result["actor moves"], strict=True)
     print("actor's greedy moves: " + ", ".join(f"{name} {share:.2f}" for name, share in shares))

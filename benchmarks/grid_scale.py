@@ -72,9 +72,15 @@ def with_true_dynamics(Agent: type[MMHER], size: int) -> type[MMHER]:
     class TrueDynamics(Agent):
         def target(self, batch: Batch) -> torch.Tensor:
             return mmher_target(
-                batch, room_step, self.target_action, self.bootstrap_value,
-                self.imagined_reward, self.gamma, self.config.n_steps, self.config.alpha,
-            )  # fmt: skip
+                batch,
+                room_step,
+                self.target_action,
+                self.bootstrap_value,
+                self.imagined_reward,
+                self.gamma,
+                self.config.n_steps,
+                self.config.alpha,
+            )
 
     return TrueDynamics
 
@@ -90,9 +96,13 @@ def imagined_reward_errors(agent: MMHER, size: int, batch_size: int = 1024) -> f
     if agent.config.n_steps == 1:
         return float("nan")  # nothing is imagined
     batch = sample_windows(
-        agent.buffer, batch_size, 1, agent.config.relabel_prob, agent.reward_fn,
+        agent.buffer,
+        batch_size,
+        1,
+        agent.config.relabel_prob,
+        agent.reward_fn,
         np.random.default_rng(0),
-    )  # fmt: skip
+    )
     start, goal = torch.as_tensor(batch.next_obs[:, 0]), torch.as_tensor(batch.goal)
     rewards = []
     for dynamics in (agent.model, room_dynamics(size)):
@@ -133,8 +143,17 @@ def main() -> None:
         f"bootstrap from the target {args.bootstrap}"
         + (f", {args.model} model" if has_model else "")
     )
-    columns = ["grid", "epoch", "updates", "success", "actor right", "critic right",
-               "stays on goal", "stay margin", "top move"]  # fmt: skip
+    columns = [
+        "grid",
+        "epoch",
+        "updates",
+        "success",
+        "actor right",
+        "critic right",
+        "stays on goal",
+        "stay margin",
+        "top move",
+    ]
     columns += ["model's rewards wrong"] * has_model + ["s"]
     print("| " + " | ".join(columns) + " |")
     print("|" + "---|" * len(columns))
@@ -148,11 +167,16 @@ def main() -> None:
             found = diagnose(agent, spec)
             top = found["actor moves"].argmax()
             cells = [
-                f"{size}x{size}", record.epoch, record.updates, f"{record.success_rate:.2f}",
-                f"{found['actor overall']:.2f}", f"{found['critic overall']:.2f}",
-                f"{found['actor'][ON_GOAL]:.2f}", f"{found['stay margin']:.2f}",
+                f"{size}x{size}",
+                record.epoch,
+                record.updates,
+                f"{record.success_rate:.2f}",
+                f"{found['actor overall']:.2f}",
+                f"{found['critic overall']:.2f}",
+                f"{found['actor'][ON_GOAL]:.2f}",
+                f"{found['stay margin']:.2f}",
                 f"{ACTION_NAMES[top]} {found['actor moves'][top]:.2f}",
-            ]  # fmt: skip
+            ]
             if has_model:
                 cells.append(f"{imagined_reward_errors(agent, size):.3f}")
             cells.append(f"{time.perf_counter() - start:.0f}")

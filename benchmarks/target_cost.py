@@ -95,9 +95,12 @@ def measure(task: str, n: int, names: list[str], repeats: int) -> list[dict]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
-        "--runs", nargs="+", type=parse_run, default=[("FetchReach", 3)],
+        "--runs",
+        nargs="+",
+        type=parse_run,
+        default=[("FetchReach", 3)],
         help="TASK:N pairs, N the steps of the multi-step agents (3 if left out)",
-    )  # fmt: skip
+    )
     parser.add_argument("--agents", nargs="+", default=TD3_AGENTS, choices=TD3_AGENTS)
     parser.add_argument("--repeats", type=int, default=20, help="timed rounds, even")
     parser.add_argument("--threads", type=int, help="torch threads (1 on a shared machine)")

@@ -201,19 +201,29 @@ def _submit(args: argparse.Namespace) -> int:
     if out.exists() and not args.force:
         raise ValueError(f"--out {out} exists; pass --force to replace it")
     document, left_out = bundle(
-        Path(args.results), args.name, track, args.agent, _authors(args.authors), args.link or "",
+        Path(args.results),
+        args.name,
+        track,
+        args.agent,
+        _authors(args.authors),
+        args.link or "",
         args.description or "",
     )
     if left_out:
         print(f"left out: {', '.join(left_out)}")
     problems = validate(document)
     if problems:
-        _print_problems(f"not written: the runs of {document['label']} are not a valid "
-                        f"submission to track {track.name}", problems)
+        _print_problems(
+            f"not written: the runs of {document['label']} are not a valid "
+            f"submission to track {track.name}",
+            problems,
+        )
         return 1
     write_json(out, document)
-    print(f"submission: {out} ({len(document['runs'])} runs of {document['label']}), valid; "
-          "add it to leaderboard/submissions/ in a pull request")
+    print(
+        f"submission: {out} ({len(document['runs'])} runs of {document['label']}), valid; "
+        "add it to leaderboard/submissions/ in a pull request"
+    )
     return 0
 
 
@@ -272,8 +282,10 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     matched = sum(r.matches for r in replays)
     print(f"{matched} of {len(replays)} runs match")
     if matched < len(replays):
-        print("a mismatch means other code, config or seed than the submission says, or other "
-              "library versions than its runs recorded (see its runs' versions)")
+        print(
+            "a mismatch means other code, config or seed than the submission says, or other "
+            "library versions than its runs recorded (see its runs' versions)"
+        )
     if args.record and matched == len(replays):
         path = Path(args.dir) / "verified" / document["track"] / f"{document['name']}.json"
         write_json(path, verification_record(Path(args.file), document, replays))
@@ -286,8 +298,10 @@ def _leaderboard_tracks(args: argparse.Namespace) -> int:
 
     for track in TRACKS.values():
         print(f"{track.name}: {track.about}")
-        print(f"  tasks {', '.join(track.tasks)}; budget {track.budget}; seeds "
-              f"{', '.join(map(str, track.seeds))}")
+        print(
+            f"  tasks {', '.join(track.tasks)}; budget {track.budget}; seeds "
+            f"{', '.join(map(str, track.seeds))}"
+        )
         print(f"  score: {SCORES[track.score]}")
         print(f"  run: {track.command()}")
     return 0
@@ -305,13 +319,18 @@ def _add_leaderboard_verbs(verbs) -> None:
     submit.add_argument("results", help="a results folder written by gcrl-bench run")
     submit.add_argument("--name", required=True, help="the agent's name on the leaderboard")
     submit.add_argument("--track", required=True, help="the leaderboard track: paper, quick")
-    submit.add_argument("--authors", action="append", required=True,
-                        help="comma-separated names (required; repeatable)")
+    submit.add_argument(
+        "--authors",
+        action="append",
+        required=True,
+        help="comma-separated names (required; repeatable)",
+    )
     submit.add_argument("--link", required=True, help="the paper or the code (http or https)")
     submit.add_argument("--description", required=True, help="a sentence or two about the agent")
     submit.add_argument("--agent", metavar="LABEL", help="which agent label to bundle, if several")
-    submit.add_argument("--out", help="the file (default: this checkout's "
-                        "leaderboard/submissions/TRACK/NAME.json)")
+    submit.add_argument(
+        "--out", help="the file (default: this checkout's leaderboard/submissions/TRACK/NAME.json)"
+    )
     submit.add_argument("--force", action="store_true", help="replace an existing --out file")
     submit.set_defaults(handler=_submit)
 
@@ -327,14 +346,16 @@ def _add_leaderboard_verbs(verbs) -> None:
     replay.add_argument("--epochs", type=_count, default=2, help="epochs replayed per run")
     replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
     replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")
-    replay.add_argument("--record", action="store_true",
-                        help="on a full match, write DIR/verified/TRACK/NAME.json for the board")
+    replay.add_argument(
+        "--record",
+        action="store_true",
+        help="on a full match, write DIR/verified/TRACK/NAME.json for the board",
+    )
     replay.add_argument("--dir", default="leaderboard", help="the leaderboard folder (--record)")
     replay.set_defaults(handler=_leaderboard_verify)
     build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
     build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
-    build.add_argument("--reps", type=_count, default=2000,
-                       help="bootstrap resamples per interval")
+    build.add_argument("--reps", type=_count, default=2000, help="bootstrap resamples per interval")
     build.set_defaults(handler=_leaderboard_build)
     tracks = actions.add_parser("tracks", help="the tracks: tasks, budget, seeds, score")
     tracks.set_defaults(handler=_leaderboard_tracks)

@@ -156,8 +156,10 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
 
 def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place, capsys):
     before = _snapshot(place)
-    cases = {"missing": "missing is not a results folder (no gcrl-bench.json",
-             "syntax_agent.py": "syntax_agent.py is not a results folder"}  # fmt: skip
+    cases = {
+        "missing": "missing is not a results folder (no gcrl-bench.json",
+        "syntax_agent.py": "syntax_agent.py is not a results folder",
+    }
     for folder, message in cases.items():
         status, err = _cli(["report", folder], capsys)
         assert status == 2 and err.count("\n") == 1 and message in err
@@ -165,9 +167,11 @@ def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place
 
 
 def test_usage_errors_of_any_verb_are_one_line(capsys):
-    for argv, message in [([], "the following arguments are required: COMMAND"),
-                          (["report"], "the following arguments are required: results"),
-                          (["run", "--nope"], "unrecognized arguments: --nope")]:  # fmt: skip
+    for argv, message in [
+        ([], "the following arguments are required: COMMAND"),
+        (["report"], "the following arguments are required: results"),
+        (["run", "--nope"], "unrecognized arguments: --nope"),
+    ]:
         status, err = _cli(argv, capsys)
         assert status == 2 and err.count("\n") == 1 and err.startswith("gcrl-bench: error: ")
         assert message in err
@@ -200,23 +204,58 @@ def test_a_run_without_settings_keeps_its_config_json():
 
     config = resolved_config(RunSpec("mher", "FetchReach", 111, "quick"))
     assert config == {
-        "agent": "mher", "label": "mher-n3", "task": "FetchReach", "seed": 111,
-        "budget": {"name": "quick", "epochs": 5, "cycles_per_epoch": 5, "episodes_per_cycle": 12,
-                   "batches_per_cycle": 40, "test_episodes": 30, "max_random_episodes": None},
+        "agent": "mher",
+        "label": "mher-n3",
+        "task": "FetchReach",
+        "seed": 111,
+        "budget": {
+            "name": "quick",
+            "epochs": 5,
+            "cycles_per_epoch": 5,
+            "episodes_per_cycle": 12,
+            "batches_per_cycle": 40,
+            "test_episodes": 30,
+            "max_random_episodes": None,
+        },
         "config": dataclasses.asdict(MHER.Config()),
-    }  # fmt: skip
+    }
 
 
 # -- records --------------------------------------------------------------------------------------
 def _finished_run(root: Path) -> RunFolder:
     folder = RunFolder(root, "GridEmpty25", "her", 1)
-    write_json(folder.config, {"agent": "her", "task": "GridEmpty25", "seed": 1,
-                               "budget": {"name": "smoke"}, "config": {}})  # fmt: skip
-    epochs = [{"epoch": e, "success_rate": 0.25 * e, "env_steps": 100 * e, "updates": 4 * e,
-               "wall_time": 1.0 * e, "bias": {}, "train": {}} for e in (1, 2)]  # fmt: skip
+    write_json(
+        folder.config,
+        {
+            "agent": "her",
+            "task": "GridEmpty25",
+            "seed": 1,
+            "budget": {"name": "smoke"},
+            "config": {},
+        },
+    )
+    epochs = [
+        {
+            "epoch": e,
+            "success_rate": 0.25 * e,
+            "env_steps": 100 * e,
+            "updates": 4 * e,
+            "wall_time": 1.0 * e,
+            "bias": {},
+            "train": {},
+        }
+        for e in (1, 2)
+    ]
     folder.write_epochs(epochs)
-    final = {"success_rate": 0.5, "bias": {}, "epochs": 2, "env_steps": 200, "updates": 8,
-             "wall_time": 2.0, "success_curve": [0.25, 0.5]}  # fmt: skip
+    final = {
+        "success_rate": 0.5,
+        "bias": {},
+        "epochs": 2,
+        "env_steps": 200,
+        "updates": 8,
+        "wall_time": 2.0,
+        "success_curve": [0.25, 0.5],
+    }
     write_json(folder.final, final)
     return folder
 

@@ -14,8 +14,20 @@ from gcrl_bench.cli import main
 from gcrl_bench.locks import RunBusy, run_lock
 from gcrl_bench.records import RunFolder
 
-GRID = ["run", "--agent", "her", "--task", "GridEmpty25", "--seeds", "2", "--budget", "smoke",
-        "--no-report", "--cpus-per-run", "1"]  # fmt: skip
+GRID = [
+    "run",
+    "--agent",
+    "her",
+    "--task",
+    "GridEmpty25",
+    "--seeds",
+    "2",
+    "--budget",
+    "smoke",
+    "--no-report",
+    "--cpus-per-run",
+    "1",
+]
 
 
 @pytest.fixture(autouse=True)

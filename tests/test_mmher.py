@@ -53,10 +53,16 @@ def point_batch():
     goal = torch.zeros(5, 2)
     r_0 = torch.as_tensor(PointEnv.reward(s_1.numpy(), goal.numpy()))
     return Batch(
-        obs=torch.zeros(5, 2), action=torch.zeros(5, 2), goal=goal, rewards=r_0[:, None],
-        next_obs=s_1[:, None], actions=torch.zeros(5, 1, 2), log_mu=torch.zeros(5, 1),
-        steps_left=torch.full((5,), 10), goal_offset=torch.zeros(5, dtype=torch.long),
-    )  # fmt: skip
+        obs=torch.zeros(5, 2),
+        action=torch.zeros(5, 2),
+        goal=goal,
+        rewards=r_0[:, None],
+        next_obs=s_1[:, None],
+        actions=torch.zeros(5, 1, 2),
+        log_mu=torch.zeros(5, 1),
+        steps_left=torch.full((5,), 10),
+        goal_offset=torch.zeros(5, dtype=torch.long),
+    )
 
 
 def on_policy_return_by_hand(s_1, g, r_0, n):
@@ -70,10 +76,13 @@ def on_policy_return_by_hand(s_1, g, r_0, n):
 
 def targets(batch, n, alpha=None):
     pieces = dict(
-        model=torch_fn(PointEnv.step), policy=torch_fn(PointEnv.policy),
+        model=torch_fn(PointEnv.step),
+        policy=torch_fn(PointEnv.policy),
         q_next=torch_fn(PointEnv.value),
-        reward=observation_reward(GoalSlice(0, 2), PointEnv.reward), gamma=GAMMA, n=n,
-    )  # fmt: skip
+        reward=observation_reward(GoalSlice(0, 2), PointEnv.reward),
+        gamma=GAMMA,
+        n=n,
+    )
     if alpha is None:
         return imagined_return(batch, **pieces)
     return mmher_target(batch, **pieces, alpha=alpha)
@@ -180,11 +189,13 @@ def agent():
     obs = np.cumsum(rng.normal(scale=0.01, size=(E, T + 1, 10)), axis=1).astype(np.float32)
     agent.store(
         Episodes(
-            obs=obs, achieved_goals=obs[..., :3], goal=rng.normal(size=(E, 3)).astype(np.float32),
+            obs=obs,
+            achieved_goals=obs[..., :3],
+            goal=rng.normal(size=(E, 3)).astype(np.float32),
             actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32),
             log_mu=np.zeros((E, T), np.float32),
         )
-    )  # fmt: skip
+    )
     return agent
 
 
@@ -216,9 +227,11 @@ def test_with_one_step_mmher_is_her():
     )  # same seed: same actor and critics
     episodes = Episodes(
         obs=np.zeros((1, 51, 10), np.float32) + np.linspace(0, 1, 51)[None, :, None],
-        achieved_goals=np.zeros((1, 51, 3), np.float32), goal=np.ones((1, 3), np.float32),
-        actions=np.zeros((1, 50, 4), np.float32), log_mu=np.zeros((1, 50), np.float32),
-    )  # fmt: skip
+        achieved_goals=np.zeros((1, 51, 3), np.float32),
+        goal=np.ones((1, 3), np.float32),
+        actions=np.zeros((1, 50, 4), np.float32),
+        log_mu=np.zeros((1, 50), np.float32),
+    )
     her.store(episodes)
     mmher.store(episodes)
     batch = her.sample()

@@ -117,8 +117,20 @@ def test_the_example_agent_runs_through_module_class_from_its_folder(tmp_path, m
     monkeypatch.delitem(sys.modules, "random_agent", raising=False)
     monkeypatch.chdir(EXAMPLE)
     out = tmp_path / "results"
-    argv = ["run", "--agent", "random_agent:RandomAgent", "--task", "FetchReach", "--seed", "111",
-            "--budget", "smoke", "--out", str(out), "--no-report"]  # fmt: skip
+    argv = [
+        "run",
+        "--agent",
+        "random_agent:RandomAgent",
+        "--task",
+        "FetchReach",
+        "--seed",
+        "111",
+        "--budget",
+        "smoke",
+        "--out",
+        str(out),
+        "--no-report",
+    ]
     assert main(argv) == 0
     folder = RunFolder(out, "FetchReach", "random_agent.RandomAgent", 111)
     config = json.loads(folder.config.read_text())

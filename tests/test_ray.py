@@ -68,8 +68,19 @@ def _records(root: Path) -> dict[str, object]:
 
 @needs_ray
 def test_a_smoke_suite_on_ray_writes_the_records_local_processes_write(tmp_path):
-    suite = [*SMOKE, "--agent", "her,mher", "--task", "FetchReach,GridEmpty25", "--seeds", "2",
-             "--jobs", "2", "--set", "epochs=1"]  # fmt: skip
+    suite = [
+        *SMOKE,
+        "--agent",
+        "her,mher",
+        "--task",
+        "FetchReach,GridEmpty25",
+        "--seeds",
+        "2",
+        "--jobs",
+        "2",
+        "--set",
+        "epochs=1",
+    ]
     assert main([*suite, "--out", str(tmp_path / "local")]) == 0
     assert main([*suite, "--out", str(tmp_path / "ray"), "--backend", "ray"]) == 0
     local, on_ray = _records(tmp_path / "local"), _records(tmp_path / "ray")
@@ -80,9 +91,24 @@ def test_a_smoke_suite_on_ray_writes_the_records_local_processes_write(tmp_path)
 @needs_ray
 def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoint(tmp_path):
     out = tmp_path / "results"
-    command = [sys.executable, "-m", "gcrl_bench.cli", *SMOKE, "--agent", "her", "--task",
-               "GridEmpty25", "--seed", "7", "--set", "epochs=4", "--backend", "ray", "--out",
-               str(out)]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "gcrl_bench.cli",
+        *SMOKE,
+        "--agent",
+        "her",
+        "--task",
+        "GridEmpty25",
+        "--seed",
+        "7",
+        "--set",
+        "epochs=4",
+        "--backend",
+        "ray",
+        "--out",
+        str(out),
+    ]
     driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     folder = RunFolder(out, "GridEmpty25", "her", 7)
     killed = None
@@ -143,9 +169,24 @@ def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatc
 def test_sigterm_to_a_ray_driver_cancels_its_tasks_and_leaves_the_run_resumable(tmp_path):
     # ray.init installs SIGTERM and SIGINT handlers of its own; the command's must win
     out = tmp_path / "results"
-    command = [sys.executable, "-m", "gcrl_bench.cli", *SMOKE, "--agent", "her", "--task",
-               "GridEmpty25", "--seed", "7", "--set", "epochs=50", "--backend", "ray", "--out",
-               str(out)]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "gcrl_bench.cli",
+        *SMOKE,
+        "--agent",
+        "her",
+        "--task",
+        "GridEmpty25",
+        "--seed",
+        "7",
+        "--set",
+        "epochs=50",
+        "--backend",
+        "ray",
+        "--out",
+        str(out),
+    ]
     driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     folder = RunFolder(out, "GridEmpty25", "her", 7)
     deadline = time.monotonic() + 120

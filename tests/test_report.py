@@ -239,9 +239,12 @@ def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tm
     final = RunFolder(tmp_path, "GridEmpty25", "mher-n3", 222).final
     cases = [
         ('{"success_rate": 0.4, "epo', "unreadable record"),
-        ('{"success_rate": null, "epochs": 2, "env_steps": 200, "updates": 8, '
-         '"success_curve": [0.2, 0.4]}', "success_rate is None, but epochs.json gives 0.4"),
-    ]  # fmt: skip
+        (
+            '{"success_rate": null, "epochs": 2, "env_steps": 200, "updates": 8, '
+            '"success_curve": [0.2, 0.4]}',
+            "success_rate is None, but epochs.json gives 0.4",
+        ),
+    ]
     for text, problem in cases:
         final.write_text(text)
         results = load_results(tmp_path)

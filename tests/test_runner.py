@@ -85,8 +85,20 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task):
     assert not folder.checkpoint.exists()  # finished runs keep no replay
 
 
-SUITE = ["run", "--agent", "her,mher", "--task", "FetchReach,GridEmpty25", "--seeds", "2",
-         "--budget", "smoke", "--set", "epochs=4", "--no-report"]  # fmt: skip
+SUITE = [
+    "run",
+    "--agent",
+    "her,mher",
+    "--task",
+    "FetchReach,GridEmpty25",
+    "--seeds",
+    "2",
+    "--budget",
+    "smoke",
+    "--set",
+    "epochs=4",
+    "--no-report",
+]
 
 
 def _finals(root: Path) -> dict[Path, tuple[float, str]]:
@@ -164,13 +176,36 @@ def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
 def _start_parallel_runs(out: Path, seeds: str = "3") -> subprocess.Popen:
     """Long grid runs (three by default), two at a time, in a process group of their own;
     returns once the first epoch is on disk."""
-    command = [sys.executable, "-m", "gcrl_bench.cli", "run", "--agent", "her", "--task",
-               "GridEmpty25", "--seeds", seeds, "--budget", "smoke", "--set", "epochs=50",
-               "--jobs", "2", "--cpus-per-run", "1", "--no-report", "--out", str(out)]  # fmt: skip
+    command = [
+        sys.executable,
+        "-m",
+        "gcrl_bench.cli",
+        "run",
+        "--agent",
+        "her",
+        "--task",
+        "GridEmpty25",
+        "--seeds",
+        seeds,
+        "--budget",
+        "smoke",
+        "--set",
+        "epochs=50",
+        "--jobs",
+        "2",
+        "--cpus-per-run",
+        "1",
+        "--no-report",
+        "--out",
+        str(out),
+    ]
     process = subprocess.Popen(
-        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        command,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
         start_new_session=True,
-    )  # fmt: skip
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(out.glob("runs/*/*/*/epochs.json")):
         time.sleep(0.05)

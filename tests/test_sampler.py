@@ -33,10 +33,13 @@ def buffer():
     buffer = EpisodeBuffer(T, obs_dim=2, goal_dim=2, action_dim=1, capacity=100)
     buffer.add(
         Episodes(
-            obs=ids, achieved_goals=ids, goal=np.full((EPISODES, 2), -9.0, np.float32),
-            actions=ids[:, :T, :1], log_mu=-ids[:, :T, 1],
+            obs=ids,
+            achieved_goals=ids,
+            goal=np.full((EPISODES, 2), -9.0, np.float32),
+            actions=ids[:, :T, :1],
+            log_mu=-ids[:, :T, 1],
         )
-    )  # fmt: skip
+    )
     return buffer
 
 
@@ -82,10 +85,12 @@ def test_window_rewards_are_the_reward_function_of_the_pair(buffer):
 def test_the_buffer_is_a_fifo_with_capacity_in_transitions(buffer):
     assert buffer.max_episodes == 100 // T and buffer.size == EPISODES
     more = Episodes(
-        obs=np.ones((20, T + 1, 2), np.float32), achieved_goals=np.ones((20, T + 1, 2), np.float32),
-        goal=np.ones((20, 2), np.float32), actions=np.ones((20, T, 1), np.float32),
+        obs=np.ones((20, T + 1, 2), np.float32),
+        achieved_goals=np.ones((20, T + 1, 2), np.float32),
+        goal=np.ones((20, 2), np.float32),
+        actions=np.ones((20, T, 1), np.float32),
         log_mu=np.zeros((20, T), np.float32),
-    )  # fmt: skip
+    )
     buffer.add(more)
     assert buffer.size == 20 and buffer.transitions == 100 and buffer.next_index == EPISODES
     assert np.all(buffer.obs == 1.0)  # the four oldest were overwritten

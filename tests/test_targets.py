@@ -57,11 +57,16 @@ def window(episode_rewards, t, n):
     next_obs[0, :, 0] = torch.as_tensor(step + 1, dtype=torch.float32)  # s_{t+i+1}
     rewards = np.where(inside, np.take(episode_rewards, step), 0.0)  # r_i, 0 past the end
     return Batch(
-        obs=obs, action=torch.zeros(1, 2), goal=torch.zeros(1, 2),
+        obs=obs,
+        action=torch.zeros(1, 2),
+        goal=torch.zeros(1, 2),
         rewards=torch.tensor(rewards, dtype=torch.float32)[None],
-        next_obs=next_obs, actions=torch.zeros(1, n, 2), log_mu=torch.full((1, n), LOG_MU),
-        steps_left=torch.tensor([T - t]), goal_offset=torch.zeros(1, dtype=torch.long),
-    )  # fmt: skip
+        next_obs=next_obs,
+        actions=torch.zeros(1, n, 2),
+        log_mu=torch.full((1, n), LOG_MU),
+        steps_left=torch.tensor([T - t]),
+        goal_offset=torch.zeros(1, dtype=torch.long),
+    )
 
 
 def concat(batches):
@@ -123,12 +128,14 @@ def test_mher_lambda_tends_to_the_one_step_target_as_lambda_goes_to_0():
 
 # -- truncation: TMHER(lambda) (Eq. A13) ----------------------------------------------------------
 def test_truncated_length():
-    rewards = torch.tensor([
-        [-1.0, -1.0, -1.0],  # never reached
-        [-1.0, 0.0, -1.0],  # reached at i = 1
-        [0.0, 0.0, -1.0],  # reached at once
-        [-1.0, 0.0, 0.0],  # one step left: the padding never counts
-    ])  # fmt: skip
+    rewards = torch.tensor(
+        [
+            [-1.0, -1.0, -1.0],  # never reached
+            [-1.0, 0.0, -1.0],  # reached at i = 1
+            [0.0, 0.0, -1.0],  # reached at once
+            [-1.0, 0.0, 0.0],  # one step left: the padding never counts
+        ]
+    )
     h = torch.tensor([3, 3, 3, 1])
     assert truncated_length(rewards, h).tolist() == [3, 2, 1, 1]
 
@@ -268,10 +275,12 @@ def synthetic_agents(names, n_steps, spec_name="FetchReach"):
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(3, spec.horizon + 1, spec.obs_dim)).astype(np.float32)
     episodes = Episodes(
-        obs=obs, achieved_goals=obs[..., : spec.goal_dim], goal=obs[:, -1, : spec.goal_dim],
+        obs=obs,
+        achieved_goals=obs[..., : spec.goal_dim],
+        goal=obs[:, -1, : spec.goal_dim],
         actions=rng.uniform(-1, 1, (3, spec.horizon, spec.action_dim)).astype(np.float32),
         log_mu=np.full((3, spec.horizon), -1.0, np.float32),
-    )  # fmt: skip
+    )
     agents = []
     for name in names:
         agent = AGENTS[name](spec, AGENTS[name].Config(batch_size=64, n_steps=n_steps), seed=0)

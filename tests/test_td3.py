@@ -22,12 +22,16 @@ def tiny_batch(rewards, values, obs_dim=10, goal_dim=3, action_dim=4):
         return stub_values[obs[..., 0].long()]
 
     batch = Batch(
-        obs=torch.zeros(B, obs_dim), action=torch.zeros(B, action_dim),
-        goal=torch.zeros(B, goal_dim), rewards=torch.tensor(rewards, dtype=torch.float32)[:, None],
+        obs=torch.zeros(B, obs_dim),
+        action=torch.zeros(B, action_dim),
+        goal=torch.zeros(B, goal_dim),
+        rewards=torch.tensor(rewards, dtype=torch.float32)[:, None],
         next_obs=next_obs,
-        actions=torch.zeros(B, 1, action_dim), log_mu=torch.zeros(B, 1),
-        steps_left=torch.full((B,), 5), goal_offset=torch.zeros(B, dtype=torch.long),
-    )  # fmt: skip
+        actions=torch.zeros(B, 1, action_dim),
+        log_mu=torch.zeros(B, 1),
+        steps_left=torch.full((B,), 5),
+        goal_offset=torch.zeros(B, dtype=torch.long),
+    )
     return batch, q_next
 
 
@@ -48,11 +52,13 @@ def agent():
     obs = rng.normal(size=(E, T + 1, 10)).astype(np.float32)
     agent.store(
         Episodes(
-            obs=obs, achieved_goals=obs[..., :3], goal=rng.normal(size=(E, 3)).astype(np.float32),
+            obs=obs,
+            achieved_goals=obs[..., :3],
+            goal=rng.normal(size=(E, 3)).astype(np.float32),
             actions=rng.uniform(-1, 1, (E, T, 4)).astype(np.float32),
             log_mu=np.zeros((E, T), np.float32),
         )
-    )  # fmt: skip
+    )
     return agent
 
 

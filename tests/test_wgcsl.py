@@ -51,9 +51,10 @@ def test_total_weight_is_the_product_of_the_three():
     ]
     np.testing.assert_allclose(w.numpy(), expected, rtol=1e-6)
     product = (
-        discounted_relabelling_weight(offset, 0.95) * exp_advantage_weight(A, 10.0)
+        discounted_relabelling_weight(offset, 0.95)
+        * exp_advantage_weight(A, 10.0)
         * best_advantage_weight(A, 0.0, 0.05)
-    )  # fmt: skip
+    )
     torch.testing.assert_close(w, product, rtol=0, atol=0)
 
 
@@ -96,12 +97,16 @@ def test_the_0_15_schedule_reaches_the_80th_percentile_after_534_batches():
 def one_step_batch(rewards, obs_ids, next_ids):
     B = len(rewards)
     return Batch(
-        obs=torch.tensor(obs_ids, dtype=torch.float32)[:, None], action=torch.zeros(B, 1),
-        goal=torch.zeros(B, 1), rewards=torch.tensor(rewards)[:, None],
+        obs=torch.tensor(obs_ids, dtype=torch.float32)[:, None],
+        action=torch.zeros(B, 1),
+        goal=torch.zeros(B, 1),
+        rewards=torch.tensor(rewards)[:, None],
         next_obs=torch.tensor(next_ids, dtype=torch.float32)[:, None, None],
-        actions=torch.zeros(B, 1, 1), log_mu=torch.zeros(B, 1), steps_left=torch.full((B,), 5),
+        actions=torch.zeros(B, 1, 1),
+        log_mu=torch.zeros(B, 1),
+        steps_left=torch.full((B,), 5),
         goal_offset=torch.ones(B, dtype=torch.long),
-    )  # fmt: skip
+    )
 
 
 def test_advantage_and_value_target_use_rewards_shifted_to_zero_one():
@@ -130,10 +135,12 @@ def fake_episodes(spec, E=3, seed=0):
     else:
         actions = rng.uniform(-1, 1, (E, T, spec.action_dim)).astype(np.float32)
     return Episodes(
-        obs=obs, achieved_goals=spec.obs_to_goal(obs),
+        obs=obs,
+        achieved_goals=spec.obs_to_goal(obs),
         goal=rng.normal(size=(E, spec.goal_dim)).astype(np.float32),
-        actions=actions, log_mu=np.zeros((E, T), np.float32),
-    )  # fmt: skip
+        actions=actions,
+        log_mu=np.zeros((E, T), np.float32),
+    )
 
 
 @pytest.fixture(params=["FetchReach", "GridEmpty25"])
