@@ -27,6 +27,16 @@ from gcrl_bench.envs.spec import GoalSlice, TaskSpec
 register_gym_ids()
 
 __all__ = [
-    "GoalSlice", "GoalTask", "SUITES", "TASKS", "TaskSpec", "UnknownNameError",
-    "grid_task", "make", "resolve_tasks", "suites", "task_spec", "tasks",
-]  # fmt: skip
+    "GoalSlice",
+    "GoalTask",
+    "SUITES",
+    "TASKS",
+    "TaskSpec",
+    "UnknownNameError",
+    "grid_task",
+    "make",
+    "resolve_tasks",
+    "suites",
+    "task_spec",
+    "tasks",
+]

@@ -13,13 +13,15 @@ from gcrl_bench.envs.spec import GoalSlice, TaskSpec
 _ROBOTICS = "gcrl_bench.envs.robotics:make_robotics_env"
 
 
+# The task table reads as a table, one spec per task: the formatter leaves it as written.
+# fmt: off
 def _fetch(name: str, obs_dim: int, goal_start: int, description: str) -> TaskSpec:
     return TaskSpec(
         name=name, family="fetch", entry_point=_ROBOTICS, kwargs={"env_id": f"{name}-v4"},
         horizon=50, cycles_per_epoch=50, action_kind="continuous",
         obs_dim=obs_dim, goal_dim=3, action_dim=4,
         obs_to_goal=GoalSlice(goal_start, goal_start + 3), description=description,
-    )  # fmt: skip
+    )
 
 
 def grid_task(size: int) -> TaskSpec:
@@ -33,7 +35,7 @@ def grid_task(size: int) -> TaskSpec:
         kwargs={"size": size}, horizon=3 * size, cycles_per_epoch=10, action_kind="discrete",
         obs_dim=2, goal_dim=2, action_dim=5, obs_to_goal=GoalSlice(0, 2),
         description=f"walk to a goal cell in an empty {size}x{size} minigrid",
-    )  # fmt: skip
+    )
 
 
 TASKS: tuple[TaskSpec, ...] = (
@@ -69,13 +71,14 @@ TASKS: tuple[TaskSpec, ...] = (
     ),
     grid_task(25),
     grid_task(50),
-)  # fmt: skip
+)
 
 _BY_NAME = {spec.name: spec for spec in TASKS}
 _STUDY_SUITE = (
     "FetchPickAndPlace", "FetchSlide", "HandReach", "HandManipulateBlockRotateXYZ",
     "SawyerReachXYZ", "SawyerPushAndReachEasy", "GridEmpty25", "GridEmpty50",
-)  # fmt: skip
+)
+# fmt: on
 
 SUITES: dict[str, tuple[str, ...]] = {
     "suite": _STUDY_SUITE,  # the eight tasks of the study

@@ -256,9 +256,11 @@ class SawyerPushAndReachEasy(_SawyerMocapEnv):
     ):
         spec = mujoco.MjSpec.from_file(str(_ASSETS / "sawyer_push_v3.xml"))
         spec.worldbody.add_site(
-            name="hand_goal", size=[0.02, 0.02, 0.02], rgba=[0.8, 0.0, 0.0, 1.0],
+            name="hand_goal",
+            size=[0.02, 0.02, 0.02],
+            rgba=[0.8, 0.0, 0.0, 1.0],
             pos=self.HAND_START,
-        )  # fmt: skip
+        )
         super().__init__(spec, self.HAND_LOW, self.HAND_HIGH, render_mode, width, height, camera)
         self.hand_only_reward = hand_only_reward
 

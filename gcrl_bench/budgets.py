@@ -8,8 +8,14 @@ from dataclasses import dataclass
 from gcrl_bench.envs import TaskSpec, UnknownNameError
 
 _OPTIONAL = ("cycles_per_epoch", "max_random_episodes")  # None has a meaning for these
-_LEAST = {"epochs": 1, "cycles_per_epoch": 1, "episodes_per_cycle": 1, "batches_per_cycle": 1,
-          "test_episodes": 1, "max_random_episodes": 0}  # fmt: skip
+_LEAST = {
+    "epochs": 1,
+    "cycles_per_epoch": 1,
+    "episodes_per_cycle": 1,
+    "batches_per_cycle": 1,
+    "test_episodes": 1,
+    "max_random_episodes": 0,
+}
 
 
 @dataclass(frozen=True)
@@ -48,15 +54,34 @@ class Budget:
 
 BUDGETS = {
     # the study's protocol (Table 1)
-    "paper": Budget("paper", epochs=50, cycles_per_epoch=None, episodes_per_cycle=12,
-                    batches_per_cycle=40, test_episodes=120),
+    "paper": Budget(
+        "paper",
+        epochs=50,
+        cycles_per_epoch=None,
+        episodes_per_cycle=12,
+        batches_per_cycle=40,
+        test_episodes=120,
+    ),
     # learns the quick suite's tasks (FetchReach, SawyerReachXYZ) in minutes on two cores
-    "quick": Budget("quick", epochs=5, cycles_per_epoch=5, episodes_per_cycle=12,
-                    batches_per_cycle=40, test_episodes=30),
+    "quick": Budget(
+        "quick",
+        epochs=5,
+        cycles_per_epoch=5,
+        episodes_per_cycle=12,
+        batches_per_cycle=40,
+        test_episodes=30,
+    ),
     # seconds: exercises every code path, learns nothing
-    "smoke": Budget("smoke", epochs=2, cycles_per_epoch=2, episodes_per_cycle=2,
-                    batches_per_cycle=2, test_episodes=2, max_random_episodes=2),
-}  # fmt: skip
+    "smoke": Budget(
+        "smoke",
+        epochs=2,
+        cycles_per_epoch=2,
+        episodes_per_cycle=2,
+        batches_per_cycle=2,
+        test_episodes=2,
+        max_random_episodes=2,
+    ),
+}
 
 FIELDS = tuple(f.name for f in dataclasses.fields(Budget) if f.name != "name")  # --set keys
 

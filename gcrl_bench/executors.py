@@ -121,9 +121,11 @@ class RayExecutor(Executor):
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         else:
             ray.init(
-                num_cpus=local_cpus, include_dashboard=False, log_to_driver=False,
+                num_cpus=local_cpus,
+                include_dashboard=False,
+                log_to_driver=False,
                 configure_logging=False,
-            )  # fmt: skip
+            )
         for number, handler in handlers.items():  # Ray's own would end the driver uncleanly
             signal.signal(number, handler)
         self._mailbox = ray.remote(_Mailbox).options(num_cpus=0).remote()

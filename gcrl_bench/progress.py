@@ -75,10 +75,14 @@ class ProgressDisplay:
         self.epochs = EpochClock(total_epochs, clock)
         self.total_runs, self.runs_ended = total_runs, 0
         self.progress = Progress(
-            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("{task.fields[status]}"), TimeElapsedColumn(),
-            console=self.console, transient=False,
-        )  # fmt: skip
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[status]}"),
+            TimeElapsedColumn(),
+            console=self.console,
+            transient=False,
+        )
         self.overall = self.progress.add_task("all runs", total=total_epochs, status="")
         self.lines: dict[str, int] = {}  # run -> its bar
         self.run_epochs: dict[str, int] = {}  # run -> its budget's epochs

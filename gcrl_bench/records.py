@@ -26,9 +26,16 @@ from typing import Any
 MARKER = "gcrl-bench.json"  # a results folder's format marker
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
 PACKAGES = (
-    "gcrl-bench", "numpy", "torch", "gymnasium", "gymnasium-robotics", "mujoco", "metaworld",
-    "minigrid", "rliable",
-)  # fmt: skip
+    "gcrl-bench",
+    "numpy",
+    "torch",
+    "gymnasium",
+    "gymnasium-robotics",
+    "mujoco",
+    "metaworld",
+    "minigrid",
+    "rliable",
+)
 
 
 class RecordError(RuntimeError):

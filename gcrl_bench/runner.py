@@ -108,9 +108,13 @@ def parse_seeds(text: str) -> list[int]:
 def resolved_config(spec: RunSpec) -> dict[str, Any]:
     budget, config = spec.resolve()
     resolved = {
-        "agent": spec.agent, "label": spec.label, "task": spec.task, "seed": spec.seed,
-        "budget": dataclasses.asdict(budget), "config": dataclasses.asdict(config),
-    }  # fmt: skip
+        "agent": spec.agent,
+        "label": spec.label,
+        "task": spec.task,
+        "seed": spec.seed,
+        "budget": dataclasses.asdict(budget),
+        "config": dataclasses.asdict(config),
+    }
     return json.loads(json.dumps(resolved))  # as it reads back from config.json
 
 

@@ -113,11 +113,15 @@ class Trainer:
     def state_dict(self) -> dict[str, Any]:
         envs = self.train_envs + self.test_envs
         return {
-            "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
-            "wall_time": self.wall_time, "random_done": self.random_done,
+            "epoch": self.epoch,
+            "env_steps": self.env_steps,
+            "updates": self.updates,
+            "wall_time": self.wall_time,
+            "random_done": self.random_done,
             "env_rngs": [env.unwrapped.np_random.bit_generator.state for env in envs],
-            "agent": self.agent.state_dict(), "buffer": self.agent.buffer_state(),
-        }  # fmt: skip
+            "agent": self.agent.state_dict(),
+            "buffer": self.agent.buffer_state(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.epoch, self.env_steps, self.updates = (
