@@ -222,7 +222,7 @@ def _submit(args: argparse.Namespace) -> int:
     write_json(out, document)
     print(
         f"submission: {out} ({len(document['runs'])} runs of {document['label']}), valid; "
-        "add it to leaderboard/submissions/ in a pull request"
+        "rebuild the board (gcrl-bench leaderboard build) and open a pull request with both"
     )
     return 0
 

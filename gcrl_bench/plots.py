@@ -104,6 +104,7 @@ def plot_aggregates(
         colors=dict(colors),
         xlabel="",
         row_height=max(0.45, 1.6 / len(algorithms)),
+        wspace=0.25,  # rliable's 0.11 runs one panel's last tick into the next one's first
     )
     # rliable puts its x label at a fixed height, over the tick labels of short figures: place
     # it under the lowest tick label instead
