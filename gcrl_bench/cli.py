@@ -109,6 +109,15 @@ def _run(args: argparse.Namespace) -> int:
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
+    if args.steps is not None:
+        from gcrl_bench.plugins import agent_class, is_multi_step
+
+        one_step = [a for a in agents if not is_multi_step(agent_class(a))]
+        if one_step:
+            print(
+                f"note: {', '.join(one_step)} has no n; --steps {args.steps} applies to the "
+                "multi-step agents only"
+            )
     specs = [
         RunSpec(agent, task, seed, args.budget, args.steps, settings)
         for task in tasks

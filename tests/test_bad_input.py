@@ -350,3 +350,14 @@ def test_records_are_written_with_the_usual_mode(tmp_path):
     assert modes == dict.fromkeys(
         ["config.json", "epochs.json", "progress.csv", "final.json"], 0o644
     )
+
+
+def test_steps_on_a_one_step_agent_says_it_has_no_n(tmp_path, capsys):
+    out = tmp_path / "results"
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
+    assert (
+        main([*argv, "--steps", "10", "--set", "epochs=1", "--out", str(out), "--no-report"]) == 0
+    )
+    assert "note: her has no n; --steps 10 applies to the multi-step agents only" in (
+        capsys.readouterr().out
+    )
