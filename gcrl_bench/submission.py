@@ -249,8 +249,7 @@ def budget_problems(i: int, budget: Any, track: Track) -> list[Problem]:
             Problem(
                 f"runs[{i}].budget.name",
                 f"{budget.get('name')!r}, but track {track.name} takes the {wanted['name']} "
-                "budget only "
-                f"({shown}); rerun with {track.command()}",
+                f"budget only ({shown}); rerun with {track.command()}",
             )
         ]
     return [
@@ -276,8 +275,7 @@ def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
             Problem(
                 f"{at}.epochs",
                 f"{epochs}, but the {budget.name} budget has {budget.epochs} epochs; submit "
-                "finished "
-                "runs only",
+                "finished runs only",
             )
         )
     if isinstance(curve, list) and _is_int(epochs) and len(curve) != epochs:
@@ -294,8 +292,7 @@ def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
             Problem(
                 f"{at}.success_rate",
                 f"{final}, but the success curve ends at {curve[-1]}; the final success is the "
-                "last "
-                "epoch's",
+                "last epoch's",
             )
         )
     bias = run.get("bias") if isinstance(run.get("bias"), dict) else {}
@@ -390,9 +387,8 @@ def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> 
                     Problem(
                         f"{at}.epoch_records[{epoch - 1}].{key}",
                         f"{record.get(key)!r}, but after {epoch} epoch(s) of the {budget.name} "
-                        "budget "
-                        f"on {spec.name} ({random_episodes} random episodes first) a run has made "
-                        f"{wanted:,}",
+                        f"budget on {spec.name} ({random_episodes} random episodes first) a run "
+                        f"has made {wanted:,}",
                     )
                 ]
     return []
@@ -409,8 +405,7 @@ def _version_problems(at: str, versions: Any) -> list[Problem]:
         Problem(
             f"{at}.versions",
             f"no version of {', '.join(missing)}; a run records every package that shapes its "
-            "results "
-            "(gcrl-bench run does)",
+            "results (gcrl-bench run does)",
         )
     ]
 
