@@ -79,7 +79,8 @@ class Agent(ABC):
     `config.random_episodes`, "explore" while training, "greedy" for test episodes), `store` with
     each batch of finished episodes, `train(batches)` once per cycle, and `q_value` on test
     episodes for the bias metrics. `state_dict`/`load_state_dict` checkpoint everything but the
-    replay data, which `buffer_state`/`load_buffer_state` carry.
+    replay data, which `buffer_state`/`load_buffer_state` carry. `behaviour_state` is optional:
+    it lets a copy of the agent collect in another process while the agent trains.
     """
 
     name: ClassVar[str]
@@ -105,6 +106,17 @@ class Agent(ABC):
     def q_value(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
         """min(Q1, Q2)(s, pi(s, g), g) for [..., obs_dim] states, or None without a Q function."""
         return None
+
+    def behaviour_state(self) -> dict[str, Any] | None:
+        """What `act` reads (for the built-ins: the actor and its input normalizers), sent each
+        cycle to a copy of the agent that collects episodes in another process (`--overlap`).
+        None, the default: the agent cannot act through a copy."""
+        return None
+
+    def load_behaviour_state(self, state: dict[str, Any], rng: np.random.Generator) -> None:
+        """Makes this copy act as the agent whose `behaviour_state` it got, drawing its
+        exploration from `rng`."""
+        raise NotImplementedError(f"{type(self).__name__} defines no behaviour_state")
 
     @abstractmethod
     def state_dict(self) -> dict[str, Any]: ...

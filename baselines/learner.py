@@ -119,6 +119,19 @@ class ReplayLearner(Agent):
                 totals[key] = totals.get(key, 0.0) + value
         return {key: value / max(batches, 1) for key, value in totals.items()}
 
+    def behaviour_state(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor.state_dict(),
+            "obs_norm": self.obs_norm.state_dict(),
+            "goal_norm": self.goal_norm.state_dict(),
+        }
+
+    def load_behaviour_state(self, state: dict[str, Any], rng: np.random.Generator) -> None:
+        self.actor.load_state_dict(state["actor"])
+        self.obs_norm.load_state_dict(state["obs_norm"])
+        self.goal_norm.load_state_dict(state["goal_norm"])
+        self.exploration.rng = rng
+
     # -- checkpoints ---------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         return {

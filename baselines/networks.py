@@ -7,13 +7,26 @@ from torch import nn
 from torch.nn import functional as F
 
 
-def mlp(in_size: int, hidden_size: int, hidden_layers: int, out_size: int) -> nn.Sequential:
+class MLP(nn.Sequential):
+    """Linear-ReLU hidden layers, then a linear output layer that runs in fp32 even under bf16
+    autocast: Q-values, logits and predicted states keep full precision."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not torch.is_autocast_enabled(x.device.type):
+            return super().forward(x)
+        for layer in self[:-1]:
+            x = layer(x)
+        with torch.autocast(x.device.type, enabled=False):
+            return self[-1](x.float())
+
+
+def mlp(in_size: int, hidden_size: int, hidden_layers: int, out_size: int) -> MLP:
     layers: list[nn.Module] = []
     for _ in range(hidden_layers):
         layers += [nn.Linear(in_size, hidden_size), nn.ReLU()]
         in_size = hidden_size
     layers.append(nn.Linear(in_size, out_size))
-    return nn.Sequential(*layers)
+    return MLP(*layers)
 
 
 class Actor(nn.Module):

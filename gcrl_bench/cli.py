@@ -8,6 +8,8 @@ import signal
 import sys
 from pathlib import Path
 
+from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
+
 
 def _list(args: argparse.Namespace) -> int:
     from gcrl_bench import envs
@@ -97,6 +99,7 @@ def _run(args: argparse.Namespace) -> int:
         parse_seeds,
         resolved_config,
         run_many,
+        torch_threads_per_run,
     )
 
     if args.address and args.backend != "ray":
@@ -118,8 +121,13 @@ def _run(args: argparse.Namespace) -> int:
                 f"note: {', '.join(one_step)} has no n; --steps {args.steps} applies to the "
                 "multi-step agents only"
             )
+    if args.precision == "bf16" and not cpu_has_bf16_units():
+        print(
+            "note: this CPU has no bf16 matrix units (AVX512-BF16 or AMX); --precision bf16 "
+            "runs, but slower than fp32"
+        )
     specs = [
-        RunSpec(agent, task, seed, args.budget, args.steps, settings)
+        RunSpec(agent, task, seed, args.budget, args.steps, settings, args.overlap, args.precision)
         for task in tasks
         for agent in agents
         for seed in seeds
@@ -131,6 +139,8 @@ def _run(args: argparse.Namespace) -> int:
         root = open_results(out)
     except OSError as error:
         raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
+    threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run)
+    collector = " and a collector process" if args.overlap else ""
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
@@ -140,7 +150,8 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"plan: {count(len(specs), 'run')} ({count(len({s.agent for s in specs}), 'agent')} x "
         f"{count(len({s.task for s in specs}), 'task')} x {count(len(seeds), 'seed')}), "
-        f"budget {args.budget}, {count(args.jobs, 'job')} at a time; "
+        f"budget {args.budget}, {count(args.jobs, 'job')} at a time, "
+        f"{count(threads, 'torch thread')} each{collector}; "
         f"{duration} on a 2-core machine{resumed}; results in {root}"
     )
     with ProgressDisplay(total_epochs, total_runs=len(specs)) as display:
@@ -499,6 +510,21 @@ def build_parser() -> argparse.ArgumentParser:
         default=1,
         help="runs at a time, one process each, the cores shared between them "
         "(default: %(default)s)",
+    )
+    run.add_argument(
+        "--overlap",
+        action="store_true",
+        help="collect the next cycle's episodes in a second process while the agent trains on "
+        "this one, with the actor as it stood a cycle earlier (a one-cycle policy lag; off in "
+        "the study's protocol); deterministic per seed",
+    )
+    run.add_argument(
+        "--precision",
+        default="fp32",
+        choices=PRECISIONS,
+        help="the updates' precision: bf16 runs the networks' matrix products under bf16 "
+        "autocast, with fp32 parameters, optimizer state, output layers, targets and losses; "
+        "faster only on CPUs with bf16 units (AVX512-BF16, AMX) (default: %(default)s)",
     )
     run.add_argument(
         "--out",

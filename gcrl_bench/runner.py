@@ -9,7 +9,7 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
 from gcrl_bench.budgets import Budget, get_budget, with_settings
@@ -18,6 +18,9 @@ from gcrl_bench.locks import RunBusy, run_lock
 from gcrl_bench.plugins import agent_class, build_config, is_multi_step
 from gcrl_bench.records import MARKER, RecordError, RunFolder, versions, write_json
 from gcrl_bench.tensorboard import TensorBoardLog
+
+if TYPE_CHECKING:
+    from gcrl_bench.trainer import Trainer  # imported where used: it imports torch
 
 STUDY_SEEDS = (111, 222, 333, 444, 555)
 
@@ -35,12 +38,15 @@ class RunSpec:
     budget: str = "quick"
     steps: int | None = None  # n of multi-step agents; None keeps the agent's default
     settings: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # --set key=value
+    overlap: bool = False  # collect the next cycle while training this one (see trainer.py)
+    precision: str = "fp32"  # the updates' precision: fp32 or bf16 autocast
 
     @property
     def label(self) -> str:
         """The agent's name in records: its name, the window n of multi-step agents, and the
         agent settings --set changed from their defaults (so a sweep over a setting keeps its
-        runs apart). Values are shown as parsed, so `0.5` and `.5` name the same run."""
+        runs apart), then `overlap` and `precision=bf16` where a run uses them. Values are shown
+        as parsed, so `0.5` and `.5` name the same run."""
         agent = agent_class(self.agent)
         config = self.resolve()[1]
         label = self.agent.replace(":", ".")
@@ -49,7 +55,14 @@ class RunSpec:
         default = build_config(agent, None, {})
         keys = sorted({k for k, _ in self.settings} - set(BUDGET_FIELDS) - {"n_steps"})
         changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
-        return label + "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
+        label += "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
+        return label + "".join(f",{key}" for key in self.execution())
+
+    def execution(self) -> list[str]:
+        """How the run executes where that is not the study's serial fp32 loop."""
+        return (["overlap"] if self.overlap else []) + (
+            [f"precision={self.precision}"] if self.precision != "fp32" else []
+        )
 
     def resolve(self) -> tuple[Budget, Any]:
         """The budget and the agent config, with `--set` keys applied to whichever has them."""
@@ -115,6 +128,11 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
         "budget": dataclasses.asdict(budget),
         "config": dataclasses.asdict(config),
     }
+    # recorded only where they differ from the serial fp32 loop, so older records still match
+    if spec.overlap:
+        resolved["overlap"] = True
+    if spec.precision != "fp32":
+        resolved["precision"] = spec.precision
     return json.loads(json.dumps(resolved))  # as it reads back from config.json
 
 
@@ -149,7 +167,20 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
 
     budget, config = spec.resolve()
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
-    trainer = Trainer(agent, budget, spec.seed)
+    with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision) as trainer:
+        return _train(trainer, folder, wanted, spec, marker, report)
+
+
+def _train(
+    trainer: Trainer,
+    folder: RunFolder,
+    wanted: dict,
+    spec: RunSpec,
+    marker: Path | None,
+    report: Callable[[Event], None],
+) -> dict:
+    """Trains the run from its checkpoint, if any, to its last epoch, recording each epoch."""
+    budget = trainer.budget
     records: list[dict] = []
     checkpoint = folder.load_checkpoint()
     if checkpoint is not None:
@@ -225,16 +256,15 @@ def run_many(
     or as Ray tasks. A run that fails is returned as its exception, one that another process is
     training as None; the others go on.
     """
+    threads = torch_threads_per_run(jobs, backend, cpus_per_run)
     if backend == "local" and jobs <= 1:
-        return _run_here(specs, root, report, cpus_per_run)
+        return _run_here(specs, root, report, threads)
     from gcrl_bench.executors import LocalExecutor, RayExecutor
 
     if backend == "local":
-        threads = cpus_per_run or max(1, (os.cpu_count() or 1) // jobs)
         executor = LocalExecutor(root, jobs, threads)
     else:
-        cpus = cpus_per_run or 1
-        executor = RayExecutor(root.resolve(), address, cpus, local_cpus=jobs * cpus)
+        executor = RayExecutor(root.resolve(), address, threads, local_cpus=jobs * threads)
     outcomes: dict[Future, dict | BaseException | None] = {}
     try:
         futures = {executor.submit(spec): spec for spec in specs}
@@ -253,13 +283,23 @@ def run_many(
     return [outcomes[future] for future in futures]
 
 
-def _run_here(
-    specs: list[RunSpec], root: Path, report: Callable[[Event], None], threads: int | None
-) -> list[dict | BaseException | None]:
-    if threads:
-        from gcrl_bench.baselines.threads import set_torch_threads
+def torch_threads_per_run(
+    jobs: int, backend: str = "local", cpus_per_run: int | None = None
+) -> int:
+    """Torch threads of each run: --cpus-per-run, else the cores shared out between the jobs
+    (with Ray, 1: a cluster's nodes differ). A run with --overlap has one more process, its
+    collector, on one thread."""
+    if cpus_per_run:
+        return cpus_per_run
+    return 1 if backend == "ray" else max(1, (os.cpu_count() or 1) // jobs)
 
-        set_torch_threads(threads)
+
+def _run_here(
+    specs: list[RunSpec], root: Path, report: Callable[[Event], None], threads: int
+) -> list[dict | BaseException | None]:
+    from gcrl_bench.baselines.threads import set_torch_threads
+
+    set_torch_threads(threads)
     results: list[dict | BaseException | None] = []
     for spec in specs:
         try:

@@ -101,6 +101,7 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
         "config": config["config"],
         "versions": config.get("versions", {}),
         "torch_threads": config.get("torch_threads"),
+        "precision": config.get("precision", "fp32"),
         "epoch_records": folder.read_epochs(),
     }
 
@@ -130,6 +131,10 @@ def bundle(
             left_out.append(f"{task} seed {seed} (not a task of track {track.name})")
         elif not folder.is_finished():
             left_out.append(f"{task} seed {seed} (unfinished)")
+        elif folder.read_json_config().get("overlap"):
+            left_out.append(
+                f"{task} seed {seed} (made with --overlap; the tracks collect serially)"
+            )
         else:
             runs.append(run_entry(folder))
             agent = agent or folder.read_json_config()["agent"]

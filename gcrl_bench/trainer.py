@@ -2,6 +2,14 @@
 
 `Trainer` holds everything a run needs to stop after any epoch and resume exactly where it was:
 the agent, its replay, the env copies' random generators and the counters.
+
+Two options change how a run executes, never its budget (both are off in the study's protocol):
+- overlap: while the agent trains on cycle k, a copy of it in another process collects cycle
+  k + 1's episodes with the actor as it stood before cycle k's training, so those episodes come
+  from an actor one cycle older than in the serial loop. Each epoch's first cycle is collected
+  before it trains, so nothing is in flight at a checkpoint. Exploration draws from a generator of
+  its own, so the numbers differ from a serial run's, but a run is deterministic per seed.
+- precision "bf16": the agent's updates run under bf16 autocast (`update_precision`).
 """
 
 from __future__ import annotations
@@ -14,10 +22,12 @@ from typing import Any
 import numpy as np
 
 from gcrl_bench.baselines.agent import Agent
+from gcrl_bench.baselines.precision import check_precision, update_precision
 from gcrl_bench.bias import bias_summary
 from gcrl_bench.budgets import Budget
 from gcrl_bench.collect import Rollout, collect
 from gcrl_bench.envs import GoalTask, TaskSpec, make
+from gcrl_bench.overlap import Collector
 
 TEST_ENV_COPIES = 12  # test episodes run 12 at a time
 
@@ -43,16 +53,38 @@ def seeded_envs(task: TaskSpec, count: int, seed: int) -> list[GoalTask]:
 class Trainer:
     """Trains one agent on its task under a budget, one epoch at a time."""
 
-    def __init__(self, agent: Agent, budget: Budget, seed: int):
+    def __init__(
+        self,
+        agent: Agent,
+        budget: Budget,
+        seed: int,
+        overlap: bool = False,
+        precision: str = "fp32",
+    ):
         self.agent, self.budget, self.spec = agent, budget, agent.spec
         self.train_envs = seeded_envs(self.spec, budget.episodes_per_cycle, seed * 1000)
         copies = min(budget.test_episodes, TEST_ENV_COPIES)
         self.test_envs = seeded_envs(self.spec, copies, seed * 1000 + 500)
+        self.precision = check_precision(precision)
+        self.collector = Collector(agent, len(self.train_envs)) if overlap else None
+        # the collector's exploration generator: a stream of its own, kept here for checkpoints
+        self.explore_rng = np.random.default_rng([seed, 1]).bit_generator.state
         self.epoch = 0
         self.env_steps = 0
         self.updates = 0
         self.wall_time = 0.0
         self.random_done = False
+
+    def close(self) -> None:
+        """Stops the collector process of an overlapping run."""
+        if self.collector is not None:
+            self.collector.close()
+
+    def __enter__(self) -> Trainer:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
 
     @property
     def done(self) -> bool:
@@ -72,11 +104,10 @@ class Trainer:
         if not self.random_done:
             self.collect_random()
         losses: dict[str, list[float]] = {}
-        for _ in range(self.budget.cycles(self.spec)):
-            self._store(collect(self.train_envs, self.agent, "explore"))
-            for key, value in self.agent.train(self.budget.batches_per_cycle).items():
+        cycles = self.budget.cycles(self.spec)
+        for cycle in range(cycles):
+            for key, value in self.run_cycle(more=cycle + 1 < cycles).items():
                 losses.setdefault(key, []).append(value)
-            self.updates += self.budget.batches_per_cycle
         success, bias = self.test()
         self.epoch += 1
         self.wall_time += time.perf_counter() - start
@@ -89,6 +120,30 @@ class Trainer:
             bias=bias,
             train={key: float(np.mean(values)) for key, values in losses.items()},
         )
+
+    def run_cycle(self, more: bool) -> dict[str, float]:
+        """One cycle: the cycle's exploring episodes go into the replay, then the agent trains.
+        With overlap, the episodes are the collector's, and unless this is the epoch's last
+        cycle (`more` False) the next cycle's are collected while the agent trains."""
+        if self.collector is None:
+            self._store(collect(self.train_envs, self.agent, "explore"))
+        else:
+            if not self.collector.pending:  # the epoch's first cycle waits for its episodes
+                self._submit()
+            rollout, env_rngs, self.explore_rng = self.collector.result()
+            for env, state in zip(self.train_envs, env_rngs, strict=True):
+                env.unwrapped.np_random.bit_generator.state = state
+            self._store(rollout)
+            if more:
+                self._submit()
+        with update_precision(self.precision):
+            losses = self.agent.train(self.budget.batches_per_cycle)
+        self.updates += self.budget.batches_per_cycle
+        return losses
+
+    def _submit(self) -> None:
+        env_rngs = [env.unwrapped.np_random.bit_generator.state for env in self.train_envs]
+        self.collector.submit(self.agent, env_rngs, self.explore_rng)
 
     def test(self) -> tuple[float, dict[str, float]]:
         """Greedy test episodes: the success rate and the bias metrics."""
@@ -118,6 +173,7 @@ class Trainer:
             "updates": self.updates,
             "wall_time": self.wall_time,
             "random_done": self.random_done,
+            "explore_rng": self.explore_rng,
             "env_rngs": [env.unwrapped.np_random.bit_generator.state for env in envs],
             "agent": self.agent.state_dict(),
             "buffer": self.agent.buffer_state(),
@@ -130,6 +186,7 @@ class Trainer:
             state["updates"],
         )
         self.wall_time, self.random_done = state["wall_time"], state["random_done"]
+        self.explore_rng = state.get("explore_rng", self.explore_rng)  # older checkpoints lack it
         for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"], strict=True):
             env.reset()  # consumes the pending first-reset seed, then the generator is replaced
             env.unwrapped.np_random.bit_generator.state = rng_state

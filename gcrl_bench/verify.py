@@ -59,7 +59,7 @@ def select_runs(
 
 def replay(agent: str, run: dict, epochs: int) -> Replay:
     """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
-    budget and thread count, and compares every epoch record but the wall time."""
+    budget, thread count and precision, and compares every epoch record but the wall time."""
     import torch
 
     from gcrl_bench.budgets import get_budget
@@ -74,10 +74,10 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
     threads = torch.get_num_threads()
     torch.set_num_threads(run.get("torch_threads") or 1)
     try:
-        trainer = Trainer(
-            cls(task_spec(run["task"]), config, seed=run["seed"]), budget, run["seed"]
-        )
-        replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
+        agent = cls(task_spec(run["task"]), config, seed=run["seed"])
+        precision = run.get("precision", "fp32")
+        with Trainer(agent, budget, run["seed"], precision=precision) as trainer:
+            replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
     finally:
         torch.set_num_threads(threads)
     differences = []

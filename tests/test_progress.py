@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import os
 
 from rich.console import Console
 
@@ -104,9 +105,9 @@ def test_a_run_to_a_pipe_prints_its_plan_and_epochs(tmp_path, capsys, monkeypatc
     args = ["run", "--task", "GridEmpty25", "--seed", "1", "--budget", "smoke", "--out", out]
     assert main([*args, "--no-report"]) == 0
     printed = capsys.readouterr()  # pytest's stderr is no terminal
-    assert "plan: 1 run (1 agent x 1 task x 1 seed), budget smoke, 1 job at a time; " in (
-        printed.out
-    )
+    threads = os.cpu_count()
+    plan = "plan: 1 run (1 agent x 1 task x 1 seed), budget smoke, 1 job at a time, "
+    assert f"{plan}{threads} torch thread{'s' if threads > 1 else ''} each; " in printed.out
     assert "under a minute on a 2-core machine" in printed.out
     label = "her on GridEmpty25, seed 1"
     assert f"{label}: epoch 1/1, success 1.00, 1,000 env steps" in printed.err

@@ -1,0 +1,155 @@
+"""How a run executes: --overlap (collection in a second process, one cycle behind) and
+--precision bf16 (autocast updates with fp32 outputs, targets, losses and optimizer state)."""
+
+import copy
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from gcrl_bench.baselines.agents.her import HER
+from gcrl_bench.baselines.networks import mlp
+from gcrl_bench.baselines.precision import update_precision
+from gcrl_bench.budgets import get_budget
+from gcrl_bench.cli import main
+from gcrl_bench.collect import collect
+from gcrl_bench.envs import make, task_spec
+from gcrl_bench.overlap import Collector, generator_from
+from gcrl_bench.records import RunFolder, read_json
+from gcrl_bench.runner import RunSpec, run_one
+from gcrl_bench.trainer import Trainer
+
+SMOKE_3_EPOCHS = (("epochs", "3"),)
+
+
+def _without_wall_time(records):
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
+
+
+def test_overlapping_episodes_come_from_the_actor_one_cycle_behind():
+    budget = dataclasses.replace(get_budget("smoke"), cycles_per_epoch=3)
+    agent = HER(task_spec("FetchReach"), HER.Config(batch_size=32), seed=5)
+    submitted, trained = [], []
+    with Trainer(agent, budget, seed=5, overlap=True) as trainer:
+        submit, train = trainer.collector.submit, agent.train
+
+        def recording_submit(agent, env_rngs, explore_rng):
+            submitted.append(copy.deepcopy((agent.behaviour_state(), env_rngs, explore_rng)))
+            submit(agent, env_rngs, explore_rng)
+
+        def recording_train(batches):
+            losses = train(batches)
+            trained.append(copy.deepcopy(agent.actor.state_dict()))
+            return losses
+
+        trainer.collector.submit, agent.train = recording_submit, recording_train
+        trainer.run_epoch()
+        assert not trainer.collector.pending  # nothing in flight at a checkpoint
+
+    def same(a, b):
+        return all(torch.equal(a[k], b[k]) for k in a)
+
+    # cycle 1 waits for episodes of the untrained actor; the episodes of cycle 2 are collected
+    # while cycle 1 trains, so they come from the same untrained actor, and those of cycle 3
+    # from the actor after one cycle of training where the serial loop would use two
+    assert len(submitted) == 3 and len(trained) == 3
+    assert same(submitted[0][0]["actor"], submitted[1][0]["actor"])
+    assert same(submitted[2][0]["actor"], trained[0])
+    assert not same(submitted[2][0]["actor"], trained[1])
+
+    # the last cycle's stored episodes are exactly what that actor collects in this process
+    behaviour, env_rngs, explore_rng = submitted[2]
+    copy_agent = HER(task_spec("FetchReach"), HER.Config(batch_size=32), seed=5)
+    copy_agent.load_behaviour_state(behaviour, generator_from(explore_rng))
+    envs = [make("FetchReach") for _ in env_rngs]
+    for env, state in zip(envs, env_rngs, strict=True):
+        env.unwrapped.np_random.bit_generator.state = state
+    expected = collect(envs, copy_agent, "explore").episodes
+    last = slice(agent.buffer.next_index - len(envs), agent.buffer.next_index)
+    np.testing.assert_array_equal(agent.buffer.obs[last], expected.obs)
+    np.testing.assert_array_equal(agent.buffer.actions[last], expected.actions)
+
+
+@pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
+def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task):
+    spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS, overlap=True)
+    assert spec.label == "her,overlap"
+    straight = run_one(spec, tmp_path / "straight")
+
+    def interrupt_after_two_epochs(event):
+        if event["kind"] == "epoch" and event["record"]["epoch"] == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_one(spec, tmp_path / "resumed", interrupt_after_two_epochs)
+    resumed = run_one(spec, tmp_path / "resumed")
+    assert resumed["success_curve"] == straight["success_curve"]
+    folders = [
+        RunFolder(tmp_path / name, task, "her,overlap", 3) for name in ("straight", "resumed")
+    ]
+    assert _without_wall_time(folders[0].read_epochs()) == _without_wall_time(
+        folders[1].read_epochs()
+    )
+    assert read_json(folders[0].config)["overlap"] is True
+
+    serial = run_one(dataclasses.replace(spec, overlap=False), tmp_path / "straight")
+    serial_records = RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
+    assert "overlap" not in read_json(RunFolder(tmp_path / "straight", task, "her", 3).config)
+    assert serial["env_steps"] == straight["env_steps"]  # the same budget, other episodes
+    assert _without_wall_time(serial_records) != _without_wall_time(folders[0].read_epochs())
+
+
+def test_an_agent_without_a_behaviour_state_cannot_overlap():
+    class Opaque(HER):
+        def behaviour_state(self):
+            return None
+
+    agent = Opaque(task_spec("FetchReach"), HER.Config(), seed=0)
+    with pytest.raises(ValueError, match="Opaque cannot collect through a copy"):
+        Collector(agent, 2)
+
+
+def test_bf16_runs_hidden_products_in_bf16_and_output_layers_in_fp32():
+    torch.manual_seed(0)
+    net = mlp(6, 16, 2, 1)
+    x = torch.randn(8, 6)
+    hidden_dtypes = []
+    net[0].register_forward_hook(lambda module, args, out: hidden_dtypes.append(out.dtype))
+    reference = torch.nn.Sequential(*net)(x)  # the plain layers, outside autocast
+    assert torch.equal(net(x), reference)  # fp32: exactly the layers as they are
+    with update_precision("bf16"):
+        out = net(x)
+    assert hidden_dtypes[-1] == torch.bfloat16 and out.dtype == torch.float32
+    assert torch.allclose(out, reference, atol=0.05)
+    with pytest.raises(ValueError, match="give one of fp32, bf16"):
+        update_precision("fp16")
+
+
+def test_a_bf16_update_keeps_parameters_optimizer_state_and_losses_in_fp32():
+    budget = get_budget("smoke")
+    agent = HER(task_spec("FetchReach"), HER.Config(batch_size=64), seed=1)
+    with Trainer(agent, budget, seed=1, precision="bf16") as trainer:
+        record = trainer.run_epoch()
+    assert all(np.isfinite(v) for v in record.train.values())
+    for optim in (agent.critic_optim, agent.actor_optim):
+        for state in optim.state.values():
+            assert state["exp_avg"].dtype == torch.float32
+    assert all(p.dtype == torch.float32 for p in agent.critic.parameters())
+    values = agent.q_value(np.zeros((2, 10), np.float32), np.zeros((2, 3), np.float32))
+    assert values.dtype == np.float32
+
+
+def test_the_command_records_both_modes_and_plans_threads(tmp_path, capsys):
+    out = tmp_path / "results"
+    argv = ["run", "--task", "FetchReach", "--seed", "1", "--budget", "smoke", "--no-report"]
+    assert main([*argv, "--precision", "bf16", "--jobs", "2", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "1 torch thread each" in printed
+    config = read_json(RunFolder(out, "FetchReach", "her,precision=bf16", 1).config)
+    assert config["precision"] == "bf16" and "overlap" not in config
+
+    with pytest.raises(SystemExit) as parse_error:
+        main([*argv, "--precision", "bf8", "--out", str(out)])
+    assert parse_error.value.code == 2
+    assert "invalid choice: 'bf8'" in capsys.readouterr().err
