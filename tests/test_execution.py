@@ -18,6 +18,8 @@ from gcrl_bench.envs import make, task_spec
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
 from gcrl_bench.runner import RunSpec, run_one
+from gcrl_bench.submission import bundle
+from gcrl_bench.tracks import get_track
 from gcrl_bench.trainer import Trainer
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)
@@ -92,6 +94,9 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task)
         folders[1].read_epochs()
     )
     assert read_json(folders[0].config)["overlap"] is True
+    if task in get_track("smoke").tasks:  # the leaderboard's tracks take serial runs only
+        _, left_out = bundle(tmp_path / "straight", "mine", get_track("smoke"), "her,overlap")
+        assert left_out == [f"{task} seed 3 (made with --overlap; the tracks collect serially)"]
 
     serial = run_one(dataclasses.replace(spec, overlap=False), tmp_path / "straight")
     serial_records = RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
