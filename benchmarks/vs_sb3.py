@@ -1,0 +1,175 @@
+"""Wall time of one cycle of the study's protocol: gcrl-bench next to Stable-Baselines3.
+
+    pip install stable-baselines3==2.9.2   # for this script only; gcrl-bench never imports it
+    python benchmarks/vs_sb3.py [--task FetchPush] [--repeats 5] [--threads 2]
+
+A cycle is 12 episodes of 50 steps and 40 updates at batch 1024, with 3 x 256 networks, Gaussian
+action noise 0.2 and HER "future" relabelling (4 relabelled goals per real one, p = 0.8). The
+sides run alternately in this one process after the same 100 random episodes:
+
+- gcrl-bench HER serial fp32 (the study's loop), and HER with --overlap, in fp32 and in bf16;
+- SB3 TD3 + HerReplayBuffer over 12 DummyVecEnv copies of the same gymnasium-robotics env
+  (`collect_rollouts` of 50 steps per copy, then `train(40, 1024)`);
+- the raw parts: 600 bare env steps with random actions and 40 bare TD3 updates
+  (benchmarks/throughput.py).
+
+Each repetition times the last 2 of 3 consecutive cycles of each side, so that an overlapping
+run is measured in its steady state (its next episodes collected during its own training, not
+during another side's). Printed: min / median / max seconds per cycle, and ratios of medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from gcrl_bench.baselines.precision import cpu_has_bf16_units
+from gcrl_bench.budgets import get_budget
+from gcrl_bench.envs import task_spec
+from gcrl_bench.plugins import agent_class
+from gcrl_bench.trainer import Trainer
+
+EPISODES, UPDATES, BATCH = 12, 40, 1024
+
+
+def gcrl_side(task: str, overlap: bool, precision: str):
+    cls = agent_class("her")
+    agent = cls(task_spec(task), cls.Config(), seed=0)
+    trainer = Trainer(agent, get_budget("paper"), seed=0, overlap=overlap, precision=precision)
+    trainer.collect_random()
+    trainer.run_cycle(more=overlap)  # warm-up; leaves an overlapping run's next cycle in flight
+    return trainer, lambda: trainer.run_cycle(more=True)
+
+
+def sb3_side(task: str, threads: int):
+    import gymnasium_robotics
+    from stable_baselines3 import TD3, HerReplayBuffer
+    from stable_baselines3.common.noise import NormalActionNoise
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    gym.register_envs(gymnasium_robotics)
+    env_id = task_spec(task).kwargs["env_id"]
+    env = DummyVecEnv([lambda: gym.make(env_id)] * EPISODES)
+    dim = env.action_space.shape[0]
+    model = TD3(
+        "MultiInputPolicy",
+        env,
+        learning_rate=1e-3,
+        buffer_size=1_000_000,
+        learning_starts=100 * 50,  # the 100 random episodes
+        batch_size=BATCH,
+        tau=0.005,
+        gamma=0.98,
+        train_freq=(50, "step"),  # 50 steps of each copy: 12 episodes
+        gradient_steps=UPDATES,
+        action_noise=NormalActionNoise(np.zeros(dim), 0.2 * np.ones(dim)),
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        policy_kwargs={"net_arch": [256, 256, 256]},
+        policy_delay=2,
+        target_policy_noise=0.0,
+        seed=0,
+        device="cpu",
+    )
+    torch.set_num_threads(threads)  # SB3 sets its own on construction
+    _, callback = model._setup_learn(10**8, callback=None)
+
+    def cycle() -> None:
+        model.collect_rollouts(
+            model.env,
+            callback=callback,
+            train_freq=model.train_freq,
+            replay_buffer=model.replay_buffer,
+            action_noise=model.action_noise,
+            learning_starts=model.learning_starts,
+        )
+        model.train(gradient_steps=UPDATES, batch_size=BATCH)
+
+    while model.num_timesteps < model.learning_starts:
+        model.collect_rollouts(
+            model.env,
+            callback,
+            model.train_freq,
+            model.replay_buffer,
+            model.action_noise,
+            model.learning_starts,
+        )
+    return cycle
+
+
+def raw_parts(task: str):
+    """Seconds of 600 bare env steps and of 40 bare TD3 updates, each timed on its own."""
+    from throughput import bare_update_rate, raw_env_rate
+
+    cls = agent_class("her")
+    agent = cls(task_spec(task), cls.Config(), seed=0)
+    steps = EPISODES * agent.spec.horizon
+    return lambda: (steps / raw_env_rate(task, steps), UPDATES / bare_update_rate(agent, UPDATES))
+
+
+def timed(cycle) -> float:
+    """Seconds per cycle over the last 2 of 3 consecutive cycles."""
+    cycle()
+    start = time.perf_counter()
+    cycle()
+    cycle()
+    return (time.perf_counter() - start) / 2
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default="FetchPush")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=os.cpu_count(), help="torch threads")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+
+    trainers, sides = [], {}
+    for name, overlap, precision in (
+        ("gcrl-bench serial fp32", False, "fp32"),
+        ("gcrl-bench --overlap fp32", True, "fp32"),
+        ("gcrl-bench --overlap bf16", True, "bf16"),
+    ):
+        trainer, sides[name] = gcrl_side(args.task, overlap, precision)
+        trainers.append(trainer)
+    sides["SB3 TD3 + HER"] = sb3_side(args.task, args.threads)
+    torch.set_num_threads(args.threads)
+    raw = raw_parts(args.task)
+    times: dict[str, list[float]] = {name: [] for name in sides}
+    raw_times: list[tuple[float, float]] = []
+    for _ in range(args.repeats):
+        for name, cycle in sides.items():
+            times[name].append(timed(cycle))
+        raw_times.append(raw())
+    for trainer in trainers:
+        trainer.close()
+    times["raw parts (env + bare TD3)"] = [env + updates for env, updates in raw_times]
+
+    bf16 = "with" if cpu_has_bf16_units() else "without"
+    print(
+        f"{args.task}, one cycle ({EPISODES} episodes x 50 steps + {UPDATES} updates at batch "
+        f"{BATCH}), {args.repeats} repetitions, {args.threads} torch threads, {os.cpu_count()} "
+        f"cores, a CPU {bf16} bf16 units"
+    )
+    sb3 = statistics.median(times["SB3 TD3 + HER"])
+    raw_median = statistics.median(times["raw parts (env + bare TD3)"])
+    print(f"{'side':<30} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}")
+    for name, values in times.items():
+        median = statistics.median(values)
+        print(
+            f"{name:<30} {min(values):6.2f} {median:7.2f} {max(values):6.2f}  "
+            f"{sb3 / median:7.2f}x  {median / raw_median:7.2f}x"
+        )
+    env_part = statistics.median(t[0] for t in raw_times)
+    update_part = statistics.median(t[1] for t in raw_times)
+    print(f"raw parts: {env_part:.2f} s for 600 env steps, {update_part:.2f} s for 40 updates")
+
+
+if __name__ == "__main__":
+    main()
