@@ -153,3 +153,47 @@ def test_building_a_fetch_task_prints_nothing():
     )
     assert result.stdout == ""
     assert result.stderr == ""
+
+
+def _pick_and_place(obs: np.ndarray, goal: np.ndarray, phase: dict) -> np.ndarray:
+    """A scripted grasp: above the block with the gripper open, down to it, close, carry the
+    block to the goal. Fetch's observation starts with the gripper's and the block's positions
+    and the two finger widths; an action is a gripper displacement and the fingers' command."""
+    grip, block = obs[0:3], obs[3:6]
+    fingers = 1.0  # open
+    if phase["name"] == "above":
+        target = block + [0.0, 0.0, 0.05]
+        if np.linalg.norm((target - grip)[:2]) < 0.01 and abs(target[2] - grip[2]) < 0.02:
+            phase["name"] = "down"
+    elif phase["name"] == "down":
+        target = block
+        if np.linalg.norm(target - grip) < 0.01:
+            phase["name"], phase["closing"] = "close", 0
+    elif phase["name"] == "close":
+        target, fingers = grip, -1.0
+        phase["closing"] += 1
+        if phase["closing"] == 4:
+            phase["name"] = "carry"
+    else:
+        target, fingers = goal + (grip - block), -1.0
+    return np.append(np.clip(10 * (target - grip), -1, 1), fingers).astype(np.float32)
+
+
+def test_fetch_pick_and_place_is_solvable_within_its_horizon_and_threshold():
+    """The task as the suite builds it can be solved, goals in the air included: a scripted
+    grasp succeeds in every episode, while a policy that never moves succeeds by chance only."""
+    env = envs.make("FetchPickAndPlace", seed=0)
+    scripted, already_there, in_the_air = [], [], 0
+    for _ in range(10):
+        obs, _ = env.reset()
+        block, goal = obs["observation"][3:6], obs["desired_goal"]
+        already_there.append(np.linalg.norm(goal - block) < 0.05)  # success if it never moved
+        in_the_air += goal[2] > block[2] + 0.05
+        phase = {"name": "above"}
+        for _ in range(env.task.horizon):
+            action = _pick_and_place(obs["observation"], obs["desired_goal"], phase)
+            obs, _, _, _, info = env.step(action)
+        scripted.append(info["is_success"])
+    assert np.mean(scripted) == 1.0
+    assert in_the_air >= 3  # about half of the goals are above the table, as in Fetch
+    assert np.mean(already_there) <= 0.2
