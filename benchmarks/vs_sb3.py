@@ -1,13 +1,14 @@
 """Wall time of one cycle of the study's protocol: gcrl-bench next to Stable-Baselines3.
 
     pip install stable-baselines3==2.9.2   # for this script only; gcrl-bench never imports it
-    python benchmarks/vs_sb3.py [--task FetchPush] [--repeats 5] [--threads 2]
+    python benchmarks/vs_sb3.py [--task FetchPush] [--repeats 5] [--threads 2] [--overlap-threads 1]
 
 A cycle is 12 episodes of 50 steps and 40 updates at batch 1024, with 3 x 256 networks, Gaussian
 action noise 0.2 and HER "future" relabelling (4 relabelled goals per real one, p = 0.8). The
 sides run alternately in this one process after the same 100 random episodes:
 
-- gcrl-bench HER serial fp32 (the study's loop), and HER with --overlap, in fp32 and in bf16;
+- gcrl-bench HER serial fp32 (the study's loop), and HER with --overlap, in fp32 and in bf16,
+  its learner on --threads and on --overlap-threads torch threads;
 - SB3 TD3 + HerReplayBuffer over 12 DummyVecEnv copies of the same gymnasium-robotics env
   (`collect_rollouts` of 50 steps per copy, then `train(40, 1024)`);
 - the raw parts: 600 bare env steps with random actions and 40 bare TD3 updates
@@ -127,25 +128,37 @@ def main() -> None:
     parser.add_argument("--task", default="FetchPush")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--threads", type=int, default=os.cpu_count(), help="torch threads")
+    parser.add_argument(
+        "--overlap-threads",
+        type=int,
+        default=max(1, os.cpu_count() - 1),
+        help="torch threads of the overlapping learner, whose collector takes a core "
+        "(default: cores - 1); its sides run with --threads too",
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
 
-    trainers, sides = [], {}
-    for name, overlap, precision in (
-        ("gcrl-bench serial fp32", False, "fp32"),
-        ("gcrl-bench --overlap fp32", True, "fp32"),
-        ("gcrl-bench --overlap bf16", True, "bf16"),
+    trainers, sides = [], {}  # name -> (one cycle, torch threads)
+    overlap_threads = sorted({args.threads, args.overlap_threads}, reverse=True)
+    for name, overlap, precision, threads in (
+        ("serial fp32", False, "fp32", [args.threads]),
+        ("--overlap fp32", True, "fp32", overlap_threads),
+        ("--overlap bf16", True, "bf16", overlap_threads),
     ):
-        trainer, sides[name] = gcrl_side(args.task, overlap, precision)
+        trainer, cycle = gcrl_side(args.task, overlap, precision)
         trainers.append(trainer)
-    sides["SB3 TD3 + HER"] = sb3_side(args.task, args.threads)
+        for count in threads:
+            sides[f"gcrl-bench {name}, {count} thr"] = (cycle, count)
+    sides[f"SB3 TD3 + HER, {args.threads} thr"] = (sb3_side(args.task, args.threads), args.threads)
     torch.set_num_threads(args.threads)
     raw = raw_parts(args.task)
     times: dict[str, list[float]] = {name: [] for name in sides}
     raw_times: list[tuple[float, float]] = []
     for _ in range(args.repeats):
-        for name, cycle in sides.items():
+        for name, (cycle, threads) in sides.items():
+            torch.set_num_threads(threads)
             times[name].append(timed(cycle))
+        torch.set_num_threads(args.threads)
         raw_times.append(raw())
     for trainer in trainers:
         trainer.close()
@@ -157,13 +170,13 @@ def main() -> None:
         f"{BATCH}), {args.repeats} repetitions, {args.threads} torch threads, {os.cpu_count()} "
         f"cores, a CPU {bf16} bf16 units"
     )
-    sb3 = statistics.median(times["SB3 TD3 + HER"])
+    sb3 = statistics.median(times[f"SB3 TD3 + HER, {args.threads} thr"])
     raw_median = statistics.median(times["raw parts (env + bare TD3)"])
-    print(f"{'side':<30} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}")
+    print(f"{'side':<36} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}")
     for name, values in times.items():
         median = statistics.median(values)
         print(
-            f"{name:<30} {min(values):6.2f} {median:7.2f} {max(values):6.2f}  "
+            f"{name:<36} {min(values):6.2f} {median:7.2f} {max(values):6.2f}  "
             f"{sb3 / median:7.2f}x  {median / raw_median:7.2f}x"
         )
     env_part = statistics.median(t[0] for t in raw_times)
