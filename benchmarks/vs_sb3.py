@@ -154,12 +154,14 @@ def main() -> None:
     raw = raw_parts(args.task)
     times: dict[str, list[float]] = {name: [] for name in sides}
     raw_times: list[tuple[float, float]] = []
-    for _ in range(args.repeats):
+    for repeat in range(args.repeats):
         for name, (cycle, threads) in sides.items():
             torch.set_num_threads(threads)
             times[name].append(timed(cycle))
         torch.set_num_threads(args.threads)
         raw_times.append(raw())
+        line = ", ".join(f"{name} {values[-1]:.2f}" for name, values in times.items())
+        print(f"repetition {repeat + 1}: {line} s", flush=True)
     for trainer in trainers:
         trainer.close()
     times["raw parts (env + bare TD3)"] = [env + updates for env, updates in raw_times]
