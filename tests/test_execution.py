@@ -74,17 +74,11 @@ def test_overlapping_episodes_come_from_the_actor_one_cycle_behind():
 
 
 @pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
-def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task):
+def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task, stop_run_after):
     spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS, overlap=True)
     assert spec.label == "her,overlap"
     straight = run_one(spec, tmp_path / "straight")
-
-    def interrupt_after_two_epochs(event):
-        if event["kind"] == "epoch" and event["record"]["epoch"] == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_one(spec, tmp_path / "resumed", interrupt_after_two_epochs)
+    stop_run_after(spec, tmp_path / "resumed", epoch=2)
     resumed = run_one(spec, tmp_path / "resumed")
     assert resumed["success_curve"] == straight["success_curve"]
     folders = [

@@ -64,16 +64,10 @@ def _without_wall_time(records):
 
 
 @pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
-def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task):
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task, stop_run_after):
     spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
     straight = run_one(spec, tmp_path / "straight")
-
-    def interrupt_after_two_epochs(event):
-        if event["kind"] == "epoch" and event["record"]["epoch"] == 2:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        run_one(spec, tmp_path / "resumed", interrupt_after_two_epochs)
+    stop_run_after(spec, tmp_path / "resumed", epoch=2)
     folder = RunFolder(tmp_path / "resumed", task, "her", 3)
     assert len(folder.read_epochs()) == 2 and not folder.is_finished()
     resumed = run_one(spec, tmp_path / "resumed")

@@ -1,0 +1,21 @@
+"""Fixtures shared by the test modules."""
+
+import pytest
+
+from gcrl_bench.runner import run_one
+
+
+@pytest.fixture
+def stop_run_after():
+    """`stop(spec, root, epoch)`: runs `spec` until its `epoch` is recorded, then interrupts it
+    as Ctrl-C would, leaving its records and checkpoint on disk."""
+
+    def stop(spec, root, epoch: int) -> None:
+        def interrupt(event):
+            if event["kind"] == "epoch" and event["record"]["epoch"] == epoch:
+                raise KeyboardInterrupt
+
+        with pytest.raises(KeyboardInterrupt):
+            run_one(spec, root, interrupt)
+
+    return stop
