@@ -139,7 +139,7 @@ def _run(args: argparse.Namespace) -> int:
         root = open_results(out)
     except OSError as error:
         raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
-    threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run)
+    threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run, args.overlap)
     collector = " and a collector process" if args.overlap else ""
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]

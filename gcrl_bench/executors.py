@@ -106,12 +106,15 @@ def _exit_with_parent() -> None:
 
 
 class RayExecutor(Executor):
-    """One Ray task per run, `cpus` CPUs (and torch threads) each, retried if its worker dies.
+    """One Ray task per run, `threads` torch threads each, retried if its worker dies. A task
+    asks for a CPU per thread, and one more with `overlap` for the run's collector process.
 
     Without an address it starts a Ray instance on this machine with `local_cpus` CPUs.
     """
 
-    def __init__(self, root: Path, address: str | None, cpus: int, local_cpus: int):
+    def __init__(
+        self, root: Path, address: str | None, threads: int, local_cpus: int, overlap: bool = False
+    ):
         require_ray()
         import ray
 
@@ -129,12 +132,13 @@ class RayExecutor(Executor):
         for number, handler in handlers.items():  # Ray's own would end the driver uncleanly
             signal.signal(number, handler)
         self._mailbox = ray.remote(_Mailbox).options(num_cpus=0).remote()
+        cpus = threads + overlap
         self._task = ray.remote(_run_ray).options(num_cpus=cpus, max_retries=RAY_RETRIES)
-        self._root, self._cpus = root, cpus
+        self._root, self._threads = root, threads
         self._refs: list = []
 
     def submit(self, spec: RunSpec) -> Future:
-        ref = self._task.remote(spec, self._root, self._cpus, self._mailbox)
+        ref = self._task.remote(spec, self._root, self._threads, self._mailbox)
         self._refs.append(ref)
         return ref.future()
 

@@ -256,7 +256,8 @@ def run_many(
     or as Ray tasks. A run that fails is returned as its exception, one that another process is
     training as None; the others go on.
     """
-    threads = torch_threads_per_run(jobs, backend, cpus_per_run)
+    overlap = any(spec.overlap for spec in specs)
+    threads = torch_threads_per_run(jobs, backend, cpus_per_run, overlap)
     if backend == "local" and jobs <= 1:
         return _run_here(specs, root, report, threads)
     from gcrl_bench.executors import LocalExecutor, RayExecutor
@@ -264,7 +265,8 @@ def run_many(
     if backend == "local":
         executor = LocalExecutor(root, jobs, threads)
     else:
-        executor = RayExecutor(root.resolve(), address, threads, local_cpus=jobs * threads)
+        local_cpus = jobs * (threads + overlap)
+        executor = RayExecutor(root.resolve(), address, threads, local_cpus, overlap)
     outcomes: dict[Future, dict | BaseException | None] = {}
     try:
         futures = {executor.submit(spec): spec for spec in specs}
@@ -284,14 +286,16 @@ def run_many(
 
 
 def torch_threads_per_run(
-    jobs: int, backend: str = "local", cpus_per_run: int | None = None
+    jobs: int, backend: str = "local", cpus_per_run: int | None = None, overlap: bool = False
 ) -> int:
     """Torch threads of each run: --cpus-per-run, else the cores shared out between the jobs
     (with Ray, 1: a cluster's nodes differ). A run with --overlap has one more process, its
-    collector, on one thread."""
+    collector, on one thread, so its learner leaves that core to it."""
     if cpus_per_run:
         return cpus_per_run
-    return 1 if backend == "ray" else max(1, (os.cpu_count() or 1) // jobs)
+    if backend == "ray":
+        return 1
+    return max(1, (os.cpu_count() or 1) // jobs - overlap)
 
 
 def _run_here(

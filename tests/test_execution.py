@@ -17,7 +17,7 @@ from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
-from gcrl_bench.runner import RunSpec, run_one
+from gcrl_bench.runner import RunSpec, run_one, torch_threads_per_run
 from gcrl_bench.submission import bundle
 from gcrl_bench.tracks import get_track
 from gcrl_bench.trainer import Trainer
@@ -137,6 +137,17 @@ def test_a_bf16_update_keeps_parameters_optimizer_state_and_losses_in_fp32():
     assert all(p.dtype == torch.float32 for p in agent.critic.parameters())
     values = agent.q_value(np.zeros((2, 10), np.float32), np.zeros((2, 3), np.float32))
     assert values.dtype == np.float32
+
+
+def test_each_run_gets_its_share_of_the_cores_less_one_for_an_overlapping_runs_collector(
+    monkeypatch,
+):
+    monkeypatch.setattr("gcrl_bench.runner.os.cpu_count", lambda: 16)
+    assert torch_threads_per_run(jobs=2) == 8
+    assert torch_threads_per_run(jobs=2, overlap=True) == 7
+    assert torch_threads_per_run(jobs=16, overlap=True) == 1  # never below one thread
+    assert torch_threads_per_run(jobs=2, cpus_per_run=3, overlap=True) == 3  # as asked
+    assert torch_threads_per_run(jobs=2, backend="ray", overlap=True) == 1
 
 
 def test_the_command_records_both_modes_and_plans_threads(tmp_path, capsys):
