@@ -1,0 +1,97 @@
+"""Does `--overlap` or `--precision bf16` change what an agent learns? The same runs in each mode.
+
+    python benchmarks/modes_learning.py --task FetchReach --budget quick
+    python benchmarks/modes_learning.py --task GridEmpty9 --epochs 5
+    python benchmarks/modes_learning.py --task FetchPush --epochs 20
+
+For each seed, trains the agent three times: serial fp32 (the study's protocol), `--overlap`
+(episodes from an actor one cycle older) and `--precision bf16` (serial, updates under bf16
+autocast). The modes alternate within each seed, so a slower stretch of the machine falls on all
+three alike. Prints each run's test success per epoch as it ends, then per mode the mean over
+seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n empty grid
+(`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+
+import numpy as np
+
+from gcrl_bench.baselines.threads import set_torch_threads
+from gcrl_bench.budgets import Budget, get_budget, with_settings
+from gcrl_bench.envs import TaskSpec, grid_task, task_spec
+from gcrl_bench.plugins import agent_class, build_config
+from gcrl_bench.trainer import Trainer
+
+MODES = {  # name: (overlap, precision)
+    "serial fp32": (False, "fp32"),
+    "overlap fp32": (True, "fp32"),
+    "serial bf16": (False, "bf16"),
+}
+
+
+def resolve_task(name: str) -> TaskSpec:
+    grid = re.fullmatch(r"GridEmpty(\d+)", name)
+    return grid_task(int(grid.group(1))) if grid else task_spec(name)
+
+
+def train(
+    agent_name: str, spec: TaskSpec, budget: Budget, seed: int, overlap: bool, precision: str
+) -> tuple[list[float], list[float]]:
+    """Test success after each epoch, and seconds per epoch, of one run."""
+    Agent = agent_class(agent_name)
+    agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
+    successes, seconds = [], []
+    with Trainer(agent, budget, seed, overlap=overlap, precision=precision) as trainer:
+        while not trainer.done:
+            start = time.perf_counter()
+            successes.append(trainer.run_epoch().success_rate)
+            seconds.append(time.perf_counter() - start)
+    return successes, seconds
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--task", default="FetchReach")
+    parser.add_argument("--agent", default="her")
+    parser.add_argument("--budget", default="paper")
+    parser.add_argument("--epochs", type=int, default=None, help="overrides the budget's")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[111, 222, 333])
+    parser.add_argument("--modes", nargs="+", choices=list(MODES), default=list(MODES))
+    parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
+    args = parser.parse_args()
+    set_torch_threads(args.threads)
+    spec = resolve_task(args.task)
+    settings = {} if args.epochs is None else {"epochs": str(args.epochs)}
+    budget = with_settings(get_budget(args.budget), settings)
+    print(
+        f"{args.agent} on {spec.name}, budget {budget.name} ({budget.epochs} epochs), "
+        f"seeds {args.seeds}, {args.threads} torch thread(s)",
+        flush=True,
+    )
+
+    curves = {mode: [] for mode in args.modes}
+    seconds = {mode: [] for mode in args.modes}
+    for seed in args.seeds:
+        for mode in args.modes:
+            success, took = train(args.agent, spec, budget, seed, *MODES[mode])
+            curves[mode].append(success)
+            seconds[mode].extend(took)
+            shown = " ".join(f"{s:.2f}" for s in success)
+            print(f"{mode}, seed {seed}: {shown} ({np.median(took):.1f} s / epoch)", flush=True)
+
+    epochs = range(1, budget.epochs + 1)
+    print(f"\nmean test success over {len(args.seeds)} seeds, epoch by epoch")
+    print("| mode | " + " | ".join(map(str, epochs)) + " | s / epoch (median) |")
+    print("|---|" + "---|" * (budget.epochs + 1))
+    for mode in args.modes:
+        means = np.mean(curves[mode], axis=0)
+        cells = [f"{m:.2f}" for m in means] + [f"{np.median(seconds[mode]):.1f}"]
+        print(f"| {mode} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
