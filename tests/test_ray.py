@@ -28,6 +28,9 @@ except ImportError:
 needs_ray = pytest.mark.skipif(not RAY, reason="ray is not installed (the 'ray' extra)")
 
 SMOKE = ["run", "--budget", "smoke", "--no-report", "--cpus-per-run", "1"]
+# waits end as soon as what they wait for happens; Ray runs its workers at niceness 15, so
+# beside other work on a 2-core machine a run's first epoch took over two minutes
+PATIENCE_S = 600
 
 
 @pytest.fixture(autouse=True)
@@ -112,7 +115,7 @@ def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoi
     driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     folder = RunFolder(out, "GridEmpty25", "her", 7)
     killed = None
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + PATIENCE_S
     while killed is None and time.monotonic() < deadline and driver.poll() is None:
         epochs = folder.read_epochs() if folder.epochs.exists() else []
         worker = holder(folder.path)
@@ -120,7 +123,7 @@ def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoi
             os.kill(worker["pid"], signal.SIGKILL)  # the Ray worker process training the run
             killed = (worker["pid"], epochs)
         time.sleep(0.05)
-    _, stderr = driver.communicate(timeout=120)
+    _, stderr = driver.communicate(timeout=PATIENCE_S)
     assert killed is not None, f"the run was not caught mid-way: {stderr}"
     assert killed[0] != driver.pid
     assert driver.returncode == 0, stderr
@@ -189,10 +192,11 @@ def test_sigterm_to_a_ray_driver_cancels_its_tasks_and_leaves_the_run_resumable(
     ]
     driver = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     folder = RunFolder(out, "GridEmpty25", "her", 7)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + PATIENCE_S
     while time.monotonic() < deadline and not folder.epochs.exists():
         time.sleep(0.05)
     worker = holder(folder.path)
+    assert worker is not None, f"no epoch within {PATIENCE_S} s"
     driver.send_signal(signal.SIGTERM)
     _, stderr = driver.communicate(timeout=30)
     assert driver.returncode == 130, stderr
