@@ -3,7 +3,8 @@
     python benchmarks/env_speed.py [--steps 5000]
 
 Measures `gcrl_bench.envs.make(task)` (the GoalTask interface, resets included) and, for the
-tasks that wrap gymnasium-robotics, the raw env underneath, so the wrapper's cost shows.
+tasks that wrap gymnasium-robotics, that package's own env as `gym.make` builds it (its wrappers
+off), so what the adapter adds or saves shows.
 """
 
 from __future__ import annotations
@@ -11,9 +12,11 @@ from __future__ import annotations
 import argparse
 import time
 
+import gymnasium as gym
 import numpy as np
 
 from gcrl_bench import envs
+from gcrl_bench.envs.robotics import _import_gymnasium_robotics
 
 
 def steps_per_second(env, spec: envs.TaskSpec, steps: int) -> float:
@@ -37,14 +40,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
     args = parser.parse_args()
-    print(f"{'task':<30} {'GoalTask steps/s':>17} {'raw env steps/s':>16}")
+    gym.register_envs(_import_gymnasium_robotics())
+    print(f"{'task':<30} {'GoalTask steps/s':>17} {'stock env steps/s':>18}")
     for spec in envs.TASKS:
         task_env = envs.make(spec.name)
         rate = steps_per_second(task_env, spec, args.steps)
-        raw = ""
+        stock = ""
         if spec.family in ("fetch", "hand"):
-            raw = f"{steps_per_second(spec.build_raw(), spec, args.steps):16.0f}"
-        print(f"{spec.name:<30} {rate:17.0f} {raw:>16}", flush=True)
+            env = gym.make(spec.kwargs["env_id"], disable_env_checker=True).unwrapped
+            stock = f"{steps_per_second(env, spec, args.steps):18.0f}"
+        print(f"{spec.name:<30} {rate:17.0f} {stock:>18}", flush=True)
 
 
 if __name__ == "__main__":

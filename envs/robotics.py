@@ -7,6 +7,7 @@ import io
 import sys
 
 import gymnasium as gym
+import mujoco
 
 # gymnasium-robotics 1.4.2 prints this notice on import; it is about Adroit envs, which the
 # suite does not use, and would otherwise head every run's output (once per worker).
@@ -33,4 +34,33 @@ def make_robotics_env(env_id: str, **kwargs) -> gym.Env:
     `gym.make` would only add a Python call per step.
     """
     gym.register_envs(_import_gymnasium_robotics())
-    return gym.make(env_id, disable_env_checker=True, **kwargs).unwrapped
+    env = gym.make(env_id, disable_env_checker=True, **kwargs).unwrapped
+    env._utils = _IndexedRobotJoints(env._utils, env.model, env._model_names.joint_names)
+    return env
+
+
+class _IndexedRobotJoints:
+    """gymnasium-robotics' `mujoco_utils`, with `robot_get_obs` reading the robot's joints through
+    index arrays found once.
+
+    The stock function looks every joint up by name on every step, a fifth of a Fetch step's time.
+    This one returns the same arrays (tests/test_env_contract.py checks it), and applies only where
+    every robot joint is a hinge or a slide; anything else goes to the stock module.
+    """
+
+    def __init__(self, utils, model, joint_names: tuple[str, ...]):
+        self._stock = utils
+        self._names = joint_names
+        ids = [model.joint(name).id for name in joint_names if name.startswith("robot")]
+        one_dof = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        self._indexed = len(ids) > 1 and all(model.jnt_type[i] in one_dof for i in ids)
+        self._qpos = model.jnt_qposadr[ids]
+        self._qvel = model.jnt_dofadr[ids]
+
+    def __getattr__(self, name: str):
+        return getattr(self._stock, name)
+
+    def robot_get_obs(self, model, data, joint_names):
+        if not self._indexed or joint_names is not self._names:
+            return self._stock.robot_get_obs(model, data, joint_names)
+        return data.qpos[self._qpos], data.qvel[self._qvel]  # fancy indexing copies

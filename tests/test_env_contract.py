@@ -155,6 +155,31 @@ def test_building_a_fetch_task_prints_nothing():
     assert result.stderr == ""
 
 
+ROBOTICS_TASKS = [t for t in ALL_TASKS if envs.task_spec(t).family in ("fetch", "hand")]
+
+
+@pytest.mark.parametrize("task", ROBOTICS_TASKS)
+def test_indexed_joint_reads_give_the_stock_observations_to_the_bit(task):
+    # the adapter reads the robot's joints through index arrays; gym.make's env is the stock one
+    from gcrl_bench.envs.robotics import _import_gymnasium_robotics, make_robotics_env
+
+    gym.register_envs(_import_gymnasium_robotics())
+    env_id = envs.task_spec(task).kwargs["env_id"]
+    fast = make_robotics_env(env_id)
+    stock = gym.make(env_id, disable_env_checker=True).unwrapped
+    assert fast._utils._indexed and not hasattr(stock._utils, "_indexed")
+    rng = np.random.default_rng(0)
+    for episode in range(2):
+        observed = [fast.reset(seed=episode)[0], stock.reset(seed=episode)[0]]
+        for _ in range(20):
+            action = rng.uniform(-1, 1, fast.action_space.shape)
+            observed += [fast.step(action)[0], stock.step(action)[0]]
+        for ours, theirs in zip(observed[::2], observed[1::2], strict=True):
+            for key in ours:
+                np.testing.assert_array_equal(ours[key], theirs[key], err_msg=key)
+                assert ours[key].dtype == theirs[key].dtype
+
+
 def _pick_and_place(obs: np.ndarray, goal: np.ndarray, phase: dict) -> np.ndarray:
     """A scripted grasp: above the block with the gripper open, down to it, close, carry the
     block to the goal. Fetch's observation starts with the gripper's and the block's positions
