@@ -23,7 +23,7 @@ class MLP(nn.Sequential):
 def mlp(in_size: int, hidden_size: int, hidden_layers: int, out_size: int) -> MLP:
     layers: list[nn.Module] = []
     for _ in range(hidden_layers):
-        layers += [nn.Linear(in_size, hidden_size), nn.ReLU()]
+        layers += [nn.Linear(in_size, hidden_size), nn.ReLU(inplace=True)]  # no copy to keep
         in_size = hidden_size
     layers.append(nn.Linear(in_size, out_size))
     return MLP(*layers)

@@ -21,13 +21,26 @@ def check_precision(precision: str) -> str:
 def update_precision(precision: str) -> contextlib.AbstractContextManager:
     """The context the agent's updates run in. bf16: CPU autocast, so the networks' matrix
     products run in bf16 while parameters, gradients, optimizer state, targets and losses stay
-    fp32 (every MLP's output layer runs in fp32 too, see `networks.MLP`). The cast cache is off
-    because an update steps the critic and then reads it again for the actor's loss."""
+    fp32 (every MLP's output layer runs in fp32 too, see `networks.MLP`)."""
     if check_precision(precision) == "fp32":
         return contextlib.nullcontext()
-    import torch
+    return _bf16_autocast()
 
-    return torch.autocast("cpu", dtype=torch.bfloat16, cache_enabled=False)
+
+@contextlib.contextmanager
+def _bf16_autocast():
+    """Autocast with its cache of bf16 weight copies, emptied after every optimizer step: an
+    update steps the critic and then reads it again for the actor's loss, which must see the
+    stepped weights. (Target networks are not cached: their parameters need no gradient.)"""
+    import torch
+    from torch.optim.optimizer import register_optimizer_step_post_hook
+
+    with torch.autocast("cpu", dtype=torch.bfloat16, cache_enabled=True):
+        hook = register_optimizer_step_post_hook(lambda *_: torch.clear_autocast_cache())
+        try:
+            yield
+        finally:
+            hook.remove()
 
 
 def cpu_has_bf16_units() -> bool:

@@ -10,7 +10,9 @@ sides run alternately in this one process after the same 100 random episodes:
 - gcrl-bench HER serial fp32 (the study's loop), and HER with --overlap, in fp32 and in bf16,
   its learner on --threads and on --overlap-threads torch threads;
 - SB3 TD3 + HerReplayBuffer over 12 DummyVecEnv copies of the same gymnasium-robotics env
-  (`collect_rollouts` of 50 steps per copy, then `train(40, 1024)`);
+  (`collect_rollouts` of 50 steps per copy, then `train(40, 1024)`), once on the stock env
+  (`gym.make`, what an SB3 user runs; the ratios are against this side) and once on gcrl-bench's
+  adapter of it, which gives the same observations faster ("our env");
 - the raw parts: 600 bare env steps with random actions and 40 bare TD3 updates
   (benchmarks/throughput.py).
 
@@ -48,15 +50,24 @@ def gcrl_side(task: str, overlap: bool, precision: str):
     return trainer, lambda: trainer.run_cycle(more=True)
 
 
-def sb3_side(task: str, threads: int):
-    import gymnasium_robotics
+def sb3_side(task: str, threads: int, adapter: bool):
+    """SB3 on gymnasium-robotics' stock env, or (`adapter`) on gcrl-bench's faster adapter of the
+    same env, so that the loops compare on equal env steps too."""
     from stable_baselines3 import TD3, HerReplayBuffer
     from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    gym.register_envs(gymnasium_robotics)
-    env_id = task_spec(task).kwargs["env_id"]
-    env = DummyVecEnv([lambda: gym.make(env_id)] * EPISODES)
+    from gcrl_bench.envs.robotics import _import_gymnasium_robotics, make_robotics_env
+
+    gym.register_envs(_import_gymnasium_robotics())
+    env_id, horizon = task_spec(task).kwargs["env_id"], task_spec(task).horizon
+
+    def build() -> gym.Env:
+        if adapter:
+            return gym.wrappers.TimeLimit(make_robotics_env(env_id), horizon)
+        return gym.make(env_id)
+
+    env = DummyVecEnv([build] * EPISODES)
     dim = env.action_space.shape[0]
     model = TD3(
         "MultiInputPolicy",
@@ -149,7 +160,9 @@ def main() -> None:
         trainers.append(trainer)
         for count in threads:
             sides[f"gcrl-bench {name}, {count} thr"] = (cycle, count)
-    sides[f"SB3 TD3 + HER, {args.threads} thr"] = (sb3_side(args.task, args.threads), args.threads)
+    sb3_name = f"SB3 TD3 + HER, {args.threads} thr"
+    sides[sb3_name] = (sb3_side(args.task, args.threads, adapter=False), args.threads)
+    sides[f"{sb3_name}, our env"] = (sb3_side(args.task, args.threads, adapter=True), args.threads)
     torch.set_num_threads(args.threads)
     raw = raw_parts(args.task)
     times: dict[str, list[float]] = {name: [] for name in sides}
@@ -172,7 +185,7 @@ def main() -> None:
         f"{BATCH}), {args.repeats} repetitions, {args.threads} torch threads, {os.cpu_count()} "
         f"cores, a CPU {bf16} bf16 units"
     )
-    sb3 = statistics.median(times[f"SB3 TD3 + HER, {args.threads} thr"])
+    sb3 = statistics.median(times[sb3_name])
     raw_median = statistics.median(times["raw parts (env + bare TD3)"])
     print(f"{'side':<36} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}")
     for name, values in times.items():

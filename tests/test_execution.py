@@ -125,6 +125,22 @@ def test_bf16_runs_hidden_products_in_bf16_and_output_layers_in_fp32():
         update_precision("fp16")
 
 
+def test_bf16_weight_casts_are_cached_until_an_optimizer_step_changes_the_weights():
+    torch.manual_seed(0)
+    net = mlp(6, 16, 2, 1)
+    optim = torch.optim.Adam(net.parameters(), lr=0.1)
+    x = torch.randn(8, 6)
+    with update_precision("bf16"):
+        before = net(x)
+        net(x).sum().backward()
+        optim.step()
+        after = net(x)  # with the cache kept past the step, this would repeat `before`
+    with update_precision("bf16"):
+        fresh = net(x)
+    assert not torch.equal(after, before)
+    assert torch.equal(after, fresh)
+
+
 def test_a_bf16_update_keeps_parameters_optimizer_state_and_losses_in_fp32():
     budget = get_budget("smoke")
     agent = HER(task_spec("FetchReach"), HER.Config(batch_size=64), seed=1)
