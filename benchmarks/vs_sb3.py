@@ -1,7 +1,8 @@
 """Wall time of one cycle of the study's protocol: gcrl-bench next to Stable-Baselines3.
 
     pip install stable-baselines3==2.9.2   # for this script only; gcrl-bench never imports it
-    python benchmarks/vs_sb3.py [--task FetchPush] [--repeats 5] [--threads 2] [--overlap-threads 1]
+    python benchmarks/vs_sb3.py [--task FetchPush] [--repeats 5] [--cycles 4] [--threads 2]
+                                [--overlap-threads 1]
 
 A cycle is 12 episodes of 50 steps and 40 updates at batch 1024, with 3 x 256 networks, Gaussian
 action noise 0.2 and HER "future" relabelling (4 relabelled goals per real one, p = 0.8). The
@@ -16,9 +17,11 @@ sides run alternately in this one process after the same 100 random episodes:
 - the raw parts: 600 bare env steps with random actions and 40 bare TD3 updates
   (benchmarks/throughput.py).
 
-Each repetition times the last 2 of 3 consecutive cycles of each side, so that an overlapping
-run is measured in its steady state (its next episodes collected during its own training, not
-during another side's). Printed: min / median / max seconds per cycle, and ratios of medians.
+Each repetition times the last --cycles of --cycles + 2 consecutive cycles of each side, so that
+every side is measured in its steady state, as a run's 50 cycles an epoch go: its caches warm
+again after the other sides ran, and an overlapping run's next episodes collected during its own
+training, not during another side's. Printed: min / median / max seconds per cycle, and ratios
+of medians.
 """
 
 from __future__ import annotations
@@ -125,19 +128,29 @@ def raw_parts(task: str):
     return lambda: (steps / raw_env_rate(task, steps), UPDATES / bare_update_rate(agent, UPDATES))
 
 
-def timed(cycle) -> float:
-    """Seconds per cycle over the last 2 of 3 consecutive cycles."""
+def cpu_ticks() -> tuple[int, int]:
+    """(all, stolen) CPU ticks since boot: a virtual machine's host may take cores from it, which
+    slows every side at once and makes the seconds, not the ratios, incomparable across runs."""
+    with open("/proc/stat") as stat:
+        fields = [int(value) for value in stat.readline().split()[1:]]
+    return sum(fields), fields[7]
+
+
+def timed(cycle, cycles: int) -> float:
+    """Seconds per cycle over the last `cycles` of `cycles` + 2 consecutive cycles."""
+    cycle()
     cycle()
     start = time.perf_counter()
-    cycle()
-    cycle()
-    return (time.perf_counter() - start) / 2
+    for _ in range(cycles):
+        cycle()
+    return (time.perf_counter() - start) / cycles
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="FetchPush")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cycles", type=int, default=4, help="timed cycles per repetition")
     parser.add_argument("--threads", type=int, default=os.cpu_count(), help="torch threads")
     parser.add_argument(
         "--overlap-threads",
@@ -167,10 +180,11 @@ def main() -> None:
     raw = raw_parts(args.task)
     times: dict[str, list[float]] = {name: [] for name in sides}
     raw_times: list[tuple[float, float]] = []
+    ticks_before = cpu_ticks() if os.path.exists("/proc/stat") else None
     for repeat in range(args.repeats):
         for name, (cycle, threads) in sides.items():
             torch.set_num_threads(threads)
-            times[name].append(timed(cycle))
+            times[name].append(timed(cycle, args.cycles))
         torch.set_num_threads(args.threads)
         raw_times.append(raw())
         line = ", ".join(f"{name} {values[-1]:.2f}" for name, values in times.items())
@@ -180,10 +194,14 @@ def main() -> None:
     times["raw parts (env + bare TD3)"] = [env + updates for env, updates in raw_times]
 
     bf16 = "with" if cpu_has_bf16_units() else "without"
+    if ticks_before is not None:
+        (total, stolen), (total_before, stolen_before) = cpu_ticks(), ticks_before
+        share = (stolen - stolen_before) / max(1, total - total_before)
+        print(f"CPU time the host took from this machine while measuring: {share:.1%}")
     print(
         f"{args.task}, one cycle ({EPISODES} episodes x 50 steps + {UPDATES} updates at batch "
-        f"{BATCH}), {args.repeats} repetitions, {args.threads} torch threads, {os.cpu_count()} "
-        f"cores, a CPU {bf16} bf16 units"
+        f"{BATCH}), {args.repeats} repetitions of {args.cycles} cycles, {args.threads} torch "
+        f"threads, {os.cpu_count()} cores, a CPU {bf16} bf16 units"
     )
     sb3 = statistics.median(times[sb3_name])
     raw_median = statistics.median(times["raw parts (env + bare TD3)"])
