@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import select
 import signal
 import sys
 from pathlib import Path
@@ -547,6 +548,16 @@ def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt  # a SIGTERM stops a run as Ctrl-C does, workers included
 
 
+def _stdout_reader_gone() -> bool:
+    """Whether stdout is a pipe whose reading end has been closed."""
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & select.POLLERR for _, events in poller.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll, or stdout is no file
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
@@ -556,6 +567,14 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         return args.handler(args)
+    except BrokenPipeError as error:
+        if not _stdout_reader_gone():  # another pipe broke: an error like any other
+            print(f"gcrl-bench: error: {error}", file=sys.stderr)
+            return 2
+        # the reader went away (`gcrl-bench list | head`): nothing to say, and exit's flush of
+        # stdout must not say it either
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except LeaderboardError as error:  # a list of problems, one per line
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 1

@@ -45,22 +45,29 @@ class Collector:
     def submit(self, agent: Agent, env_rngs: list[dict], explore_rng: dict) -> None:
         """Starts collecting one episode per env copy with the agent's actor as it is now."""
         assert not self.pending, "one request at a time"
-        self._connection.send((agent.behaviour_state(), env_rngs, explore_rng))
+        try:
+            self._connection.send((agent.behaviour_state(), env_rngs, explore_rng))
+        except ConnectionError:  # BrokenPipeError among them
+            raise self._stopped() from None
         self.pending = True
 
     def result(self) -> tuple[Rollout, list[dict], dict]:
         """The rollout of the last request and the generators' states after it."""
         assert self.pending, "nothing was submitted"
+        self.pending = False
         try:
             reply = self._connection.recv()
-        except EOFError:
-            raise RuntimeError(
-                f"the --overlap collector process stopped (exit code {self._process.exitcode})"
-            ) from None
-        self.pending = False
+        except (EOFError, ConnectionError):
+            raise self._stopped() from None
         if isinstance(reply, BaseException):
             raise RuntimeError(f"the --overlap collector failed: {reply!r}") from reply
         return reply
+
+    def _stopped(self) -> RuntimeError:
+        self._process.join(timeout=10)  # for its exit code
+        return RuntimeError(
+            f"the --overlap collector process stopped (exit code {self._process.exitcode})"
+        )
 
     def close(self) -> None:
         if self._process.is_alive():

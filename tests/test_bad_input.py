@@ -7,6 +7,7 @@ import dataclasses
 import functools
 import os
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -361,3 +362,16 @@ def test_steps_on_a_one_step_agent_says_it_has_no_n(tmp_path, capsys):
     assert "note: her has no n; --steps 10 applies to the multi-step agents only" in (
         capsys.readouterr().out
     )
+
+
+def test_a_reader_that_goes_away_ends_the_listing_quietly():
+    # `gcrl-bench list | head -2`: the pipe closes before the listing is written
+    process = subprocess.Popen(
+        [sys.executable, "-m", "gcrl_bench.cli", "list"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    process.stdout.close()
+    stderr = process.stderr.read().decode()
+    assert process.wait() == 141, stderr
+    assert stderr == ""

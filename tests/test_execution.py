@@ -109,6 +109,20 @@ def test_an_agent_without_a_behaviour_state_cannot_overlap():
         Collector(agent, 2)
 
 
+def test_a_collector_that_dies_is_a_clear_error_whether_it_was_collecting_or_not():
+    agent = HER(task_spec("FetchReach"), HER.Config(), seed=0)
+    collector = Collector(agent, 2)
+    rng_state = np.random.default_rng(0).bit_generator.state
+    env_rngs = [rng_state] * 2
+    collector.submit(agent, env_rngs, rng_state)
+    collector._process.kill()
+    with pytest.raises(RuntimeError, match=r"collector process stopped \(exit code -9\)"):
+        collector.result()
+    with pytest.raises(RuntimeError, match="collector process stopped"):
+        collector.submit(agent, env_rngs, rng_state)
+    collector.close()
+
+
 def test_bf16_runs_hidden_products_in_bf16_and_output_layers_in_fp32():
     torch.manual_seed(0)
     net = mlp(6, 16, 2, 1)
