@@ -44,8 +44,9 @@ class _IndexedRobotJoints:
     index arrays found once.
 
     The stock function looks every joint up by name on every step, a fifth of a Fetch step's time.
-    This one returns the same arrays (tests/test_env_contract.py checks it), and applies only where
-    every robot joint is a hinge or a slide; anything else goes to the stock module.
+    This one returns the same arrays (tests/test_env_contract.py checks it, and that the private
+    attributes it relies on hold in the pinned gymnasium-robotics), and applies only where every
+    robot joint is a hinge or a slide; anything else goes to the stock module.
     """
 
     def __init__(self, utils, model, joint_names: tuple[str, ...]):

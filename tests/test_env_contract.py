@@ -168,6 +168,8 @@ def test_indexed_joint_reads_give_the_stock_observations_to_the_bit(task):
     fast = make_robotics_env(env_id)
     stock = gym.make(env_id, disable_env_checker=True).unwrapped
     assert fast._utils._indexed and not hasattr(stock._utils, "_indexed")
+    names = fast._model_names.joint_names  # the fast path needs the env to pass this very tuple
+    assert fast._model_names.joint_names is names
     rng = np.random.default_rng(0)
     for episode in range(2):
         observed = [fast.reset(seed=episode)[0], stock.reset(seed=episode)[0]]
