@@ -12,11 +12,10 @@ from __future__ import annotations
 import argparse
 import time
 
-import gymnasium as gym
 import numpy as np
 
 from gcrl_bench import envs
-from gcrl_bench.envs.robotics import _import_gymnasium_robotics
+from gcrl_bench.envs.robotics import stock_robotics_env
 
 
 def steps_per_second(env, spec: envs.TaskSpec, steps: int) -> float:
@@ -40,14 +39,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
     args = parser.parse_args()
-    gym.register_envs(_import_gymnasium_robotics())
     print(f"{'task':<30} {'GoalTask steps/s':>17} {'stock env steps/s':>18}")
     for spec in envs.TASKS:
         task_env = envs.make(spec.name)
         rate = steps_per_second(task_env, spec, args.steps)
         stock = ""
         if spec.family in ("fetch", "hand"):
-            env = gym.make(spec.kwargs["env_id"], disable_env_checker=True).unwrapped
+            env = stock_robotics_env(spec.kwargs["env_id"])
             stock = f"{steps_per_second(env, spec, args.steps):18.0f}"
         print(f"{spec.name:<30} {rate:17.0f} {stock:>18}", flush=True)
 

@@ -33,10 +33,16 @@ def make_robotics_env(env_id: str, **kwargs) -> gym.Env:
     GoalTask enforces the horizon itself, so the TimeLimit, order and checker wrappers of
     `gym.make` would only add a Python call per step.
     """
-    gym.register_envs(_import_gymnasium_robotics())
-    env = gym.make(env_id, disable_env_checker=True, **kwargs).unwrapped
+    env = stock_robotics_env(env_id, **kwargs)
     env._utils = _IndexedRobotJoints(env._utils, env.model, env._model_names.joint_names)
     return env
+
+
+def stock_robotics_env(env_id: str, **kwargs) -> gym.Env:
+    """gymnasium-robotics' own env, unwrapped and unchanged: what the adapter is measured and
+    checked against."""
+    gym.register_envs(_import_gymnasium_robotics())
+    return gym.make(env_id, disable_env_checker=True, **kwargs).unwrapped
 
 
 class _IndexedRobotJoints:

@@ -161,12 +161,10 @@ ROBOTICS_TASKS = [t for t in ALL_TASKS if envs.task_spec(t).family in ("fetch", 
 @pytest.mark.parametrize("task", ROBOTICS_TASKS)
 def test_indexed_joint_reads_give_the_stock_observations_to_the_bit(task):
     # the adapter reads the robot's joints through index arrays; gym.make's env is the stock one
-    from gcrl_bench.envs.robotics import _import_gymnasium_robotics, make_robotics_env
+    from gcrl_bench.envs.robotics import make_robotics_env, stock_robotics_env
 
-    gym.register_envs(_import_gymnasium_robotics())
     env_id = envs.task_spec(task).kwargs["env_id"]
-    fast = make_robotics_env(env_id)
-    stock = gym.make(env_id, disable_env_checker=True).unwrapped
+    fast, stock = make_robotics_env(env_id), stock_robotics_env(env_id)
     assert fast._utils._indexed and not hasattr(stock._utils, "_indexed")
     names = fast._model_names.joint_names  # the fast path needs the env to pass this very tuple
     assert fast._model_names.joint_names is names
