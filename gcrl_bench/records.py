@@ -19,11 +19,13 @@ import os
 import pickle
 import re
 import secrets
+import time
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
+ROOT_ORPHAN_AGE_S = 600.0
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
 PACKAGES = (
     "gcrl-bench",
@@ -79,13 +81,19 @@ def _create_temp(path: Path) -> tuple[Path, int]:
             continue
 
 
-def remove_orphans(folder: Path, names: tuple[str, ...]) -> None:
-    """Deletes the temp files that a kill during write_atomic left beside these files."""
+def remove_orphans(folder: Path, names: tuple[str, ...], min_age_s: float = 0.0) -> None:
+    """Deletes the temp files that a kill during write_atomic left beside these files, of those
+    last written at least `min_age_s` ago."""
     pattern = re.compile("|".join(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}" for name in names))
-    if folder.is_dir():
-        for path in folder.iterdir():
-            if pattern.fullmatch(path.name) and path.is_file():
-                path.unlink(missing_ok=True)
+    if not folder.is_dir():
+        return
+    for path in folder.iterdir():
+        if pattern.fullmatch(path.name):
+            try:
+                if path.is_file() and time.time() - path.stat().st_mtime >= min_age_s:
+                    path.unlink()
+            except FileNotFoundError:  # its writer has just renamed it into place
+                pass
 
 
 def write_json(path: Path, value: Any) -> None:
@@ -123,7 +131,9 @@ def open_results(root: Path) -> Path:
     """Creates or checks a results folder; refuses one written by an incompatible format."""
     if not check_format(root, "use another --out folder or the gcrl-bench version that wrote it"):
         write_json(root / MARKER, {"format": FORMAT, "written_by": versions()["gcrl-bench"]})
-    remove_orphans(root, (MARKER, "report.md"))
+    # unlike a run's files, these have no lock: another command on this folder may be writing
+    # one right now, so only a temp file untouched for minutes is an orphan
+    remove_orphans(root, (MARKER, "report.md"), min_age_s=ROOT_ORPHAN_AGE_S)
     return root
 
 

@@ -9,13 +9,21 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from gcrl_bench import report
 from gcrl_bench.cli import main
-from gcrl_bench.records import MARKER, RecordError, RunFolder, open_results, write_json
+from gcrl_bench.records import (
+    MARKER,
+    ROOT_ORPHAN_AGE_S,
+    RecordError,
+    RunFolder,
+    open_results,
+    write_json,
+)
 from gcrl_bench.runner import RunSpec, resolved_config, run_one
 
 PLUGINS = {
@@ -319,11 +327,15 @@ def test_a_run_whose_config_is_deleted_mid_run_stops(tmp_path):
     folder = RunFolder(root, "FetchReach", SPEC.label, 1)
     folder.path.mkdir(parents=True)
     orphans = [folder.path / ".epochs.json.k3x9_q0a", root / f".{MARKER}.abcd1234"]
-    kept = [folder.path / ".epochs.json.keep", folder.path / "notes.txt"]
+    being_written = root / f".{MARKER}.0123abcd"  # by another command on this folder
+    kept = [folder.path / ".epochs.json.keep", folder.path / "notes.txt", being_written]
     for path in orphans + kept:
         path.write_text("{")
+    minutes_ago = time.time() - ROOT_ORPHAN_AGE_S - 1
+    os.utime(orphans[1], (minutes_ago, minutes_ago))
     open_results(root)
     assert not orphans[1].exists()  # the marker's orphan, at the next open
+    assert being_written.exists()  # a fresh one may be another writer's: left alone
     lost = "config.json disappeared while her,.* on FetchReach, seed 1 was running"
     with pytest.raises(RecordError, match=lost):
         run_one(SPEC, root, _delete_after_first_epoch(folder.config))
