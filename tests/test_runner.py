@@ -193,13 +193,20 @@ def _start_parallel_runs(out: Path, seeds: str = "3") -> subprocess.Popen:
         "--out",
         str(out),
     ]
-    process = subprocess.Popen(
-        command,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    # A shell's background job (`pytest &`) starts with SIGINT ignored, and a child inherits an
+    # ignored signal: while starting it, handle SIGINT here, so that it starts as a terminal's
+    # command does, taking Ctrl-C.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        process = subprocess.Popen(
+            command,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list(out.glob("runs/*/*/*/epochs.json")):
         time.sleep(0.05)
