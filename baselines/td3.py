@@ -124,7 +124,9 @@ class GoalTD3(ReplayLearner):
             # action's probability, which keeps the Gumbel-softmax logits from saturating
             actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
             self.actor_optim.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            # the actor's gradient only: the critic's weight gradients would be computed for
+            # nothing, as the critic's next step starts from zero_grad
+            actor_loss.backward(inputs=list(self.actor.parameters()))
             self.actor_optim.step()
             self.soft_update()
             stats["actor_loss"] = actor_loss.item()
