@@ -1,14 +1,16 @@
-"""Does `--overlap` or `--precision bf16` change what an agent learns? The same runs in each mode.
+"""Do `--overlap`, `--precision bf16` or `--compile` change what an agent learns? The same runs
+in each mode.
 
     python benchmarks/modes_learning.py --task FetchReach --budget quick
     python benchmarks/modes_learning.py --task GridEmpty9 --epochs 5
     python benchmarks/modes_learning.py --task FetchPush --epochs 20
 
-For each seed, trains the agent three times: serial fp32 (the study's protocol), `--overlap`
-(episodes from an actor one cycle older) and `--precision bf16` (serial, updates under bf16
-autocast). The modes alternate within each seed, so a slower stretch of the machine falls on all
-three alike. Prints each run's test success per epoch as it ends, then per mode the mean over
-seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n empty grid
+For each seed, trains the agent once per mode: serial fp32 (the study's protocol), `--overlap`
+(episodes from an actor one cycle older), `--precision bf16` (serial, updates under bf16
+autocast) and all of `--overlap --precision bf16 --compile` (the fastest way to run; needs a C++
+compiler). The modes alternate within each seed, so a slower stretch of the machine falls on
+all of them alike. Prints each run's test success per epoch as it ends, then per mode the mean
+over seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n empty grid
 (`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
 """
 
@@ -26,10 +28,11 @@ from gcrl_bench.envs import TaskSpec, grid_task, task_spec
 from gcrl_bench.plugins import agent_class, build_config
 from gcrl_bench.trainer import Trainer
 
-MODES = {  # name: (overlap, precision)
-    "serial fp32": (False, "fp32"),
-    "overlap fp32": (True, "fp32"),
-    "serial bf16": (False, "bf16"),
+MODES = {  # name: (overlap, precision, compiled)
+    "serial fp32": (False, "fp32", False),
+    "overlap fp32": (True, "fp32", False),
+    "serial bf16": (False, "bf16", False),
+    "overlap bf16 compile": (True, "bf16", True),
 }
 
 
@@ -39,13 +42,19 @@ def resolve_task(name: str) -> TaskSpec:
 
 
 def train(
-    agent_name: str, spec: TaskSpec, budget: Budget, seed: int, overlap: bool, precision: str
+    agent_name: str,
+    spec: TaskSpec,
+    budget: Budget,
+    seed: int,
+    overlap: bool,
+    precision: str,
+    compiled: bool,
 ) -> tuple[list[float], list[float]]:
     """Test success after each epoch, and seconds per epoch, of one run."""
     Agent = agent_class(agent_name)
     agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
     successes, seconds = [], []
-    with Trainer(agent, budget, seed, overlap=overlap, precision=precision) as trainer:
+    with Trainer(agent, budget, seed, overlap, precision, compiled) as trainer:
         while not trainer.done:
             start = time.perf_counter()
             successes.append(trainer.run_epoch().success_rate)

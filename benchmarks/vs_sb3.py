@@ -9,7 +9,8 @@ action noise 0.2 and HER "future" relabelling (4 relabelled goals per real one, 
 sides run alternately in this one process after the same 100 random episodes:
 
 - gcrl-bench HER serial fp32 (the study's loop), and HER with --overlap, in fp32 and in bf16,
-  its learner on --threads and on --overlap-threads torch threads;
+  its learner on --threads and on --overlap-threads torch threads, and where a C++ compiler is
+  found, with --overlap --precision bf16 --compile on --overlap-threads;
 - SB3 TD3 + HerReplayBuffer over 12 DummyVecEnv copies of the same gymnasium-robotics env
   (`collect_rollouts` of 50 steps per copy, then `train(40, 1024)`), once on the stock env
   (`gym.make`, what an SB3 user runs; the ratios are against this side) and once on gcrl-bench's
@@ -35,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import cpu_has_bf16_units
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.envs import task_spec
@@ -44,12 +46,15 @@ from gcrl_bench.trainer import Trainer
 EPISODES, UPDATES, BATCH = 12, 40, 1024
 
 
-def gcrl_side(task: str, overlap: bool, precision: str):
+def gcrl_side(task: str, overlap: bool, precision: str, compiled: bool):
     cls = agent_class("her")
     agent = cls(task_spec(task), cls.Config(), seed=0)
-    trainer = Trainer(agent, get_budget("paper"), seed=0, overlap=overlap, precision=precision)
+    trainer = Trainer(
+        agent, get_budget("paper"), 0, overlap=overlap, precision=precision, compiled=compiled
+    )
     trainer.collect_random()
-    trainer.run_cycle(more=overlap)  # warm-up; leaves an overlapping run's next cycle in flight
+    # warm-up (and compilation); leaves an overlapping run's next cycle in flight
+    trainer.run_cycle(more=overlap)
     return trainer, lambda: trainer.run_cycle(more=True)
 
 
@@ -164,12 +169,15 @@ def main() -> None:
 
     trainers, sides = [], {}  # name -> (one cycle, torch threads)
     overlap_threads = sorted({args.threads, args.overlap_threads}, reverse=True)
-    for name, overlap, precision, threads in (
-        ("serial fp32", False, "fp32", [args.threads]),
-        ("--overlap fp32", True, "fp32", overlap_threads),
-        ("--overlap bf16", True, "bf16", overlap_threads),
+    compiled = [] if compiler_missing() else [("--overlap bf16 --compile", True, "bf16", True)]
+    for name, overlap, precision, compile_, threads in (
+        ("serial fp32", False, "fp32", False, [args.threads]),
+        ("--overlap fp32", True, "fp32", False, overlap_threads),
+        ("--overlap bf16", True, "bf16", False, overlap_threads),
+        *[(*side, [args.overlap_threads]) for side in compiled],
     ):
-        trainer, cycle = gcrl_side(args.task, overlap, precision)
+        torch.set_num_threads(min(threads))  # compiled kernels are built for these threads
+        trainer, cycle = gcrl_side(args.task, overlap, precision, compile_)
         trainers.append(trainer)
         for count in threads:
             sides[f"gcrl-bench {name}, {count} thr"] = (cycle, count)
@@ -205,11 +213,14 @@ def main() -> None:
     )
     sb3 = statistics.median(times[sb3_name])
     raw_median = statistics.median(times["raw parts (env + bare TD3)"])
-    print(f"{'side':<36} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}")
+    width = max(map(len, times))
+    print(
+        f"{'side':<{width}} {'min':>6} {'median':>7} {'max':>6}  {'SB3 / it':>8}  {'it / raw':>8}"
+    )
     for name, values in times.items():
         median = statistics.median(values)
         print(
-            f"{name:<36} {min(values):6.2f} {median:7.2f} {max(values):6.2f}  "
+            f"{name:<{width}} {min(values):6.2f} {median:7.2f} {max(values):6.2f}  "
             f"{sb3 / median:7.2f}x  {median / raw_median:7.2f}x"
         )
     env_part = statistics.median(t[0] for t in raw_times)

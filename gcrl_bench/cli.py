@@ -9,6 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
+from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
 
 
@@ -122,13 +123,25 @@ def _run(args: argparse.Namespace) -> int:
                 f"note: {', '.join(one_step)} has no n; --steps {args.steps} applies to the "
                 "multi-step agents only"
             )
+    if args.compiled and (missing := compiler_missing()):
+        raise ValueError(missing)
     if args.precision == "bf16" and not cpu_has_bf16_units():
         print(
             "note: this CPU has no bf16 matrix units (AVX512-BF16 or AMX); --precision bf16 "
             "runs, but slower than fp32"
         )
     specs = [
-        RunSpec(agent, task, seed, args.budget, args.steps, settings, args.overlap, args.precision)
+        RunSpec(
+            agent,
+            task,
+            seed,
+            args.budget,
+            args.steps,
+            settings,
+            args.overlap,
+            args.precision,
+            args.compiled,
+        )
         for task in tasks
         for agent in agents
         for seed in seeds
@@ -526,6 +539,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="the updates' precision: bf16 runs the networks' matrix products under bf16 "
         "autocast, with fp32 parameters, optimizer state, output layers, targets and losses; "
         "faster only on CPUs with bf16 units (AVX512-BF16, AMX) (default: %(default)s)",
+    )
+    run.add_argument(
+        "--compile",
+        dest="compiled",
+        action="store_true",
+        help="run the agents' MLPs through torch.compile (TorchInductor, which needs a C++ "
+        "compiler): faster updates after a first minute of compiling; numbers differ from "
+        "eager ones in their last bits",
     )
     run.add_argument(
         "--out",

@@ -40,13 +40,14 @@ class RunSpec:
     settings: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # --set key=value
     overlap: bool = False  # collect the next cycle while training this one (see trainer.py)
     precision: str = "fp32"  # the updates' precision: fp32 or bf16 autocast
+    compiled: bool = False  # the agent's MLPs through torch.compile
 
     @property
     def label(self) -> str:
         """The agent's name in records: its name, the window n of multi-step agents, and the
         agent settings --set changed from their defaults (so a sweep over a setting keeps its
-        runs apart), then `overlap` and `precision=bf16` where a run uses them. Values are shown
-        as parsed, so `0.5` and `.5` name the same run."""
+        runs apart), then `overlap`, `precision=bf16` and `compile` where a run uses them.
+        Values are shown as parsed, so `0.5` and `.5` name the same run."""
         agent = agent_class(self.agent)
         config = self.resolve()[1]
         label = self.agent.replace(":", ".")
@@ -60,8 +61,10 @@ class RunSpec:
 
     def execution(self) -> list[str]:
         """How the run executes where that is not the study's serial fp32 loop."""
-        return (["overlap"] if self.overlap else []) + (
-            [f"precision={self.precision}"] if self.precision != "fp32" else []
+        return (
+            (["overlap"] if self.overlap else [])
+            + ([f"precision={self.precision}"] if self.precision != "fp32" else [])
+            + (["compile"] if self.compiled else [])
         )
 
     def resolve(self) -> tuple[Budget, Any]:
@@ -133,6 +136,8 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
         resolved["overlap"] = True
     if spec.precision != "fp32":
         resolved["precision"] = spec.precision
+    if spec.compiled:
+        resolved["compile"] = True
     return json.loads(json.dumps(resolved))  # as it reads back from config.json
 
 
@@ -167,7 +172,7 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
 
     budget, config = spec.resolve()
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
-    with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision) as trainer:
+    with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision, spec.compiled) as trainer:
         return _train(trainer, folder, wanted, spec, marker, report)
 
 

@@ -135,6 +135,10 @@ def bundle(
             left_out.append(
                 f"{task} seed {seed} (made with --overlap; the tracks collect serially)"
             )
+        elif folder.read_json_config().get("compile"):
+            left_out.append(
+                f"{task} seed {seed} (made with --compile; a submission is replayed eager)"
+            )
         else:
             runs.append(run_entry(folder))
             agent = agent or folder.read_json_config()["agent"]

@@ -3,13 +3,14 @@
 `Trainer` holds everything a run needs to stop after any epoch and resume exactly where it was:
 the agent, its replay, the env copies' random generators and the counters.
 
-Two options change how a run executes, never its budget (both are off in the study's protocol):
+Three options change how a run executes, never its budget (all are off in the study's protocol):
 - overlap: while the agent trains on cycle k, a copy of it in another process collects cycle
   k + 1's episodes with the actor as it stood before cycle k's training, so those episodes come
   from an actor one cycle older than in the serial loop. Each epoch's first cycle is collected
   before it trains, so nothing is in flight at a checkpoint. Exploration draws from a generator of
   its own, so the numbers differ from a serial run's, but a run is deterministic per seed.
 - precision "bf16": the agent's updates run under bf16 autocast (`update_precision`).
+- compiled: the agent's MLPs run through torch.compile (`compile_networks`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from gcrl_bench.baselines.agent import Agent
+from gcrl_bench.baselines.compiled import compile_networks
 from gcrl_bench.baselines.precision import check_precision, update_precision
 from gcrl_bench.bias import bias_summary
 from gcrl_bench.budgets import Budget
@@ -60,12 +62,15 @@ class Trainer:
         seed: int,
         overlap: bool = False,
         precision: str = "fp32",
+        compiled: bool = False,
     ):
         self.agent, self.budget, self.spec = agent, budget, agent.spec
         self.train_envs = seeded_envs(self.spec, budget.episodes_per_cycle, seed * 1000)
         copies = min(budget.test_episodes, TEST_ENV_COPIES)
         self.test_envs = seeded_envs(self.spec, copies, seed * 1000 + 500)
         self.precision = check_precision(precision)
+        if compiled:
+            compile_networks(agent)
         self.collector = Collector(agent, len(self.train_envs)) if overlap else None
         # the collector's exploration generator: a stream of its own, kept here for checkpoints
         self.explore_rng = np.random.default_rng([seed, 1]).bit_generator.state

@@ -1,5 +1,6 @@
-"""How a run executes: --overlap (collection in a second process, one cycle behind) and
---precision bf16 (autocast updates with fp32 outputs, targets, losses and optimizer state)."""
+"""How a run executes: --overlap (collection in a second process, one cycle behind),
+--precision bf16 (autocast updates with fp32 outputs, targets, losses and optimizer state) and
+--compile (the MLPs through torch.compile)."""
 
 import copy
 import dataclasses
@@ -7,8 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
+from torch._dynamo.utils import counters
 
 from gcrl_bench.baselines.agents.her import HER
+from gcrl_bench.baselines.compiled import compile_networks, compiler_missing
 from gcrl_bench.baselines.networks import mlp
 from gcrl_bench.baselines.precision import update_precision
 from gcrl_bench.budgets import get_budget
@@ -23,6 +26,9 @@ from gcrl_bench.tracks import get_track
 from gcrl_bench.trainer import Trainer
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)
+needs_compiler = pytest.mark.skipif(
+    compiler_missing() is not None, reason="TorchInductor needs a C++ compiler"
+)
 
 
 def _without_wall_time(records):
@@ -193,3 +199,60 @@ def test_the_command_records_both_modes_and_plans_threads(tmp_path, capsys):
         main([*argv, "--precision", "bf8", "--out", str(out)])
     assert parse_error.value.code == 2
     assert "invalid choice: 'bf8'" in capsys.readouterr().err
+
+
+def test_compiling_an_agent_compiles_each_of_its_mlps_in_place():
+    agent = HER(task_spec("FetchReach"), HER.Config(), seed=0)
+    networks = ("actor", "critic", "actor_target", "critic_target")
+    keys = {name: list(getattr(agent, name).state_dict()) for name in networks}
+    assert compile_networks(agent) == 6  # the actor, the twin critics and their target copies
+    assert {name: list(getattr(agent, name).state_dict()) for name in networks} == keys
+
+
+@needs_compiler
+def test_compiled_updates_compute_what_eager_updates_do():
+    def trained(compiled: bool):
+        agent = HER(task_spec("FetchReach"), HER.Config(batch_size=64, hidden_size=32), seed=2)
+        with Trainer(agent, get_budget("smoke"), seed=2, compiled=compiled) as trainer:
+            trainer.collect_random()
+            trainer.agent.train(6)  # three actor steps
+        return [p.detach() for net in (agent.actor, agent.critic) for p in net.parameters()]
+
+    graphs = counters["stats"]["unique_graphs"]
+    eager, compiled = trained(False), trained(True)
+    assert counters["stats"]["unique_graphs"] > graphs  # it did run through the compiler
+    close = [
+        torch.allclose(a, b, rtol=1e-4, atol=1e-5) for a, b in zip(eager, compiled, strict=True)
+    ]
+    assert all(close)
+
+
+@needs_compiler
+def test_a_compiled_run_is_recorded_and_resumes_exactly(tmp_path, stop_run_after):
+    settings = (*SMOKE_3_EPOCHS, ("batch_size", "64"), ("hidden_size", "32"))
+    spec = RunSpec("her", "FetchReach", seed=3, budget="smoke", settings=settings, compiled=True)
+    assert spec.label.endswith(",compile")
+    straight = run_one(spec, tmp_path / "straight")
+    stop_run_after(spec, tmp_path / "resumed", epoch=1)
+    resumed = run_one(spec, tmp_path / "resumed")
+    assert resumed["success_curve"] == straight["success_curve"]
+    folders = [
+        RunFolder(tmp_path / name, "FetchReach", spec.label, 3) for name in ("straight", "resumed")
+    ]
+    assert _without_wall_time(folders[0].read_epochs()) == _without_wall_time(
+        folders[1].read_epochs()
+    )
+    assert read_json(folders[0].config)["compile"] is True
+    _, left_out = bundle(tmp_path / "straight", "mine", get_track("smoke"), spec.label)
+    assert left_out == ["FetchReach seed 3 (made with --compile; a submission is replayed eager)"]
+
+
+def test_compile_without_a_cxx_compiler_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("CXX", "no-such-compiler-here")
+    argv = ["run", "--task", "FetchReach", "--seed", "1", "--budget", "smoke", "--compile"]
+    assert main([*argv, "--out", str(tmp_path / "results")]) == 2
+    assert capsys.readouterr().err == (
+        "gcrl-bench: error: --compile needs a C++ compiler for TorchInductor, and "
+        "no-such-compiler-here is not on PATH: install g++, or name another compiler in CXX\n"
+    )
+    assert not (tmp_path / "results").exists()  # refused before anything was written
