@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
-ROOT_ORPHAN_AGE_S = 600.0
+ROOT_ORPHAN_AGE_S = 600.0  # a temp file beside the marker older than this is an orphan
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
 PACKAGES = (
     "gcrl-bench",
