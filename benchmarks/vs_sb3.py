@@ -169,13 +169,14 @@ def main() -> None:
 
     trainers, sides = [], {}  # name -> (one cycle, torch threads)
     overlap_threads = sorted({args.threads, args.overlap_threads}, reverse=True)
-    compiled = [] if compiler_missing() else [("--overlap bf16 --compile", True, "bf16", True)]
-    for name, overlap, precision, compile_, threads in (
+    gcrl_sides = [  # name, overlap, precision, compiled, torch threads
         ("serial fp32", False, "fp32", False, [args.threads]),
         ("--overlap fp32", True, "fp32", False, overlap_threads),
         ("--overlap bf16", True, "bf16", False, overlap_threads),
-        *[(*side, [args.overlap_threads]) for side in compiled],
-    ):
+    ]
+    if not compiler_missing():
+        gcrl_sides.append(("--overlap bf16 --compile", True, "bf16", True, [args.overlap_threads]))
+    for name, overlap, precision, compile_, threads in gcrl_sides:
         torch.set_num_threads(min(threads))  # compiled kernels are built for these threads
         trainer, cycle = gcrl_side(args.task, overlap, precision, compile_)
         trainers.append(trainer)
