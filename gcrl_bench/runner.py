@@ -362,10 +362,12 @@ def _report_busy(spec: RunSpec, busy: RunBusy, report: Callable[[Event], None]) 
     report({"kind": "busy", "run": spec.describe(), "message": str(busy)})
 
 
-# Rough costs on a 2-core machine, for the plan's time estimate: env steps per second while
-# collecting (policy calls included) and seconds per gradient step at batch 1024.
-_STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 500, "grid": 6000}
-_UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.035, "sawyer": 0.03, "grid": 0.08}
+# Rough costs of one run on 1 core while a second run shares the machine, for the plan's time
+# estimate: env steps per second while collecting (policy calls included) and seconds per
+# gradient step at batch 1024. Against the suite's paper-budget runs of HER, BR-MHER and WGCSL
+# (benchmarks/README.md), the estimate is within 15% on the machine they ran on.
+_STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 700, "grid": 6000}
+_UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.04, "sawyer": 0.03, "grid": 0.12}
 
 
 def epochs_done(spec: RunSpec, root: Path) -> int:
