@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from gcrl_bench import envs
+from gcrl_bench.envs.sawyer import SUCCESS_DISTANCE
 
 REACH, PUSH = "SawyerReachXYZ", "SawyerPushAndReachEasy"
 FINGERS = np.array([0.0, 0.005])  # centre of the closed fingers' footprint, from the hand, in x, y
@@ -257,6 +258,23 @@ def test_push_goals_keep_hand_and_puck_goals_apart(push):
         assert np.linalg.norm(goal[:2] - goal[3:]) > 0.07
         assert np.all(goal >= raw.GOAL_LOW) and np.all(goal <= raw.GOAL_HIGH)
         assert goal[2] == raw.PUSH_Z
+
+
+def test_a_quarter_of_push_goals_need_no_push(push):
+    """Puck goals are uniform over the puck's box, so the share of them within the success
+    distance of where the puck starts is the area of that disc inside the box over the box's:
+    0.271. A policy that brings the hand to its goal and leaves the puck alone scores this
+    share, where HER and BR-MHER level off at the study's protocol."""
+    raw, r = push.unwrapped, SUCCESS_DISTANCE
+    margins = np.concatenate([raw.PUCK_START - raw.PUCK_LOW, raw.PUCK_HIGH - raw.PUCK_START])
+    assert sorted(margins)[1] >= r  # the disc crosses one edge of the box only, the top's
+    d = margins.min()
+    outside = r**2 * np.arccos(d / r) - d * np.sqrt(r**2 - d**2)  # the circular segment past it
+    expected = (np.pi * r**2 - outside) / np.prod(raw.PUCK_HIGH - raw.PUCK_LOW)
+    first = [push.reset(seed=seed)[0] for seed in range(2000)]
+    no_push = [np.linalg.norm(o["desired_goal"][3:] - o["achieved_goal"][3:]) < r for o in first]
+    assert expected == pytest.approx(0.271, abs=0.001)
+    assert np.mean(no_push) == pytest.approx(expected, abs=0.03)  # 3 sigma of 2,000 draws
 
 
 # -- rendering ---------------------------------------------------------------------------------
