@@ -58,34 +58,27 @@ def main() -> None:
         goals.append(rollout.episodes.goal)  # [E, 5]: hand xyz, puck xy
         achieved.append(rollout.episodes.achieved_goals)  # [E, T + 1, 5]
         success.append(rollout.success)
-    goal, achieved, success = (
-        np.concatenate(goals),
-        np.concatenate(achieved),
-        np.concatenate(success),
-    )
-    start, end = achieved[:, 0], achieved[:, -1]
+    goal, success = np.concatenate(goals), np.concatenate(success)
+    start, end = np.concatenate(achieved)[:, [0, -1]].transpose(1, 0, 2)  # [E, 5] each
 
     def near(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.norm(a - b, axis=-1) < SUCCESS_DISTANCE
 
     no_push = near(goal[:, 3:], start[:, 3:])
+    moved = np.linalg.norm(end[:, 3:] - start[:, 3:], axis=-1) > MOVED
     columns = {
         "success": success > 0,
         "hand at goal": near(end[:, :3], goal[:, :3]),
         "puck at goal": near(end[:, 3:], goal[:, 3:]),
-        f"puck moved > {MOVED * 100:g} cm": np.linalg.norm(end[:, 3:] - start[:, 3:], axis=-1)
-        > MOVED,
+        f"puck moved > {MOVED * 100:g} cm": moved,
     }
     print(
         f"{config['task']} {config['label']} seed {config['seed']}, after epoch {epoch}: "
         f"{len(goal)} greedy episodes"
     )
     print(f"{'goals':<16}{'share':>7}" + "".join(f"{name:>20}" for name in columns))
-    for name, rows in (
-        ("no push needed", no_push),
-        ("push needed", ~no_push),
-        ("all", no_push | True),
-    ):
+    everything = np.ones_like(no_push)
+    for name, rows in (("no push needed", no_push), ("push needed", ~no_push), ("all", everything)):
         shares = "".join(f"{column[rows].mean():>20.2f}" for column in columns.values())
         print(f"{name:<16}{rows.mean():>7.2f}{shares}")
 
