@@ -58,8 +58,8 @@ def main() -> None:
         goals.append(rollout.episodes.goal)  # [E, 5]: hand xyz, puck xy
         achieved.append(rollout.episodes.achieved_goals)  # [E, T + 1, 5]
         success.append(rollout.success)
-    goal, success = np.concatenate(goals), np.concatenate(success)
-    start, end = np.concatenate(achieved)[:, [0, -1]].transpose(1, 0, 2)  # [E, 5] each
+    goal, achieved, success = map(np.concatenate, (goals, achieved, success))
+    start, end = achieved[:, 0], achieved[:, -1]
 
     def near(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.norm(a - b, axis=-1) < SUCCESS_DISTANCE
