@@ -12,13 +12,19 @@ compiler). The modes alternate within each seed, so a slower stretch of the mach
 all of them alike. Prints each run's test success per epoch as it ends, then per mode the mean
 over seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n empty grid
 (`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
+
+With `--record FILE`, each finished run is appended to FILE as one JSON line, runs already in it
+are skipped, and the table covers every run in it: several processes (say one per seed) can share
+one file, and a rerun after an interruption only trains what is missing.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -71,6 +77,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[111, 222, 333])
     parser.add_argument("--modes", nargs="+", choices=list(MODES), default=list(MODES))
     parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
+    parser.add_argument("--record", type=Path, help="JSON lines of finished runs, shared, resumed")
     args = parser.parse_args()
     set_torch_threads(args.threads)
     spec = resolve_task(args.task)
@@ -82,24 +89,50 @@ def main() -> None:
         flush=True,
     )
 
-    curves = {mode: [] for mode in args.modes}
-    seconds = {mode: [] for mode in args.modes}
+    setting = {
+        "agent": args.agent,
+        "task": spec.name,
+        "budget": budget.name,
+        "epochs": budget.epochs,
+    }
+    runs = read_runs(args.record, setting)
     for seed in args.seeds:
         for mode in args.modes:
+            if (mode, seed) in runs:
+                continue
             success, took = train(args.agent, spec, budget, seed, *MODES[mode])
-            curves[mode].append(success)
-            seconds[mode].extend(took)
+            runs[mode, seed] = success, took
+            if args.record:
+                run = {**setting, "mode": mode, "seed": seed, "success": success, "seconds": took}
+                with args.record.open("a") as record:
+                    record.write(json.dumps(run) + "\n")
             shown = " ".join(f"{s:.2f}" for s in success)
             print(f"{mode}, seed {seed}: {shown} ({np.median(took):.1f} s / epoch)", flush=True)
+    print_table(runs, budget.epochs)
 
-    epochs = range(1, budget.epochs + 1)
-    print(f"\nmean test success over {len(args.seeds)} seeds, epoch by epoch")
-    print("| mode | " + " | ".join(map(str, epochs)) + " | s / epoch (median) |")
-    print("|---|" + "---|" * (budget.epochs + 1))
-    for mode in args.modes:
-        means = np.mean(curves[mode], axis=0)
-        cells = [f"{m:.2f}" for m in means] + [f"{np.median(seconds[mode]):.1f}"]
-        print(f"| {mode} | " + " | ".join(cells) + " |")
+
+def read_runs(record: Path | None, setting: dict) -> dict:
+    """(mode, seed) -> (success per epoch, seconds per epoch) of the record's runs of a setting."""
+    runs = {}
+    if record and record.exists():
+        for line in record.read_text().splitlines():
+            run = json.loads(line)
+            if all(run[key] == value for key, value in setting.items()):
+                runs[run["mode"], run["seed"]] = run["success"], run["seconds"]
+    return runs
+
+
+def print_table(runs: dict, epochs: int) -> None:
+    modes = [mode for mode in MODES if any(m == mode for m, _ in runs)]
+    print("\nmean test success over the seeds of each mode, epoch by epoch")
+    print("| mode | seeds | " + " | ".join(map(str, range(1, epochs + 1))) + " | s / epoch |")
+    print("|---|---|" + "---|" * (epochs + 1))
+    for mode in modes:
+        seeds = sorted(seed for m, seed in runs if m == mode)
+        means = np.mean([runs[mode, seed][0] for seed in seeds], axis=0)
+        seconds = np.median([s for seed in seeds for s in runs[mode, seed][1]])
+        cells = [f"{m:.2f}" for m in means] + [f"{seconds:.1f}"]
+        print(f"| {mode} | {', '.join(map(str, seeds))} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
