@@ -195,6 +195,13 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
             )
         kind, optional = _field_kind(agent.Config, fields[key])
         values[key] = parse_value(key, text, kind, optional)
+        if key == "n_steps" and values[key] != 1 and not is_multi_step(agent):
+            # a one-step agent's target reads one step of the window: a longer one would only
+            # change the sampling, under the agent's plain label
+            raise ValueError(
+                f"agent {agent.name!r} takes one step (n_steps=1); n_steps is a setting of the "
+                "multi-step agents"
+            )
     try:
         return agent.Config(**values)
     except (TypeError, ValueError) as error:

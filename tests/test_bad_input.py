@@ -206,6 +206,9 @@ def test_a_setting_names_its_run_by_its_parsed_value():
     assert spec(agent="mher").label == "mher-n3"
     assert spec(agent="mher", steps=5).label == spec("n_steps=5", agent="mher").label == "mher-n5"
     assert spec(agent="her", steps=5).label == "her"  # --steps only concerns multi-step agents
+    assert spec("n_steps=1").label == "her"
+    with pytest.raises(ValueError, match="agent 'her' takes one step"):
+        resolved_config(spec("n_steps=3"))
 
 
 def test_a_run_without_settings_keeps_its_config_json():
