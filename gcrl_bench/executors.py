@@ -121,6 +121,7 @@ class RayExecutor(Executor):
         self._ray = ray
         handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
         if address:
+            check_reachable(address)
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         else:
             ray.init(
@@ -153,6 +154,25 @@ class RayExecutor(Executor):
                 except Exception:  # finished already: nothing to stop
                     pass
         self._ray.shutdown()
+
+
+def check_reachable(address: str, timeout_s: float = 10.0) -> None:
+    """Fail fast where no cluster listens at host:port: Ray itself retries such an address for
+    minutes. 'auto' is Ray's own lookup, which fails fast by itself."""
+    if address == "auto":
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")  # an IPv6 head: [::1]:6379
+    if not host or not port.isdigit():
+        raise ValueError(f"--address {address!r}: give the cluster's head as host:port, or 'auto'")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        raise ConnectionError(
+            f"--address {address}: no Ray cluster answers there ({error}); start one with "
+            "`ray start --head` and give the address it prints, or leave --address out to run "
+            "Ray on this machine"
+        ) from None
 
 
 def require_ray() -> None:

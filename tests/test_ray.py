@@ -4,6 +4,7 @@ checkpoint, a results folder a worker cannot write refused, a clear message with
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -166,6 +167,24 @@ def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatc
     assert main([*SMOKE, "--task", "FetchReach", "--backend", "ray", "--out", str(out)]) == 2
     assert 'pip install -e ".[bench,ray]"' in capsys.readouterr().err
     assert not out.exists()
+
+
+@needs_ray
+def test_an_address_where_no_cluster_listens_fails_in_seconds_and_says_so(tmp_path, capsys):
+    with socket.socket() as probe:  # a port that was free a moment ago: nothing listens there
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    out = tmp_path / "results"
+    for address, message in [
+        (f"127.0.0.1:{port}", f"--address 127.0.0.1:{port}: no Ray cluster answers there"),
+        ("headnode", "give the cluster's head as host:port, or 'auto'"),
+    ]:
+        start = time.monotonic()
+        argv = [*SMOKE, "--task", "FetchReach", "--backend", "ray", "--address", address]
+        assert main([*argv, "--out", str(out)]) == 2
+        assert message in capsys.readouterr().err
+        assert time.monotonic() - start < 30  # Ray on its own retried such an address for minutes
+    assert not (out / "runs").exists()
 
 
 @needs_ray
