@@ -9,9 +9,9 @@ For each seed, trains the agent once per mode: serial fp32 (the study's protocol
 (episodes from an actor one cycle older), `--precision bf16` (serial, updates under bf16
 autocast) and all of `--overlap --precision bf16 --compile` (the fastest way to run; needs a C++
 compiler). The modes alternate within each seed, so a slower stretch of the machine falls on
-all of them alike. Prints each run's test success per epoch as it ends, then per mode the mean
-over seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n empty grid
-(`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
+all of them alike. Prints each epoch's test success as it ends, each run's curve, then per mode
+the mean over seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n
+empty grid (`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
 
 With `--record FILE`, each finished run is appended to FILE as one JSON line, runs already in it
 are skipped, and the table covers every run in it: several processes (say one per seed) can share
@@ -65,6 +65,11 @@ def train(
             start = time.perf_counter()
             successes.append(trainer.run_epoch().success_rate)
             seconds.append(time.perf_counter() - start)
+            print(
+                f"  seed {seed}, epoch {len(successes)}/{budget.epochs}: success "
+                f"{successes[-1]:.2f}, {seconds[-1]:.0f} s",
+                flush=True,
+            )
     return successes, seconds
 
 
