@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gcrl_bench.baselines.precision import cpu_has_bf16_units
 from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import TaskSpec, grid_task, task_spec
@@ -100,6 +101,12 @@ def main() -> None:
         "budget": budget.name,
         "epochs": budget.epochs,
     }
+    if any(MODES[mode][1] == "bf16" for mode in args.modes) and not cpu_has_bf16_units():
+        print(
+            "note: this CPU has no bf16 matrix units (AVX512-BF16 or AMX), so the bf16 modes are "
+            'emulated and many times slower; --modes "serial fp32" "overlap fp32" leaves them out',
+            flush=True,
+        )
     runs = read_runs(args.record, setting)
     for seed in args.seeds:
         for mode in args.modes:
