@@ -75,7 +75,14 @@ class RunSpec:
         )
         agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
         config = build_config(agent_class(self.agent), self.steps, agent_settings)
-        config = config.for_task(task_spec(self.task))  # task-dependent defaults, as recorded
+        task = task_spec(self.task)
+        n_steps = getattr(config, "n_steps", 1)
+        if n_steps > task.horizon:  # every window would be cut at the episode's end
+            raise ValueError(
+                f"n = {n_steps} is longer than {task.name}'s episodes of {task.horizon} steps; "
+                f"give --steps of at most {task.horizon}"
+            )
+        config = config.for_task(task)  # task-dependent defaults, as recorded
         return budget, config
 
     def describe(self) -> str:

@@ -109,6 +109,14 @@ BAD_RUNS = {
     "jobs 0": (["--jobs", "0"], "argument --jobs: '0' is not a whole number of at least 1"),
     "jobs -1": (["--jobs", "-1"], "argument --jobs: '-1' is not a whole number"),
     "steps 0": (["--steps", "0"], "argument --steps: '0' is not a whole number of at least 1"),
+    "steps past the episode": (
+        ["--agent", "mher", "--steps", "76"],
+        "n = 76 is longer than GridEmpty25's episodes of 75 steps; give --steps of at most 75",
+    ),
+    "n_steps past the episode": (
+        ["--agent", "mher", "--set", "n_steps=80"],
+        "n = 80 is longer than GridEmpty25's episodes",
+    ),
     "seeds word": (["--seed", "x"], "argument --seed: invalid int value: 'x'"),
     "seed negative": (["--seed", "-1"], "--seed -1: a seed is a whole number from 0 to"),
     "seeds bad list": (["--seeds", "1,a"], "--seeds '1,a': give a count of study seeds"),
