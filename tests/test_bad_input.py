@@ -387,6 +387,19 @@ def test_steps_on_a_one_step_agent_says_it_has_no_n(tmp_path, capsys):
     )
 
 
+def test_more_threads_than_cores_is_noted_before_the_plan(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    out = tmp_path / "results"
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
+    argv += ["--cpus-per-run", "3", "--set", "epochs=1", "--out", str(out), "--no-report"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith(
+        "note: 1 run at a time with 3 torch threads each need 3 cores, and this machine has 2; "
+        "the runs will slow each other down\nplan: "
+    )
+
+
 def test_a_reader_that_goes_away_ends_the_listing_quietly():
     # `gcrl-bench list | head -2`: the pipe closes before the listing is written
     process = subprocess.Popen(
