@@ -228,6 +228,12 @@ def _submit(args: argparse.Namespace) -> int:
     from gcrl_bench.tracks import get_track
 
     track = get_track(args.track)
+    authors = _authors(args.authors)
+    if not authors:
+        given = ", ".join(map(repr, args.authors))
+        raise ValueError(f"--authors {given} names nobody; give comma-separated names")
+    if not (args.description or "").strip():
+        raise ValueError("--description is blank; give a sentence or two about the agent")
     if args.out is None:
         board = _checkout_board()
         if board is None:
@@ -247,9 +253,9 @@ def _submit(args: argparse.Namespace) -> int:
         args.name,
         track,
         args.agent,
-        _authors(args.authors),
+        authors,
         args.link or "",
-        args.description or "",
+        args.description,
     )
     if left_out:
         print(f"left out: {', '.join(left_out)}")

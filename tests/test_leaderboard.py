@@ -422,6 +422,16 @@ def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_p
     assert main([*argv, "--out", str(tmp_path / "x.json"), "--force"]) == 0
 
 
+def test_submit_refuses_no_authors_or_a_blank_description(smoke_results, tmp_path, capsys):
+    argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke"]
+    argv += ["--link", "https://example.org", "--out", str(tmp_path / "her.json")]
+    assert main([*argv, "--authors", " , ", "--description", "d"]) == 2
+    assert "--authors ' , ' names nobody; give comma-separated names" in capsys.readouterr().err
+    assert main([*argv, "--authors", "me", "--description", " "]) == 2
+    assert "--description is blank; give a sentence or two" in capsys.readouterr().err
+    assert not (tmp_path / "her.json").exists()
+
+
 # -- build -----------------------------------------------------------------------------------------
 def _mean_heavy(t: int, s: int) -> float:
     """Full success on three tasks, none on five: mean 0.375, but IQM 0.25 (the middle half)."""
