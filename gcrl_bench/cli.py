@@ -154,15 +154,15 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as error:
         raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
     threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run, args.overlap)
+    collector = " and a collector process" if args.overlap else ""
     at_once = min(args.jobs, len(specs))
-    asked = at_once * (threads + args.overlap)  # a collector process per overlapping run
+    asked = at_once * (threads + args.overlap)
     if args.backend == "local" and asked > (cores := os.cpu_count() or 1):
         print(
             f"note: {count(at_once, 'run')} at a time with {count(threads, 'torch thread')} "
-            f"each{' and a collector' if args.overlap else ''} need {asked} cores, and this "
-            f"machine has {cores}; the runs will slow each other down"
+            f"each{collector} need {asked} cores, and this machine has {cores}; the runs will "
+            "slow each other down"
         )
-    collector = " and a collector process" if args.overlap else ""
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
