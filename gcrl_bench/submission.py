@@ -28,6 +28,7 @@ from gcrl_bench.tracks import TRACKS, Track
 FORMAT = 2
 MAX_BYTES = 8 * 2**20  # a paper-track submission is about 2 MB
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"  # as in the schema: the name is a file name
+LINK_PATTERN = r"^https?://\S+$"  # as in the schema
 # The fastest a run can make its env steps, per family: about 30 times the bare simulator's
 # random-action speed on the project's 2-core machine (benchmarks/env_speed.py: about 1,000
 # steps/s for MuJoCo tasks, 240,000 for the grid), before any policy or update runs. A run
@@ -122,6 +123,11 @@ def bundle(
         raise SubmissionError(
             f"name {name!r} cannot be a file name; use 1 to 64 letters, digits, '.', '_' or '-', "
             "starting with a letter or digit"
+        )
+    if link and not re.fullmatch(LINK_PATTERN, link):
+        raise SubmissionError(
+            f"link {link!r} is not an http or https address; give the paper or the code, "
+            "e.g. https://arxiv.org/abs/..."
         )
     label = choose_label(results, label)
     runs, left_out, agent = [], [], None

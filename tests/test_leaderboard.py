@@ -341,9 +341,10 @@ def test_one_mistake_on_every_run_is_one_line(valid, tmp_path, capsys):
     ]
 
 
-def test_the_name_pattern_is_the_schema_s():
+def test_the_name_and_link_patterns_are_the_schema_s():
     schema = submission.load_schema()
     assert schema["properties"]["name"]["pattern"] == submission.NAME_PATTERN
+    assert schema["properties"]["link"]["pattern"] == submission.LINK_PATTERN
     assert schema["properties"]["format"]["const"] == submission.FORMAT
 
 
@@ -429,6 +430,22 @@ def test_submit_refuses_no_authors_or_a_blank_description(smoke_results, tmp_pat
     assert "--authors ' , ' names nobody; give comma-separated names" in capsys.readouterr().err
     assert main([*argv, "--authors", "me", "--description", " "]) == 2
     assert "--description is blank; give a sentence or two" in capsys.readouterr().err
+    assert not (tmp_path / "her.json").exists()
+
+
+@pytest.mark.parametrize(
+    "name, link, error",
+    [
+        ("a/b", "https://example.org", "name 'a/b' cannot be a file name; use 1 to 64 letters"),
+        ("her", "ftp://example.org", "link 'ftp://example.org' is not an http or https address"),
+        ("her", "https://", "link 'https://' is not an http or https address"),
+    ],
+)
+def test_submit_refuses_a_bad_name_or_link(smoke_results, tmp_path, capsys, name, link, error):
+    argv = ["submit", str(smoke_results), "--track", "smoke", "--authors", "me"]
+    argv += ["--description", "d", "--out", str(tmp_path / "her.json")]
+    assert main([*argv, "--name", name, "--link", link]) == 2
+    assert error in capsys.readouterr().err
     assert not (tmp_path / "her.json").exists()
 
 
