@@ -304,9 +304,10 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 
 
 def _leaderboard_verify(args: argparse.Namespace) -> int:
+    from gcrl_bench.baselines.threads import cpu
     from gcrl_bench.records import write_json
     from gcrl_bench.submission import SubmissionError, read_submission, validate
-    from gcrl_bench.verify import verification_record, verify
+    from gcrl_bench.verify import cpu_notes, select_runs, verification_record, verify
 
     try:
         document = read_submission(Path(args.file))
@@ -326,13 +327,16 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
             print(f"  {difference}")
 
     print(f"replaying {document['name']} ({document['agent']}) for {args.epochs} epoch(s) per run")
+    for note in cpu_notes(select_runs(document, seeds, tasks), cpu()):
+        print(f"note: {note}")
     replays = verify(document, args.epochs, seeds, tasks, show)
     matched = sum(r.matches for r in replays)
     print(f"{matched} of {len(replays)} runs match")
     if matched < len(replays):
         print(
             "a mismatch means other code, config or seed than the submission says, or other "
-            "library versions than its runs recorded (see its runs' versions)"
+            "library versions or another CPU than its runs recorded (see its runs' versions "
+            "and cpu)"
         )
     if args.record and matched == len(replays):
         path = Path(args.dir) / "verified" / document["track"] / f"{document['name']}.json"

@@ -141,6 +141,9 @@ def verification(folder: Path, path: Path, document: dict) -> str:
     epochs = min(r["epochs"] for r in runs)
     versions = record["versions"]
     shown = ", ".join(f"{name} {versions.get(name)}" for name in ("torch", "mujoco", "numpy"))
+    cpu = record.get("cpu")  # older records did not say
+    if isinstance(cpu, dict) and cpu.get("kernels"):
+        shown += f", {cpu['kernels']} kernels"
     return f"{len(runs)} runs x {epochs} epochs ({shown})"
 
 

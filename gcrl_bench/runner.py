@@ -156,7 +156,7 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
 
 
 def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> dict:
-    from gcrl_bench.baselines.threads import torch_threads
+    from gcrl_bench.baselines.threads import cpu, torch_threads
     from gcrl_bench.trainer import Trainer  # imports the learner
 
     folder = RunFolder(root, spec.task, spec.label, spec.seed)
@@ -175,7 +175,8 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         final = folder.read_final()
         report({"kind": "skip", "run": spec.describe(), "final": final})
         return final
-    write_json(folder.config, {**wanted, "versions": versions(), "torch_threads": torch_threads()})
+    machine = {"versions": versions(), "torch_threads": torch_threads(), "cpu": cpu()}
+    write_json(folder.config, {**wanted, **machine})
 
     budget, config = spec.resolve()
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)

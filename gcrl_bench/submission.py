@@ -103,6 +103,7 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
         "versions": config.get("versions", {}),
         "torch_threads": config.get("torch_threads"),
         "precision": config.get("precision", "fp32"),
+        **({"cpu": config["cpu"]} if "cpu" in config else {}),  # older runs did not record it
         "epoch_records": folder.read_epochs(),
     }
 

@@ -1,10 +1,10 @@
 """Replay verification: re-run a submission's runs for their first epochs and compare the records.
 
-A run is deterministic per seed on the CPU for given library versions and torch thread count, so
-an honest submission's epoch records come back identical (wall times aside). A mismatch means
-the records were not made by this agent's code with this config and seed, or that the replay ran
-other versions of the libraries than the run did (the submission records them; the replay's are
-printed beside them).
+A run is deterministic per seed for given library versions, torch thread count and CPU, so an
+honest submission's epoch records come back identical (wall times aside) on a CPU like its runs'.
+A mismatch means the records were not made by this agent's code with this config and seed, or
+that the replay ran other versions of the libraries, or on another CPU, than the run did (the
+submission records both; `cpu_notes` says where this machine differs).
 """
 
 from __future__ import annotations
@@ -104,6 +104,35 @@ def _differences(submitted: dict, replayed: dict, prefix: str = "") -> list[str]
     return found
 
 
+def cpu_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
+    """Why some of these runs may mismatch on this CPU however honestly they were made: torch's
+    float results differ in their last bits between CPUs, and training amplifies that."""
+    unrecorded = [run for run in runs if "cpu" not in run]
+    elsewhere: dict[str, list[dict]] = {}
+    for run in runs:
+        if "cpu" in run and run["cpu"] != here:
+            elsewhere.setdefault(_describe_cpu(run["cpu"]), []).append(run)
+    notes = [
+        f"{_count(group)} ran on {where}, this replay runs on {_describe_cpu(here)}: they can "
+        "mismatch however honest; replay them on a CPU like theirs"
+        for where, group in elsewhere.items()
+    ]
+    if unrecorded:
+        notes.append(
+            f"{_count(unrecorded)} recorded no CPU (made before gcrl-bench recorded it): on "
+            "another CPU than theirs they can mismatch however honest"
+        )
+    return notes
+
+
+def _describe_cpu(cpu: dict[str, str]) -> str:
+    return f"{cpu['model']} ({cpu['kernels']} kernels)"
+
+
+def _count(runs: Sequence[dict]) -> str:
+    return "1 run" if len(runs) == 1 else f"{len(runs)} runs"
+
+
 def verify(
     document: dict,
     epochs: int,
@@ -120,12 +149,16 @@ def verify(
 
 
 def verification_record(path: Path, document: dict, replays: Sequence[Replay]) -> dict:
-    """What the board shows of a verification: which file, which runs, with which versions."""
+    """What the board shows of a verification: which file, which runs, with which versions, on
+    which CPU."""
+    from gcrl_bench.baselines.threads import cpu
+
     return {
         "submission": f"{document['track']}/{document['name']}.json",
         "sha256": digest(path),
         "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
+        "cpu": cpu(),
         "runs": [
             {"task": r.task, "seed": r.seed, "epochs": r.epochs, "matches": r.matches}
             for r in replays

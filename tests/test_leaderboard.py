@@ -15,11 +15,12 @@ import numpy as np
 import pytest
 
 from gcrl_bench import leaderboard, submission
+from gcrl_bench.baselines.threads import cpu
 from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
 from gcrl_bench.records import PACKAGES, write_json
 from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import verify
+from gcrl_bench.verify import cpu_notes, verify
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -136,6 +137,7 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
     document = json.loads(real.read_text())
     assert submission.validate(document) == []
     assert document["runs"][0]["versions"]["torch"] and document["runs"][0]["epoch_records"]
+    assert document["runs"][0]["cpu"] == cpu()
     replays = verify(document, epochs=2)
     assert [(r.task, r.seed, r.epochs, r.matches) for r in replays] == [
         ("FetchReach", 111, 2, True),
@@ -156,6 +158,34 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     assert "FetchReach seed 222, 1 epoch(s): MISMATCH (1 values)" in out
     assert "epoch 1 bias.isb: submitted" in out and "0 of 1 runs match" in out
     assert not (board / "verified").exists()
+
+
+def test_a_replay_on_another_cpu_than_the_runs_says_so_first(real, capsys):
+    document = json.loads(real.read_text())
+    document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
+    write_json(real, document)
+    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222"]
+    assert main(argv) == 0  # the note warns; the replay decides
+    out = capsys.readouterr().out.splitlines()
+    here = f"{cpu()['model']} ({cpu()['kernels']} kernels)"
+    assert out[1] == (
+        f"note: 1 run ran on Elsewhere 9000 (AVX512 kernels), this replay runs on {here}: they "
+        "can mismatch however honest; replay them on a CPU like theirs"
+    )
+    assert out[-1] == "1 of 1 runs match"
+
+
+def test_cpu_notes_name_each_other_cpu_and_the_runs_that_recorded_none():
+    here = {"model": "A", "kernels": "AVX2"}
+    other = {"model": "B", "kernels": "AVX512"}
+    assert cpu_notes([{"cpu": here}, {"cpu": dict(here)}], here) == []
+    notes = cpu_notes([{"cpu": other}, {}, {"cpu": other}, {}, {"cpu": here}], here)
+    assert notes == [
+        "2 runs ran on B (AVX512 kernels), this replay runs on A (AVX2 kernels): they can "
+        "mismatch however honest; replay them on a CPU like theirs",
+        "2 runs recorded no CPU (made before gcrl-bench recorded it): on another CPU than "
+        "theirs they can mismatch however honest",
+    ]
 
 
 def test_a_missing_task_is_named(valid):
@@ -581,6 +611,7 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert "2 of 2 runs match" in capsys.readouterr().out
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
     assert row.verified.startswith("2 runs x 1 epochs (torch ")
+    assert row.verified.endswith(f", {cpu()['kernels']} kernels)")
     document = json.loads(path.read_text())
     document["description"] = "changed after the replay"
     write_json(path, document)
