@@ -18,7 +18,8 @@ class GoalTask(gym.Wrapper):
       returns float32 sparse rewards (0 on success, -1 otherwise);
     - `info["is_success"]` is a float on every step and agrees with the reward;
     - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
-    - actions are checked: a wrong shape or an out-of-range discrete action raises ValueError;
+    - actions are checked: a wrong shape, a NaN or infinite component or an out-of-range discrete
+      action raises ValueError, and so does a step before the first reset;
     - `make(name, seed=s)` seeds the first reset and the action space.
     """
 
@@ -27,6 +28,7 @@ class GoalTask(gym.Wrapper):
         self.task = spec
         self._goal_env = env.unwrapped
         self._elapsed = 0
+        self._was_reset = False
         self._pending_seed = seed
         if seed is not None:
             self.action_space.seed(seed)
@@ -38,9 +40,12 @@ class GoalTask(gym.Wrapper):
         self._pending_seed = None
         obs, info = self.env.reset(seed=seed, options=options)
         self._elapsed = 0
+        self._was_reset = True
         return obs, info
 
     def step(self, action):
+        if not self._was_reset:
+            raise RuntimeError(f"{self.task.name}: call reset() before the first step()")
         action = self._check_action(action)
         obs, reward, _terminated, truncated, info = self.env.step(action)
         self._elapsed += 1
@@ -88,4 +93,6 @@ class GoalTask(gym.Wrapper):
                 f"{self.task.name} takes actions of shape ({self.task.action_dim},), "
                 f"got shape {action.shape}"
             )
+        if not np.isfinite(action).all():  # MuJoCo would step on, its simulation unstable
+            raise ValueError(f"{self.task.name}: the action {action.tolist()} is not finite")
         return action

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import numbers
 from typing import Any
 
 import gymnasium as gym
@@ -30,6 +31,12 @@ def grid_task(size: int) -> TaskSpec:
     GridEmpty25 and GridEmpty50 are the study's; other sizes serve as smaller or larger variants:
     `make(grid_task(9))` builds one, and the agents and the trainer accept its spec.
     """
+    if isinstance(size, bool) or not isinstance(size, numbers.Integral) or size < 2:
+        raise ValueError(
+            f"grid_task({size!r}): size counts the free cells per side, a whole number of at "
+            "least 2 (the study's grids are 25 and 50)"
+        )
+    size = int(size)
     return TaskSpec(
         name=f"GridEmpty{size}", family="grid", entry_point="gcrl_bench.envs.grid:GridGoalEnv",
         kwargs={"size": size}, horizon=3 * size, cycles_per_epoch=10, action_kind="discrete",

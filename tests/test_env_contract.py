@@ -110,6 +110,20 @@ def test_wrong_action_shape_is_a_clear_error(env):
     else:
         with pytest.raises(ValueError, match=rf"shape \({env.task.action_dim},\)"):
             env.step(np.zeros(env.task.action_dim + 1))
+        for bad in (np.nan, np.inf):
+            action = np.zeros(env.task.action_dim)
+            action[-1] = bad
+            with pytest.raises(ValueError, match=f"{env.task.name}: the action .* is not finite"):
+                env.step(action)
+
+
+def test_a_step_before_the_first_reset_is_a_clear_error():
+    for name in ("FetchReach", "GridEmpty25", "SawyerReachXYZ"):
+        env = envs.make(name, seed=0)
+        with pytest.raises(RuntimeError, match=f"{name}: call reset\\(\\) before the first step"):
+            env.step(env.action_space.sample())
+        env.reset()
+        env.step(env.action_space.sample())
 
 
 def test_unknown_task_names_the_valid_ones_and_the_closest():

@@ -177,6 +177,12 @@ def test_horizon_is_three_times_size(name, size):
     assert env.observation_space["desired_goal"].high.tolist() == [size, size]
 
 
+@pytest.mark.parametrize("size", [0, 1, -3, 9.5, "9", True])
+def test_grid_task_refuses_a_size_that_is_no_grid(size):
+    with pytest.raises(ValueError, match=rf"grid_task\({size!r}\): size counts the free cells"):
+        envs.grid_task(size)
+
+
 def test_a_grid_of_another_size_trains_from_its_spec_alone():
     """grid_task(n) builds unregistered sizes; the trainer and a TD3 agent take the spec itself."""
     from gcrl_bench.budgets import BUDGETS
