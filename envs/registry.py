@@ -101,12 +101,20 @@ SUITES: dict[str, tuple[str, ...]] = {
 class UnknownNameError(KeyError):
     """A task, suite or agent name that is not known. The message lists the valid names."""
 
-    def __init__(self, kind: str, name: str, valid: list[str], plural: str | None = None):
-        close = difflib.get_close_matches(name, valid, n=1, cutoff=0.5)
-        if not close:  # case-insensitive second chance: "fetchreach" -> "FetchReach"
-            lowered = {v.lower(): v for v in valid}
-            close = [lowered[m] for m in difflib.get_close_matches(name.lower(), lowered, n=1)]
-        hint = f" Did you mean {close[0]!r}?" if close else ""
+    def __init__(
+        self,
+        kind: str,
+        name: str,
+        valid: list[str],
+        plural: str | None = None,
+        hint: str | None = None,
+    ):
+        if hint is None:
+            close = difflib.get_close_matches(name, valid, n=1, cutoff=0.5)
+            if not close:  # case-insensitive second chance: "fetchreach" -> "FetchReach"
+                lowered = {v.lower(): v for v in valid}
+                close = [lowered[m] for m in difflib.get_close_matches(name.lower(), lowered, n=1)]
+            hint = f" Did you mean {close[0]!r}?" if close else ""
         plural = plural or f"{kind}s"
         super().__init__(f"unknown {kind} {name!r}.{hint} Valid {plural}: {', '.join(valid)}")
         self.name, self.valid = name, valid
@@ -127,6 +135,13 @@ def suites() -> dict[str, tuple[str, ...]]:
 
 def task_spec(name: str) -> TaskSpec:
     """The TaskSpec of a task, or an UnknownNameError naming the valid tasks."""
+    if not isinstance(name, str):
+        raise TypeError(f"a task is given by its name (a str) or its TaskSpec, got {name!r}")
+    if name in SUITES:
+        hint = (
+            f" It is a suite of {len(SUITES[name])} tasks, made one at a time: suites()[{name!r}]."
+        )
+        raise UnknownNameError("task", name, tasks(), hint=hint)
     try:
         return _BY_NAME[name]
     except KeyError:

@@ -135,6 +135,16 @@ def test_unknown_task_names_the_valid_ones_and_the_closest():
         assert name in message
 
 
+def test_a_suite_or_no_name_given_as_a_task_is_a_clear_error():
+    with pytest.raises(
+        envs.UnknownNameError, match="unknown task 'fetch'. It is a suite of 4 tasks, "
+    ):
+        envs.make("fetch")
+    for bad in (None, 3):
+        with pytest.raises(TypeError, match=f"by its name \\(a str\\) or its TaskSpec, got {bad}"):
+            envs.make(bad)
+
+
 def test_suites_name_known_tasks():
     suites = envs.suites()
     assert len(suites["suite"]) == 8
