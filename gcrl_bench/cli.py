@@ -96,6 +96,7 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.runner import (
         RunSpec,
         check_seed,
+        config_conflict,
         epochs_done,
         estimate_seconds,
         parse_seeds,
@@ -153,6 +154,12 @@ def _run(args: argparse.Namespace) -> int:
         root = open_results(out)
     except OSError as error:
         raise ValueError(f"--out {args.out}: cannot make a results folder ({error})") from None
+    conflicts = [problem for spec in specs if (problem := config_conflict(spec, root))]
+    if conflicts:  # each would fail at its start, after the others had run for hours
+        raise ValueError(
+            "\n  ".join([f"{count(len(conflicts), 'run')} cannot resume:", *conflicts[:10]])
+            + ("\n  ..." if len(conflicts) > 10 else "")
+        )
     threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run, args.overlap)
     collector = " and a collector process" if args.overlap else ""
     at_once = min(args.jobs, len(specs))

@@ -230,12 +230,45 @@ def _train(
 
 
 def _check_config(folder: RunFolder, wanted: dict, spec: RunSpec) -> None:
-    recorded = folder.read_json_config()
-    if {k: recorded.get(k) for k in wanted} != wanted:
-        raise RecordError(
-            f"{folder.path} holds {spec.describe()} with another configuration; "
-            "use another --out folder, or delete that run to recompute it"
-        )
+    if problem := _config_conflict(folder, wanted, spec):
+        raise RecordError(problem)
+
+
+def config_conflict(spec: RunSpec, root: Path) -> str | None:
+    """Why the run's folder under `root` cannot be resumed by `spec`: it holds the run made with
+    another configuration. None if it holds none, or the same one (or records the run itself
+    will report as corrupt)."""
+    folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    if not folder.config.exists():
+        return None
+    try:
+        return _config_conflict(folder, resolved_config(spec), spec)
+    except RecordError:
+        return None
+
+
+def _config_conflict(folder: RunFolder, wanted: dict, spec: RunSpec) -> str | None:
+    on_disk = folder.read_json_config()
+    differences = _differences({key: on_disk.get(key) for key in wanted}, wanted)
+    if not differences:
+        return None
+    shown = "; ".join(differences[:3]) + ("; ..." if len(differences) > 3 else "")
+    return (
+        f"{folder.path} holds {spec.describe()} made with another configuration ({shown}); "
+        "use another --out folder, or delete that run to recompute it"
+    )
+
+
+def _differences(recorded: Any, wanted: Any, at: str = "") -> list[str]:
+    """ "budget.epochs: 2 on disk, 3 asked" for each field where the two configs differ."""
+    if isinstance(recorded, dict) and isinstance(wanted, dict):
+        found = []
+        for key in [*wanted, *(k for k in recorded if k not in wanted)]:
+            found += _differences(recorded.get(key), wanted.get(key), f"{at}{key}.")
+        return found
+    if recorded == wanted:
+        return []
+    return [f"{at.rstrip('.')}: {recorded!r} on disk, {wanted!r} asked"]
 
 
 def _check_still_there(folder: RunFolder, wanted: dict, spec: RunSpec, marker: Path | None) -> None:

@@ -150,6 +150,26 @@ def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(place, capsys, extr
     assert _snapshot(place) == before  # no results folder, no marker, no run folder
 
 
+def test_a_run_made_with_another_budget_is_refused_before_any_run_starts(place, capsys):
+    """A rerun with a changed budget cannot resume the run on disk: every such run is named,
+    with the fields that differ, before the command trains anything."""
+    root = open_results(place / "results")
+    spec = RunSpec("her", "GridEmpty25", 222, "smoke")
+    recorded = resolved_config(spec)
+    recorded["budget"]["epochs"] = 1
+    write_json(RunFolder(root, "GridEmpty25", "her", 222).config, recorded)
+    before = _snapshot(place)
+    status, err = _cli([*SMOKE, "--seeds", "111,222", "--out", str(root)], capsys)
+    assert status == 2
+    assert err == (
+        "gcrl-bench: error: 1 run cannot resume:\n"
+        f"  {root}/runs/GridEmpty25/her/seed222 holds her on GridEmpty25, seed 222 made with "
+        "another configuration (budget.epochs: 1 on disk, 2 asked); use another --out folder, "
+        "or delete that run to recompute it\n"
+    )
+    assert _snapshot(place) == before  # seed 111 did not start either
+
+
 def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
     (place / "a_file").write_text("keep me\n")
     (place / "notes").mkdir()
