@@ -96,6 +96,23 @@ def remove_orphans(folder: Path, names: tuple[str, ...], min_age_s: float = 0.0)
                 pass
 
 
+def differing_fields(
+    a: dict, b: dict, ignored: tuple[str, ...] = (), at: str = ""
+) -> list[tuple[str, Any, Any]]:
+    """("budget.epochs", a's value, b's value) for every field, nested ones by their dotted
+    path, where two records differ; keys in `ignored` are skipped at any depth."""
+    found = []
+    for key in sorted(set(a) | set(b)):
+        if key in ignored:
+            continue
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            found += differing_fields(x, y, ignored, f"{at}{key}.")
+        elif x != y:
+            found.append((f"{at}{key}", x, y))
+    return found
+
+
 def write_json(path: Path, value: Any) -> None:
     write_atomic(path, (json.dumps(value, indent=1, allow_nan=False) + "\n").encode())
 

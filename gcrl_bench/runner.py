@@ -16,7 +16,14 @@ from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import task_spec
 from gcrl_bench.locks import RunBusy, run_lock
 from gcrl_bench.plugins import agent_class, build_config, is_multi_step
-from gcrl_bench.records import MARKER, RecordError, RunFolder, versions, write_json
+from gcrl_bench.records import (
+    MARKER,
+    RecordError,
+    RunFolder,
+    differing_fields,
+    versions,
+    write_json,
+)
 from gcrl_bench.tensorboard import TensorBoardLog
 
 if TYPE_CHECKING:
@@ -249,7 +256,10 @@ def config_conflict(spec: RunSpec, root: Path) -> str | None:
 
 def _config_conflict(folder: RunFolder, wanted: dict, spec: RunSpec) -> str | None:
     on_disk = folder.read_json_config()
-    differences = _differences({key: on_disk.get(key) for key in wanted}, wanted)
+    differences = [
+        f"{field}: {a!r} on disk, {b!r} asked"
+        for field, a, b in differing_fields({key: on_disk.get(key) for key in wanted}, wanted)
+    ]
     if not differences:
         return None
     shown = "; ".join(differences[:3]) + ("; ..." if len(differences) > 3 else "")
@@ -257,18 +267,6 @@ def _config_conflict(folder: RunFolder, wanted: dict, spec: RunSpec) -> str | No
         f"{folder.path} holds {spec.describe()} made with another configuration ({shown}); "
         "use another --out folder, or delete that run to recompute it"
     )
-
-
-def _differences(recorded: Any, wanted: Any, at: str = "") -> list[str]:
-    """ "budget.epochs: 2 on disk, 3 asked" for each field where the two configs differ."""
-    if isinstance(recorded, dict) and isinstance(wanted, dict):
-        found = []
-        for key in [*wanted, *(k for k in recorded if k not in wanted)]:
-            found += _differences(recorded.get(key), wanted.get(key), f"{at}{key}.")
-        return found
-    if recorded == wanted:
-        return []
-    return [f"{at.rstrip('.')}: {recorded!r} on disk, {wanted!r} asked"]
 
 
 def _check_still_there(folder: RunFolder, wanted: dict, spec: RunSpec, marker: Path | None) -> None:

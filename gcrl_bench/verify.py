@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import versions
+from gcrl_bench.records import differing_fields, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
 
@@ -82,26 +82,15 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
         torch.set_num_threads(threads)
     differences = []
     for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
-        differences += [f"epoch {epoch} {d}" for d in _differences(submitted, got)]
+        differences += [
+            f"epoch {epoch} {field}: submitted {a!r}, replayed {b!r}"
+            for field, a, b in differing_fields(submitted, got, IGNORED)
+        ]
     return Replay(run["task"], run["seed"], epochs, tuple(differences))
 
 
 def _as_json(value: Any) -> Any:
     return json.loads(json.dumps(value))  # as a submission holds it
-
-
-def _differences(submitted: dict, replayed: dict, prefix: str = "") -> list[str]:
-    """ "bias.isb: submitted 1.0, replayed 1.5" for every field that differs."""
-    found = []
-    for key in sorted(set(submitted) | set(replayed)):
-        if key in IGNORED:
-            continue
-        a, b = submitted.get(key), replayed.get(key)
-        if isinstance(a, dict) and isinstance(b, dict):
-            found += _differences(a, b, f"{prefix}{key}.")
-        elif a != b:
-            found.append(f"{prefix}{key}: submitted {a!r}, replayed {b!r}")
-    return found
 
 
 def cpu_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
