@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
+import inspect
 import json
 import math
 import os
@@ -85,6 +86,12 @@ def _check_agent(agent: Any, origin: str) -> type:
         raise PluginError(
             f"{origin} gives {agent!r}, which is not a subclass of "
             "gcrl_bench.baselines.agent.Agent; point it at your Agent class"
+        )
+    if inspect.isabstract(agent):
+        missing = ", ".join(sorted(agent.__abstractmethods__))
+        raise PluginError(
+            f"{origin} gives {agent.__qualname__}, which leaves abstract: {missing}; "
+            "implement them (docs/writing-an-agent.md)"
         )
     return agent
 

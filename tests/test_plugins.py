@@ -81,6 +81,17 @@ def test_a_plugin_that_is_not_an_agent_is_refused(plugin_path):
         agent_class("notagent")
 
 
+def test_an_agent_class_left_abstract_is_refused_before_any_run(tmp_path, capsys):
+    # before: the plan went ahead and every run failed alike, "Can't instantiate abstract class"
+    out = tmp_path / "r"
+    argv = ["run", "--agent", "gcrl_bench.baselines.agent:Agent", "--budget", "smoke"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "leaves abstract: act, load_state_dict, state_dict, store, train" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()
+
+
 def test_a_plugin_named_like_a_built_in_is_a_clash(plugin_path):
     _install_fake(plugin_path, {"her": "random_agent:RandomAgent"})
     with pytest.raises(PluginError) as error:
