@@ -228,6 +228,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
                 )
             )
         return _sorted(problems)
+    problems += created_problems(document.get("created"))
     runs = document["runs"]
     for i, run in enumerate(runs):
         if isinstance(run, dict):
@@ -252,6 +253,25 @@ def _is_int(value: Any) -> bool:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def created_problems(created: Any) -> list[Problem]:
+    """`created` is the time `submit` wrote, as ISO 8601 with its UTC offset."""
+    if not isinstance(created, str):
+        return []  # the schema says so
+    try:
+        moment = datetime.datetime.fromisoformat(created)
+    except ValueError:
+        moment = None
+    if moment is not None and moment.tzinfo is not None:
+        return []
+    return [
+        Problem(
+            "created",
+            f"{created!r} is not an ISO 8601 time with its UTC offset, such as "
+            "'2026-12-15T21:16:22+00:00' (what gcrl-bench submit writes)",
+        )
+    ]
 
 
 def budget_problems(i: int, budget: Any, track: Track) -> list[Problem]:

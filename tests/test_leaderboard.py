@@ -323,6 +323,15 @@ def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
     assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
 
 
+@pytest.mark.parametrize("created", ["yesterday", "2026-13-01T00:00:00+00:00", "2026-12-15T10:00"])
+def test_created_must_be_a_time_with_its_utc_offset(valid, created):
+    valid["created"] = created
+    assert _messages(valid) == [
+        f"created: {created!r} is not an ISO 8601 time with its UTC offset, such as "
+        "'2026-12-15T21:16:22+00:00' (what gcrl-bench submit writes)"
+    ]
+
+
 def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch, capsys):
     path = tmp_path / "big.json"
     path.write_text(" " * 2000 + "{}")
