@@ -333,8 +333,14 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         for difference in replay.differences[:5]:
             print(f"  {difference}")
 
-    print(f"replaying {document['name']} ({document['agent']}) for {args.epochs} epoch(s) per run")
-    for note in cpu_notes(select_runs(document, seeds, tasks), cpu()):
+    chosen = select_runs(document, seeds, tasks)
+    epochs = min(args.epochs, max(len(run["epoch_records"]) for run in chosen))
+    print(
+        f"replaying {len(chosen)} run(s) of {document['name']} ({document['agent']}) for "
+        f"{epochs} epoch(s) each"
+        + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
+    )
+    for note in cpu_notes(chosen, cpu()):
         print(f"note: {note}")
     replays = verify(document, args.epochs, seeds, tasks, show)
     matched = sum(r.matches for r in replays)

@@ -50,9 +50,14 @@ def select_runs(
     ]
     if not chosen:
         have = sorted({(r["task"], r["seed"]) for r in document["runs"]})
+        asked = []
+        if seeds is not None:
+            asked.append(f"seed {', '.join(map(str, seeds))}")
+        if tasks is not None:
+            asked.append(f"task {', '.join(tasks)}")
         raise ValueError(
-            f"no run of the submission has seed in {list(seeds or [])} and task in "
-            f"{list(tasks or [])}; it holds {', '.join(f'{t} seed {s}' for t, s in have)}"
+            f"no run of the submission has {' and '.join(asked)}; it holds "
+            f"{', '.join(f'{t} seed {s}' for t, s in have)}"
         )
     return chosen
 

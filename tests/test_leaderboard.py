@@ -175,6 +175,22 @@ def test_a_replay_on_another_cpu_than_the_runs_says_so_first(real, capsys):
     assert out[-1] == "1 of 1 runs match"
 
 
+def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys):
+    argv = ["leaderboard", "verify", str(real), "--seeds", "222"]
+    assert main([*argv, "--epochs", "9"]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == (
+        "replaying 1 run(s) of her (her) for 2 epoch(s) each, all they have (--epochs 9)"
+    )
+    argv = ["leaderboard", "verify", str(real), "--seeds", "999", "--tasks", "FetchPush"]
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert (
+        "no run of the submission has seed 999 and task FetchPush; it holds FetchReach seed "
+        "111, FetchReach seed 222"
+    ) in err
+
+
 def test_cpu_notes_name_each_other_cpu_and_the_runs_that_recorded_none():
     here = {"model": "A", "kernels": "AVX2"}
     other = {"model": "B", "kernels": "AVX512"}
