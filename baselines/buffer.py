@@ -25,8 +25,13 @@ class EpisodeBuffer:
     """A FIFO of whole episodes. Capacity is given in transitions, as in the study (1e6)."""
 
     def __init__(self, horizon: int, obs_dim: int, goal_dim: int, action_dim: int, capacity: int):
+        if capacity < horizon:
+            raise ValueError(
+                f"a buffer of {capacity} transitions holds no whole episode of {horizon} steps; "
+                f"give buffer_size >= {horizon}"
+            )
         self.horizon = horizon
-        self.max_episodes = max(1, capacity // horizon)
+        self.max_episodes = capacity // horizon
         n = self.max_episodes
         self.obs = np.zeros((n, horizon + 1, obs_dim), np.float32)
         self.achieved_goals = np.zeros((n, horizon + 1, goal_dim), np.float32)

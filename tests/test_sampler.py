@@ -96,3 +96,9 @@ def test_the_buffer_is_a_fifo_with_capacity_in_transitions(buffer):
     assert np.all(buffer.obs == 1.0)  # the four oldest were overwritten
     with pytest.raises(ValueError, match="horizon"):
         buffer.add(more._replace(obs=np.ones((20, T + 2, 2), np.float32)))
+
+
+def test_a_buffer_that_holds_no_whole_episode_is_refused():
+    # before: capacity 10 gave a buffer of one episode, 50 transitions, without a word
+    with pytest.raises(ValueError, match="10 transitions holds no whole episode of 50 steps"):
+        EpisodeBuffer(50, obs_dim=2, goal_dim=2, action_dim=1, capacity=10)
