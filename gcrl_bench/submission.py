@@ -117,8 +117,8 @@ def bundle(
     link: str = "",
     description: str = "",
 ) -> tuple[dict[str, Any], list[str]]:
-    """The submission of one agent's finished runs in `results` on `track`'s tasks, and the
-    runs left out (unfinished, or on another task)."""
+    """The submission of one agent's finished runs in `results` on `track`'s tasks and seeds,
+    and the runs left out (unfinished, or on another task or seed)."""
     results = Path(results)
     if not re.fullmatch(NAME_PATTERN, name):
         raise SubmissionError(
@@ -146,6 +146,8 @@ def bundle(
             left_out.append(
                 f"{task} seed {seed} (made with --compile; a submission is replayed eager)"
             )
+        elif seed not in track.seeds:
+            left_out.append(f"{task} seed {seed} (not a seed of track {track.name})")
         else:
             runs.append(run_entry(folder))
             agent = agent or folder.read_json_config()["agent"]

@@ -466,6 +466,20 @@ def test_submit_writes_nothing_invalid(smoke_results, tmp_path, capsys):
     assert "unknown track 'lite'" in capsys.readouterr().err
 
 
+def test_submit_leaves_out_the_seeds_the_track_does_not_have(smoke_results, tmp_path, capsys):
+    # before: a folder with one seed more than the track's could not be submitted at all
+    results = tmp_path / "results"
+    shutil.copytree(smoke_results, results)
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke"]
+    assert main([*argv, "--seed", "333", "--out", str(results), "--no-report"]) == 0
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
+    out = tmp_path / "her.json"
+    argv = ["submit", str(results), "--name", "her", "--track", "smoke", "--out", str(out)]
+    assert main([*argv, *meta]) == 0
+    assert "left out: FetchReach seed 333 (not a seed of track smoke)" in capsys.readouterr().out
+    assert [run["seed"] for run in json.loads(out.read_text())["runs"]] == [111, 222]
+
+
 def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_path, capsys):
     meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
     argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", *meta]
