@@ -164,7 +164,8 @@ def _run(args: argparse.Namespace) -> int:
     collector = " and a collector process" if args.overlap else ""
     at_once = min(args.jobs, len(specs))
     asked = at_once * (threads + args.overlap)
-    if args.backend == "local" and asked > (cores := os.cpu_count() or 1):
+    on_this_machine = args.backend == "local" or not args.address
+    if on_this_machine and asked > (cores := os.cpu_count() or 1):
         print(
             f"note: {count(at_once, 'run')} at a time with {count(threads, 'torch thread')} "
             f"each{collector} need {asked} cores, and this machine has {cores}; the runs will "

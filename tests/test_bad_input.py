@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import report
+from gcrl_bench import executors, report
 from gcrl_bench.cli import main
+from gcrl_bench.executors import LocalExecutor
 from gcrl_bench.records import (
     MARKER,
     ROOT_ORPHAN_AGE_S,
@@ -407,17 +408,34 @@ def test_steps_on_a_one_step_agent_says_it_has_no_n(tmp_path, capsys):
     )
 
 
-def test_more_threads_than_cores_is_noted_before_the_plan(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize(
+    "backend, noted",
+    [
+        ([], True),
+        (["--backend", "ray"], True),  # a Ray instance of its own, on this machine
+        (["--backend", "ray", "--address", "head:6379"], False),  # the cluster's cores
+    ],
+)
+def test_more_threads_than_cores_is_noted_before_the_plan(
+    tmp_path, capsys, monkeypatch, backend, noted
+):
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    # Ray itself is not what this checks: its executor is a local one here
+    monkeypatch.setattr(executors, "require_ray", lambda: None)
+    monkeypatch.setattr(
+        executors, "RayExecutor", lambda root, address, threads, *_: LocalExecutor(root, 1, threads)
+    )
     out = tmp_path / "results"
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
     argv += ["--cpus-per-run", "3", "--set", "epochs=1", "--out", str(out), "--no-report"]
-    assert main(argv) == 0
+    assert main([*argv, *backend]) == 0
     printed = capsys.readouterr().out
-    assert printed.startswith(
+    note = (
         "note: 1 run at a time with 3 torch threads each need 3 cores, and this machine has 2; "
         "the runs will slow each other down\nplan: "
     )
+    assert printed.startswith(note) == noted
+    assert printed.startswith("plan: ") == (not noted)
 
 
 def test_a_reader_that_goes_away_ends_the_listing_quietly():
