@@ -15,13 +15,16 @@ empty grid (`grid_task(n)`; 9x9 is small enough for HER at the study's protocol)
 
 With `--record FILE`, each finished run is appended to FILE as one JSON line, runs already in it
 are skipped, and the table covers every run in it: several processes (say one per seed) can share
-one file, and a rerun after an interruption only trains what is missing.
+one file, and a rerun after an interruption only trains what is missing. With `--checkpoints DIR`
+as well, a run saves itself to DIR after every epoch and a rerun goes on from its last epoch, as
+`gcrl-bench run` does: for runs of hours (FetchPush in the bf16 modes on a CPU without bf16 units).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import pickle
 import re
 import time
 from pathlib import Path
@@ -33,6 +36,7 @@ from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import TaskSpec, grid_task, task_spec
 from gcrl_bench.plugins import agent_class, build_config
+from gcrl_bench.records import write_atomic
 from gcrl_bench.trainer import Trainer
 
 MODES = {  # name: (overlap, precision, compiled)
@@ -56,16 +60,26 @@ def train(
     overlap: bool,
     precision: str,
     compiled: bool,
+    checkpoint: Path | None = None,
 ) -> tuple[list[float], list[float]]:
-    """Test success after each epoch, and seconds per epoch, of one run."""
+    """Test success after each epoch, and seconds per epoch, of one run; with a checkpoint file,
+    saved after every epoch and resumed from."""
     Agent = agent_class(agent_name)
     agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
     successes, seconds = [], []
     with Trainer(agent, budget, seed, overlap, precision, compiled) as trainer:
+        if checkpoint and checkpoint.exists():
+            state = pickle.loads(checkpoint.read_bytes())
+            trainer.load_state_dict(state["trainer"])
+            successes, seconds = state["success"], state["seconds"]
+            print(f"  seed {seed}: resumed after epoch {trainer.epoch}", flush=True)
         while not trainer.done:
             start = time.perf_counter()
             successes.append(trainer.run_epoch().success_rate)
             seconds.append(time.perf_counter() - start)
+            if checkpoint:
+                state = {"trainer": trainer.state_dict(), "success": successes, "seconds": seconds}
+                write_atomic(checkpoint, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
             print(
                 f"  seed {seed}, epoch {len(successes)}/{budget.epochs}: success "
                 f"{successes[-1]:.2f}, {seconds[-1]:.0f} s",
@@ -84,6 +98,7 @@ def main() -> None:
     parser.add_argument("--modes", nargs="+", choices=list(MODES), default=list(MODES))
     parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
     parser.add_argument("--record", type=Path, help="JSON lines of finished runs, shared, resumed")
+    parser.add_argument("--checkpoints", type=Path, help="a folder for unfinished runs' states")
     args = parser.parse_args()
     set_torch_threads(args.threads)
     spec = resolve_task(args.task)
@@ -112,12 +127,18 @@ def main() -> None:
         for mode in args.modes:
             if (mode, seed) in runs:
                 continue
-            success, took = train(args.agent, spec, budget, seed, *MODES[mode])
+            checkpoint = None
+            if args.checkpoints:
+                name = f"{args.agent}-{spec.name}-{budget.name}-{budget.epochs}-{mode}-{seed}.pkl"
+                checkpoint = args.checkpoints / name.replace(" ", "_")
+            success, took = train(args.agent, spec, budget, seed, *MODES[mode], checkpoint)
             runs[mode, seed] = success, took
             if args.record:
                 run = {**setting, "mode": mode, "seed": seed, "success": success, "seconds": took}
                 with args.record.open("a") as record:
                     record.write(json.dumps(run) + "\n")
+            if checkpoint:
+                checkpoint.unlink()  # the run is in the record now; its replay is large
             shown = " ".join(f"{s:.2f}" for s in success)
             print(f"{mode}, seed {seed}: {shown} ({np.median(took):.1f} s / epoch)", flush=True)
     print_table(runs, budget.epochs)
