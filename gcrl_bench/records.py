@@ -8,6 +8,7 @@ RESULTS/runs/<task>/<agent>/seed<seed>/
     tensorboard/       the same as TensorBoard scalars, where tensorboard is installed
     checkpoint.pkl     everything needed to resume after the last finished epoch
     final.json         written last: the run is complete
+    error.txt          why the run's last attempt failed, if it did (gone once it is retried)
 """
 
 from __future__ import annotations
@@ -154,7 +155,14 @@ def open_results(root: Path) -> Path:
     return root
 
 
-_RUN_FILES = ("config.json", "epochs.json", "progress.csv", "checkpoint.pkl", "final.json")
+_RUN_FILES = (
+    "config.json",
+    "epochs.json",
+    "progress.csv",
+    "checkpoint.pkl",
+    "final.json",
+    "error.txt",
+)
 
 
 _SEED_DIR = re.compile(r"seed(-?\d+)")
@@ -181,6 +189,7 @@ class RunFolder:
     csv = property(lambda self: self.path / "progress.csv")
     checkpoint = property(lambda self: self.path / "checkpoint.pkl")
     final = property(lambda self: self.path / "final.json")
+    error = property(lambda self: self.path / "error.txt")
 
     def is_finished(self) -> bool:
         return self.final.exists()
@@ -190,6 +199,13 @@ class RunFolder:
 
     def remove_orphans(self) -> None:
         remove_orphans(self.path, _RUN_FILES)
+
+    def read_error(self) -> str | None:
+        """The one line error.txt holds, if the run's last attempt failed."""
+        try:
+            return self.error.read_text().strip()
+        except FileNotFoundError:
+            return None
 
     def read_json_config(self) -> dict:
         return read_json(self.config, ("agent", "task", "seed", "budget", "config"))

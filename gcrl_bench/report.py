@@ -41,6 +41,7 @@ class Unfinished:
     agent: str
     seed: int
     note: str  # how far it got
+    error: str | None = None  # why its last attempt failed, if it did
 
 
 @dataclass
@@ -85,7 +86,7 @@ def load_results(root: Path) -> Results:
     for task, label, seed in run_folders(root):
         folder = RunFolder(root, task, label, seed)
         if not folder.is_finished():
-            unfinished.append(Unfinished(task, label, seed, _progress(folder)))
+            unfinished.append(Unfinished(task, label, seed, _progress(folder), folder.read_error()))
             continue
         try:
             runs.append(_load_run(folder, task, label, seed))
@@ -248,6 +249,7 @@ class _Figures:
 def _header(results: Results) -> list[str]:
     runs = results.runs
     budgets = sorted({r.budget for r in runs})
+    failed = sum(bool(u.error) for u in results.unfinished)
     return [
         "# gcrl-bench report",
         "",
@@ -255,6 +257,7 @@ def _header(results: Results) -> list[str]:
         f"({_count(len({r.agent for r in runs}), 'agent')} x "
         f"{_count(len({r.task for r in runs}), 'task')}), "
         f"{len(results.unfinished)} unfinished"
+        + (f" ({failed} failed)" if failed else "")
         + (f", {len(results.bad)} with bad records" if results.bad else "")
         + f"; budget {', '.join(budgets) or 'n/a'}"
         + (" (each agent label carries its budget)" if len(budgets) > 1 else "")
@@ -479,10 +482,18 @@ def _unfinished_section(unfinished: list[Unfinished]) -> list[str]:
     md = ["## Unfinished runs", ""]
     if not unfinished:
         return md + ["None.", ""]
-    md += ["Not scored anywhere above; rerun the same `gcrl-bench run` command to finish them.", ""]
+    failed = [u for u in unfinished if u.error]
+    md += [
+        "Not scored anywhere above; rerun the same `gcrl-bench run` command to finish them"
+        + ("; a failed run fails again until what its error names is fixed." if failed else "."),
+        "",
+    ]
     md += md_table(
         ["task", "agent", "seed", "progress"],
-        [[u.task, u.agent, str(u.seed), u.note] for u in unfinished],
+        [
+            [u.task, u.agent, str(u.seed), u.note + (f"; failed: {u.error}" if u.error else "")]
+            for u in unfinished
+        ],
         [False, False, True, False],
     )
     return md + [""]

@@ -22,6 +22,7 @@ from gcrl_bench.records import (
     RunFolder,
     differing_fields,
     versions,
+    write_atomic,
     write_json,
 )
 from gcrl_bench.tensorboard import TensorBoardLog
@@ -157,9 +158,25 @@ def resolved_config(spec: RunSpec) -> dict[str, Any]:
 
 def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda e: None) -> dict:
     """Runs (or resumes, or skips) one run and returns its final record; RunBusy, before any
-    record is read or written, if another process holds the run's lock."""
-    with run_lock(RunFolder(root, spec.task, spec.label, spec.seed).path, spec.describe()):
-        return _run_locked(spec, root, report)
+    record is read or written, if another process holds the run's lock. A failure is also
+    written to the run's error.txt, for the report; a retry removes it."""
+    folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    with run_lock(folder.path, spec.describe()):
+        folder.error.unlink(missing_ok=True)
+        try:
+            return _run_locked(spec, root, report)
+        except Exception as error:
+            _keep_error(folder, error)
+            raise
+
+
+def _keep_error(folder: RunFolder, error: Exception) -> None:
+    message = " ".join(f"{type(error).__name__}: {error}".split())  # one line
+    try:
+        if folder.path.is_dir():  # a run whose folder was deleted must not recreate it
+            write_atomic(folder.error, (message + "\n").encode())
+    except OSError:  # an unwritable results folder: the command reports the error itself
+        pass
 
 
 def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> dict:

@@ -11,6 +11,7 @@ import pytest
 from rliable import library, metrics
 
 from gcrl_bench import scoring
+from gcrl_bench.cli import main
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, write_json
 from gcrl_bench.report import final_success, load_results, write_report
 
@@ -232,6 +233,24 @@ def test_unfinished_run_is_listed_not_scored(tmp_path):
     unfinished = text[text.index("## Unfinished runs") :]
     assert "| FetchReach | her | 444 | 1 of 2 epochs |" in unfinished
     assert "| FetchReach | her | 3 | 0.60 |" in text  # still three seeds
+
+
+def test_a_failed_run_is_listed_with_its_error_until_it_is_retried(tmp_path, capsys):
+    # before: listed as a plain unfinished run, so the cause was only in the console's scrollback
+    out = tmp_path / "results"
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
+    argv += ["--set", "epochs=1", "--out", str(out)]
+    assert main([*argv, "--set", "buffer_size=10"]) == 1
+    error = "ValueError: a buffer of 10 transitions holds no whole episode of 50 steps"
+    text = (out / "report.md").read_text()
+    assert "0 finished runs (0 agents x 0 tasks), 1 unfinished (1 failed)" in text
+    assert f"| FetchReach | her,buffer_size=10 | 1 | 0 of 1 epochs; failed: {error}" in text
+    folder = RunFolder(out, "FetchReach", "her", 1)
+    assert main(argv) == 0
+    folder.error.write_text("RuntimeError: from an earlier attempt\n")
+    assert main(argv) == 0  # finished already: a skip, and the stale error goes
+    assert not folder.error.exists()
+    capsys.readouterr()
 
 
 def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tmp_path):
