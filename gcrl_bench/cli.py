@@ -398,13 +398,13 @@ def _add_leaderboard_verbs(verbs) -> None:
         "--out", help="the file (default: this checkout's leaderboard/submissions/TRACK/NAME.json)"
     )
     submit.add_argument("--force", action="store_true", help="replace an existing --out file")
-    submit.set_defaults(handler=_submit)
+    submit.set_defaults(handler=_submit, parser=submit)
 
     board = verbs.add_parser("leaderboard", help="validate, verify and build the leaderboard")
     actions = board.add_subparsers(dest="action", required=True, metavar="ACTION")
     check = actions.add_parser("validate", help="check submission files; exit 1 if any is invalid")
     check.add_argument("files", nargs="+", metavar="FILE")
-    check.set_defaults(handler=_leaderboard_validate)
+    check.set_defaults(handler=_leaderboard_validate, parser=check)
     replay = actions.add_parser(
         "verify", help="re-run a submission's seeds for a few epochs and compare the records"
     )
@@ -418,13 +418,13 @@ def _add_leaderboard_verbs(verbs) -> None:
         help="on a full match, write DIR/verified/TRACK/NAME.json for the board",
     )
     replay.add_argument("--dir", default="leaderboard", help="the leaderboard folder (--record)")
-    replay.set_defaults(handler=_leaderboard_verify)
+    replay.set_defaults(handler=_leaderboard_verify, parser=replay)
     build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
     build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
     build.add_argument("--reps", type=_count, default=2000, help="bootstrap resamples per interval")
-    build.set_defaults(handler=_leaderboard_build)
+    build.set_defaults(handler=_leaderboard_build, parser=build)
     tracks = actions.add_parser("tracks", help="the tracks: tasks, budget, seeds, score")
-    tracks.set_defaults(handler=_leaderboard_tracks)
+    tracks.set_defaults(handler=_leaderboard_tracks, parser=tracks)
 
 
 def _budget_help() -> str:
@@ -499,7 +499,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Benchmark suite for multi-step off-policy goal-conditioned RL.",
     )
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="COMMAND")
-    verbs.add_parser("list", help="list the tasks, suites and agents").set_defaults(handler=_list)
+    listing = verbs.add_parser("list", help="list the tasks, suites and agents")
+    listing.set_defaults(handler=_list, parser=listing)
 
     run = verbs.add_parser(
         "run",
@@ -588,11 +589,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_backend_options(run)
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
-    run.set_defaults(handler=_run)
+    run.set_defaults(handler=_run, parser=run)
 
     report = verbs.add_parser("report", help="tables and plots from a results folder")
     report.add_argument("results", help="a results folder written by gcrl-bench run")
-    report.set_defaults(handler=_report)
+    report.set_defaults(handler=_report, parser=report)
     _add_leaderboard_verbs(verbs)
     return parser
 
@@ -612,7 +613,9 @@ def _stdout_reader_gone() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args, unknown = build_parser().parse_known_args(argv)
+    if unknown:  # said by the command's own parser, so that its --help is the one named
+        args.parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     signal.signal(signal.SIGTERM, _interrupt)
     from gcrl_bench.leaderboard import LeaderboardError
     from gcrl_bench.plugins import PluginError

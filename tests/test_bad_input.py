@@ -208,7 +208,9 @@ def test_usage_errors_of_any_verb_are_one_line(capsys):
     for argv, message in [
         ([], "the following arguments are required: COMMAND"),
         (["report"], "the following arguments are required: results"),
-        (["run", "--nope"], "unrecognized arguments: --nope"),
+        (["run", "--nope"], "unrecognized arguments: --nope; see gcrl-bench run --help"),
+        (["report", "r", "--reps", "9"], "--reps 9; see gcrl-bench report --help"),
+        (["leaderboard", "tracks", "x"], "x; see gcrl-bench leaderboard tracks --help"),
     ]:
         status, err = _cli(argv, capsys)
         assert status == 2 and err.count("\n") == 1 and err.startswith("gcrl-bench: error: ")
