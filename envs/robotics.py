@@ -34,6 +34,10 @@ def make_robotics_env(env_id: str, **kwargs) -> gym.Env:
     `gym.make` would only add a Python call per step.
     """
     env = stock_robotics_env(env_id, **kwargs)
+    render_mode, modes = kwargs.get("render_mode"), env.metadata["render_modes"]
+    if render_mode not in (None, *modes):  # gymnasium-robotics would fail only at render()
+        env.close()
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
     env._utils = _IndexedRobotJoints(env._utils, env.model, env._model_names.joint_names)
     return env
 

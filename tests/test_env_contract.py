@@ -126,6 +126,13 @@ def test_a_step_before_the_first_reset_is_a_clear_error():
         env.step(env.action_space.sample())
 
 
+@pytest.mark.parametrize("name", ["FetchReach", "HandReach", "GridEmpty25", "SawyerReachXYZ"])
+def test_an_unknown_render_mode_is_refused_when_the_task_is_made(name):
+    # before: Fetch and Hand took any render_mode, and failed only at the first render()
+    with pytest.raises(ValueError, match="render_mode must be None or one of .*, got 'bogus'"):
+        envs.make(name, render_mode="bogus")
+
+
 def test_unknown_task_names_the_valid_ones_and_the_closest():
     with pytest.raises(envs.UnknownNameError) as error:
         envs.make("FetchPickPlace")
