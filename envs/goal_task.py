@@ -20,11 +20,13 @@ class GoalTask(gym.Wrapper):
     - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
     - actions are checked: a wrong shape, a NaN or infinite component or an out-of-range discrete
       action raises ValueError, and so does a step before the first reset;
-    - `make(name, seed=s)` seeds the first reset and the action space.
+    - `make(name, seed=s)` seeds the first reset and the action space;
+    - the env's spaces are the sizes its TaskSpec gives, or it is refused when made.
     """
 
     def __init__(self, env: gym.Env, spec: TaskSpec, seed: int | None = None):
         super().__init__(env)
+        _check_spaces(env, spec)
         self.task = spec
         self._goal_env = env.unwrapped
         self._elapsed = 0
@@ -96,3 +98,19 @@ class GoalTask(gym.Wrapper):
         if not np.isfinite(action).all():  # MuJoCo would step on, its simulation unstable
             raise ValueError(f"{self.task.name}: the action {action.tolist()} is not finite")
         return action
+
+
+def _check_spaces(env: gym.Env, spec: TaskSpec) -> None:
+    """The env is the one its TaskSpec describes: the agents size their networks by the spec."""
+    actions = env.action_space
+    found = {  # key: (what, its size in the env)
+        "obs_dim": ("observations", env.observation_space["observation"].shape),
+        "goal_dim": ("goals", env.observation_space["desired_goal"].shape),
+        "action_dim": ("actions", (actions.n,) if spec.discrete else actions.shape),
+    }
+    for key, (what, shape) in found.items():
+        if shape != (getattr(spec, key),):
+            raise ValueError(
+                f"TaskSpec {spec.name!r} says {key} {getattr(spec, key)}, but its env's {what} "
+                f"have shape {shape}"
+            )

@@ -133,8 +133,11 @@ def suites() -> dict[str, tuple[str, ...]]:
     return dict(SUITES)
 
 
-def task_spec(name: str) -> TaskSpec:
-    """The TaskSpec of a task, or an UnknownNameError naming the valid tasks."""
+def task_spec(name: str | TaskSpec) -> TaskSpec:
+    """The TaskSpec of a task (a TaskSpec is its own), or an UnknownNameError naming the valid
+    tasks."""
+    if isinstance(name, TaskSpec):
+        return name
     if not isinstance(name, str):
         raise TypeError(f"a task is given by its name (a str) or its TaskSpec, got {name!r}")
     if name in SUITES:
@@ -150,6 +153,8 @@ def task_spec(name: str) -> TaskSpec:
 
 def resolve_tasks(selection: str) -> list[str]:
     """Task names from a task name, a suite name, or a comma-separated list of either."""
+    if not isinstance(selection, str):
+        raise TypeError(f"tasks are selected by a str such as 'fetch,HandReach', got {selection!r}")
     names: list[str] = []
     for part in (p.strip() for p in selection.split(",") if p.strip()):
         if part in SUITES:
@@ -165,7 +170,7 @@ def resolve_tasks(selection: str) -> list[str]:
 def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTask:
     """Builds a task from its name or its TaskSpec. `seed` seeds its first reset and its action
     space."""
-    spec = task if isinstance(task, TaskSpec) else task_spec(task)
+    spec = task_spec(task)
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed)
 
 

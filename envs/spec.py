@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -44,6 +45,25 @@ class TaskSpec:
     obs_to_goal: Callable[[np.ndarray], np.ndarray]  # [..., obs_dim] -> [..., goal_dim]
     kwargs: dict[str, Any] = field(default_factory=dict)
     description: str = ""
+
+    def __post_init__(self) -> None:
+        for key, allowed in (("family", get_args(Family)), ("action_kind", get_args(ActionKind))):
+            if getattr(self, key) not in allowed:
+                raise ValueError(
+                    f"TaskSpec {self.name!r}: {key} is one of {', '.join(allowed)}, "
+                    f"got {getattr(self, key)!r}"
+                )
+        for key in ("horizon", "cycles_per_epoch", "obs_dim", "goal_dim", "action_dim"):
+            value = getattr(self, key)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(
+                    f"TaskSpec {self.name!r}: {key} is a whole number of at least 1, got {value!r}"
+                )
+        if not re.fullmatch(r"[\w.]+:\w+", self.entry_point):
+            raise ValueError(
+                f"TaskSpec {self.name!r}: entry_point is 'package.module:function', "
+                f"got {self.entry_point!r}"
+            )
 
     @property
     def gamma(self) -> float:

@@ -1,5 +1,6 @@
 """The goal-env contract, checked on every task of the registry."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -160,6 +161,39 @@ def test_suites_name_known_tasks():
         assert set(names) <= set(ALL_TASKS)
     with pytest.raises(envs.UnknownNameError, match="Valid tasks and suites"):
         envs.resolve_tasks("suit")
+    with pytest.raises(TypeError, match="tasks are selected by a str"):
+        envs.resolve_tasks(None)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"horizon": 0}, "'FetchReach': horizon is a whole number of at least 1, got 0"),
+        ({"obs_dim": 2.5}, "'FetchReach': obs_dim is a whole number of at least 1, got 2.5"),
+        ({"action_kind": "box"}, "'FetchReach': action_kind is one of continuous, discrete"),
+        ({"family": "mine"}, "'FetchReach': family is one of fetch, hand, sawyer, grid"),
+        ({"entry_point": "robotics"}, "entry_point is 'package.module:function', got 'robotics'"),
+    ],
+)
+def test_a_task_spec_out_of_its_ranges_is_refused(change, message):
+    with pytest.raises(ValueError, match=message):
+        dataclasses.replace(envs.task_spec("FetchReach"), **change)
+
+
+@pytest.mark.parametrize(
+    "task, change, message",
+    [
+        ("FetchReach", {"obs_dim": 7}, "says obs_dim 7, but its env's observations have shape "),
+        ("HandReach", {"goal_dim": 3}, "says goal_dim 3, but its env's goals have shape \\(15,\\)"),
+        ("GridEmpty25", {"action_dim": 4}, "says action_dim 4, but its env's actions have shape "),
+    ],
+)
+def test_a_task_spec_that_does_not_describe_its_env_is_refused_when_made(task, change, message):
+    # before: made without a word, and the agent's networks, sized by the spec, failed later
+    spec = dataclasses.replace(envs.task_spec(task), **change)
+    with pytest.raises(ValueError, match=message):
+        envs.make(spec)
+    assert envs.task_spec(spec) is spec
 
 
 def test_gym_make_builds_the_registered_ids():
