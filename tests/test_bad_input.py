@@ -43,9 +43,10 @@ class StrictConfig(AgentConfig):
         if not 0.0 <= self.rate <= 1.0:
             raise ValueError(f"rate must be in [0, 1], got {self.rate}")
 
-class Strict(Agent):
+class Strict(Agent):  # refused at its config, before any of these is called
     name = "strict"
     Config = StrictConfig
+    act = store = train = state_dict = load_state_dict = lambda self, *args: None
 """,
 }
 
