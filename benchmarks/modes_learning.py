@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import pickle
 import re
 import time
 from pathlib import Path
@@ -36,7 +35,7 @@ from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import TaskSpec, grid_task, task_spec
 from gcrl_bench.plugins import agent_class, build_config
-from gcrl_bench.records import write_atomic
+from gcrl_bench.records import RunFolder
 from gcrl_bench.trainer import Trainer
 
 MODES = {  # name: (overlap, precision, compiled)
@@ -60,26 +59,26 @@ def train(
     overlap: bool,
     precision: str,
     compiled: bool,
-    checkpoint: Path | None = None,
+    checkpoints: RunFolder | None = None,
 ) -> tuple[list[float], list[float]]:
-    """Test success after each epoch, and seconds per epoch, of one run; with a checkpoint file,
-    saved after every epoch and resumed from."""
+    """Test success after each epoch, and seconds per epoch, of one run; with a folder for its
+    checkpoint, saved after every epoch and resumed from."""
     Agent = agent_class(agent_name)
     agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
     successes, seconds = [], []
     with Trainer(agent, budget, seed, overlap, precision, compiled) as trainer:
-        if checkpoint and checkpoint.exists():
-            state = pickle.loads(checkpoint.read_bytes())
+        state = checkpoints.load_checkpoint() if checkpoints else None
+        if state is not None:
             trainer.load_state_dict(state["trainer"])
-            successes, seconds = state["success"], state["seconds"]
+            successes, seconds = map(list, state["records"])
             print(f"  seed {seed}: resumed after epoch {trainer.epoch}", flush=True)
         while not trainer.done:
             start = time.perf_counter()
             successes.append(trainer.run_epoch().success_rate)
             seconds.append(time.perf_counter() - start)
-            if checkpoint:
-                state = {"trainer": trainer.state_dict(), "success": successes, "seconds": seconds}
-                write_atomic(checkpoint, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+            if checkpoints:
+                records = (successes, seconds)  # the runner's checkpoint keeps its epoch records
+                checkpoints.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
             print(
                 f"  seed {seed}, epoch {len(successes)}/{budget.epochs}: success "
                 f"{successes[-1]:.2f}, {seconds[-1]:.0f} s",
@@ -127,18 +126,18 @@ def main() -> None:
         for mode in args.modes:
             if (mode, seed) in runs:
                 continue
-            checkpoint = None
-            if args.checkpoints:
-                name = f"{args.agent}-{spec.name}-{budget.name}-{budget.epochs}-{mode}-{seed}.pkl"
-                checkpoint = args.checkpoints / name.replace(" ", "_")
-            success, took = train(args.agent, spec, budget, seed, *MODES[mode], checkpoint)
+            checkpoints = None
+            if args.checkpoints:  # a run folder's layout: DIR/runs/<task>/<run>/seed<seed>/
+                run = f"{args.agent},{budget.name},{budget.epochs},{mode.replace(' ', ',')}"
+                checkpoints = RunFolder(args.checkpoints, spec.name, run, seed)
+            success, took = train(args.agent, spec, budget, seed, *MODES[mode], checkpoints)
             runs[mode, seed] = success, took
             if args.record:
                 run = {**setting, "mode": mode, "seed": seed, "success": success, "seconds": took}
                 with args.record.open("a") as record:
                     record.write(json.dumps(run) + "\n")
-            if checkpoint:
-                checkpoint.unlink()  # the run is in the record now; its replay is large
+            if checkpoints:
+                checkpoints.checkpoint.unlink()  # the run is in the record now; its replay is large
             shown = " ".join(f"{s:.2f}" for s in success)
             print(f"{mode}, seed {seed}: {shown} ({np.median(took):.1f} s / epoch)", flush=True)
     print_table(runs, budget.epochs)
