@@ -9,8 +9,13 @@ For each seed, trains the agent once per mode: serial fp32 (the study's protocol
 (episodes from an actor one cycle older), `--precision bf16` (serial, updates under bf16
 autocast) and all of `--overlap --precision bf16 --compile` (the fastest way to run; needs a C++
 compiler). The modes alternate within each seed, so a slower stretch of the machine falls on
-all of them alike. Prints each epoch's test success as it ends, each run's curve, then per mode
-the mean over seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n
+all of them alike. On a CPU without bf16 matrix units, where torch's bf16 is many times slower
+than fp32, the modes "serial bf16 simulated" and "overlap bf16 simulated" run the bf16 mode with
+its matrix products done as bf16 hardware does them, at about fp32's speed (`bf16_numerics.py`
+says how and checks it against torch's kernels); they are asked for by name.
+
+Prints each epoch's test success as it ends, each run's curve, then per mode the mean over
+seeds at each epoch and the seconds per epoch. `GridEmpty<n>` names any n x n
 empty grid (`grid_task(n)`; 9x9 is small enough for HER at the study's protocol).
 
 With `--record FILE`, each finished run is appended to FILE as one JSON line, runs already in it
@@ -29,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bf16_numerics import simulated
 
 from gcrl_bench.baselines.precision import cpu_has_bf16_units
 from gcrl_bench.baselines.threads import set_torch_threads
@@ -38,12 +44,15 @@ from gcrl_bench.plugins import agent_class, build_config
 from gcrl_bench.records import RunFolder
 from gcrl_bench.trainer import Trainer
 
-MODES = {  # name: (overlap, precision, compiled)
-    "serial fp32": (False, "fp32", False),
-    "overlap fp32": (True, "fp32", False),
-    "serial bf16": (False, "bf16", False),
-    "overlap bf16 compile": (True, "bf16", True),
+MODES = {  # name: (overlap, precision, compiled, bf16 products simulated in fp32)
+    "serial fp32": (False, "fp32", False, False),
+    "overlap fp32": (True, "fp32", False, False),
+    "serial bf16": (False, "bf16", False, False),
+    "overlap bf16 compile": (True, "bf16", True, False),
+    "serial bf16 simulated": (False, "bf16", False, True),
+    "overlap bf16 simulated": (True, "bf16", False, True),
 }
+SIMULATED = [mode for mode, (*_, simulate) in MODES.items() if simulate]
 
 
 def resolve_task(name: str) -> TaskSpec:
@@ -59,6 +68,7 @@ def train(
     overlap: bool,
     precision: str,
     compiled: bool,
+    simulate: bool,
     checkpoints: RunFolder | None = None,
 ) -> tuple[list[float], list[float]]:
     """Test success after each epoch, and seconds per epoch, of one run; with a folder for its
@@ -66,7 +76,8 @@ def train(
     Agent = agent_class(agent_name)
     agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
     successes, seconds = [], []
-    with Trainer(agent, budget, seed, overlap, precision, compiled) as trainer:
+    trainer = Trainer(agent, budget, seed, overlap, precision, compiled)
+    with trainer, simulated(simulate):
         state = checkpoints.load_checkpoint() if checkpoints else None
         if state is not None:
             trainer.load_state_dict(state["trainer"])
@@ -94,7 +105,8 @@ def main() -> None:
     parser.add_argument("--budget", default="paper")
     parser.add_argument("--epochs", type=int, default=None, help="overrides the budget's")
     parser.add_argument("--seeds", type=int, nargs="+", default=[111, 222, 333])
-    parser.add_argument("--modes", nargs="+", choices=list(MODES), default=list(MODES))
+    real_modes = [mode for mode in MODES if mode not in SIMULATED]
+    parser.add_argument("--modes", nargs="+", choices=list(MODES), default=real_modes)
     parser.add_argument("--threads", type=int, default=1, help="torch threads of the learner")
     parser.add_argument("--record", type=Path, help="JSON lines of finished runs, shared, resumed")
     parser.add_argument("--checkpoints", type=Path, help="a folder for unfinished runs' states")
@@ -115,10 +127,12 @@ def main() -> None:
         "budget": budget.name,
         "epochs": budget.epochs,
     }
-    if any(MODES[mode][1] == "bf16" for mode in args.modes) and not cpu_has_bf16_units():
+    emulated = [mode for mode in args.modes if MODES[mode][1] == "bf16" and mode not in SIMULATED]
+    if emulated and not cpu_has_bf16_units():
         print(
-            "note: this CPU has no bf16 matrix units (AVX512-BF16 or AMX), so the bf16 modes are "
-            'emulated and many times slower; --modes "serial fp32" "overlap fp32" leaves them out',
+            "note: this CPU has no bf16 matrix units (AVX512-BF16 or AMX), so torch emulates bf16 "
+            f"and {', '.join(emulated)} run many times slower; the modes "
+            f"{', '.join(SIMULATED)} give bf16's numerics at about fp32's speed",
             flush=True,
         )
     runs = read_runs(args.record, setting)
