@@ -92,7 +92,7 @@ def compare(grads: list, reference: list) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--task", default="FetchPush")
-    parser.add_argument("--agent", default="her")
+    parser.add_argument("--agent", default="her", help="a TD3 agent (all but wgcsl)")
     parser.add_argument("--cycles", type=int, default=5, help="fp32 training before the check")
     parser.add_argument("--seed", type=int, default=111)
     args = parser.parse_args()
