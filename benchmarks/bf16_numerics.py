@@ -11,7 +11,8 @@ in fp32 and rounds the result to bf16. Everything else is the bf16 mode itself: 
 its casts, the bf16 activations and gradients, the fp32 output layers. Only the kernel that
 does the arithmetic is swapped, so the results differ from torch's bf16 kernels only where the
 two sum in another order and a result lands on the other side of a bf16 rounding boundary.
-`modes_learning.py --simulate-bf16` trains with it.
+`modes_learning.py` trains with it in its modes "serial bf16 simulated" and "overlap bf16
+simulated".
 
 This script trains the agent a few cycles in fp32, then takes one update (critic and actor) from
 that state three ways: in fp32, in the bf16 mode with torch's kernels, and in the bf16 mode with
