@@ -107,10 +107,12 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.address and args.backend != "ray":
         raise ValueError(f"--address {args.address} joins a Ray cluster: add --backend ray")
-    if args.backend == "ray":
-        from gcrl_bench.executors import require_ray
+    if args.backend == "ray":  # before the results folder is made
+        from gcrl_bench.executors import check_reachable, require_ray
 
-        require_ray()  # before the results folder is made
+        require_ray()
+        if args.address:
+            check_reachable(args.address)
     agents = _names("--agent", resolve_agents(args.agent), "an agent, all, a,b,c or module:Class")
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)

@@ -184,7 +184,7 @@ def test_an_address_where_no_cluster_listens_fails_in_seconds_and_says_so(tmp_pa
         assert main([*argv, "--out", str(out)]) == 2
         assert message in capsys.readouterr().err
         assert time.monotonic() - start < 30  # Ray on its own retried such an address for minutes
-    assert not (out / "runs").exists()
+    assert not out.exists()
 
 
 @needs_ray
