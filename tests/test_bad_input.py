@@ -423,8 +423,9 @@ def test_more_threads_than_cores_is_noted_before_the_plan(
     tmp_path, capsys, monkeypatch, backend, noted
 ):
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
-    # Ray itself is not what this checks: its executor is a local one here
+    # Ray itself is not what this checks: its executor is a local one here, with no cluster
     monkeypatch.setattr(executors, "require_ray", lambda: None)
+    monkeypatch.setattr(executors, "check_reachable", lambda address: None)
     monkeypatch.setattr(
         executors, "RayExecutor", lambda root, address, threads, *_: LocalExecutor(root, 1, threads)
     )
