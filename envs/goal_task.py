@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import EnvSpec
 
 from gcrl_bench.envs.spec import TaskSpec
 
@@ -16,18 +18,27 @@ class GoalTask(gym.Wrapper):
     - observations are Dicts of float arrays `observation`, `achieved_goal`, `desired_goal`;
     - `compute_reward(achieved_goal, desired_goal, info)` works on any leading batch shape and
       returns float32 sparse rewards (0 on success, -1 otherwise);
-    - `info["is_success"]` is a float on every step and agrees with the reward;
+    - `info["is_success"]` is a float after every reset and step and agrees with the reward;
     - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
     - actions are checked: a wrong shape, a NaN or infinite component or an out-of-range discrete
       action raises ValueError, and so does a step before the first reset;
     - `make(name, seed=s)` seeds the first reset and the action space;
+    - `spec` is the task's Gymnasium registration (max_episode_steps its horizon), so that
+      `gym.make(env.spec)` builds the task again;
     - the env's spaces are the sizes its TaskSpec gives, or it is refused when made.
     """
 
-    def __init__(self, env: gym.Env, spec: TaskSpec, seed: int | None = None):
+    def __init__(
+        self,
+        env: gym.Env,
+        spec: TaskSpec,
+        seed: int | None = None,
+        raw_kwargs: dict[str, Any] | None = None,  # what `env` was built with, for `self.spec`
+    ):
         super().__init__(env)
         _check_spaces(env, spec)
         self.task = spec
+        self._raw_kwargs = dict(raw_kwargs or {})
         self._goal_env = env.unwrapped
         self._elapsed = 0
         self._was_reset = False
@@ -43,6 +54,10 @@ class GoalTask(gym.Wrapper):
         obs, info = self.env.reset(seed=seed, options=options)
         self._elapsed = 0
         self._was_reset = True
+        if "is_success" not in info:  # Fetch and Hand say it only after a step
+            reward = self.compute_reward(obs["achieved_goal"], obs["desired_goal"])
+            info["is_success"] = float(reward == 0)
+        info["is_success"] = float(info["is_success"])
         return obs, info
 
     def step(self, action):
@@ -54,6 +69,17 @@ class GoalTask(gym.Wrapper):
         info["is_success"] = float(info["is_success"])
         truncated = bool(truncated) or self._elapsed >= self.task.horizon
         return obs, float(reward), False, truncated, info
+
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The task's registration `gcrl_bench/<Task>-v0` with the kwargs the env was built with;
+        None for a task that is not registered, such as `grid_task(9)`, or a variant of one."""
+        from gcrl_bench.envs.registry import task_spec  # the registry imports this module
+
+        registered = gym.registry.get(self.task.gym_id)
+        if registered is None or task_spec(self.task.name) != self.task:
+            return None
+        return dataclasses.replace(registered, kwargs={**registered.kwargs, **self._raw_kwargs})
 
     # -- rewards -------------------------------------------------------------------------------
     def compute_reward(self, achieved_goal, desired_goal, info: Any = None) -> np.ndarray:

@@ -171,7 +171,7 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
     """Builds a task from its name or its TaskSpec. `seed` seeds its first reset and its action
     space."""
     spec = task_spec(task)
-    return GoalTask(spec.build_raw(**kwargs), spec, seed=seed)
+    return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
 
 
 def _make_for_gym(task_name: str, **kwargs: Any) -> GoalTask:
@@ -192,5 +192,6 @@ def register_gym_ids() -> None:
                 id=spec.gym_id,
                 entry_point="gcrl_bench.envs.registry:_make_for_gym",
                 kwargs={"task_name": spec.name},
+                max_episode_steps=spec.horizon,
                 disable_env_checker=True,
             )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import select
 import signal
@@ -11,6 +12,18 @@ from pathlib import Path
 
 from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
+
+# what the `bench` extra installs, by import name: every command but `list` needs it
+BENCH_MODULES = ("torch", "rliable", "pandas", "matplotlib", "rich", "jsonschema", "filelock")
+INSTALL_BENCH = (
+    "install it with pip install 'gcrl-bench[bench]' (adding --extra-index-url "
+    "https://download.pytorch.org/whl/cpu fetches PyTorch's CPU build, which is enough)"
+)
+
+
+def bench_missing() -> list[str]:
+    """The modules of the bench extra that are not installed."""
+    return [name for name in BENCH_MODULES if importlib.util.find_spec(name) is None]
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -30,13 +43,12 @@ def _list(args: argparse.Namespace) -> int:
     print("\nsuites:")
     for suite, names in envs.suites().items():
         print(f"  {suite:<7} {', '.join(names)}")
-    try:
-        from gcrl_bench.plugins import builtin_agents, plugin_agents
-
-        print(f"\nagents: {', '.join(builtin_agents())}")
-    except ImportError:  # an environments-only install has no torch
-        print("\nagents: install the 'bench' extra to run agents")
+    if missing := bench_missing():  # an environments-only install
+        print(f"\nagents: need the bench extra ({', '.join(missing)} missing); {INSTALL_BENCH}")
         return 0
+    from gcrl_bench.plugins import builtin_agents, plugin_agents
+
+    print(f"\nagents: {', '.join(builtin_agents())}")
     plugins = [f"{name} ({entry.value})" for name, entry in plugin_agents().items()]
     print(f"plug-in agents: {', '.join(plugins) or 'none installed'}")
     return 0
@@ -618,6 +630,13 @@ def main(argv: list[str] | None = None) -> int:
     args, unknown = build_parser().parse_known_args(argv)
     if unknown:  # said by the command's own parser, so that its --help is the one named
         args.parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    if args.handler is not _list and (missing := bench_missing()):
+        print(
+            f"gcrl-bench: error: {args.parser.prog} needs the bench extra ({', '.join(missing)} "
+            f"missing); {INSTALL_BENCH}",
+            file=sys.stderr,
+        )
+        return 2
     signal.signal(signal.SIGTERM, _interrupt)
     from gcrl_bench.leaderboard import LeaderboardError
     from gcrl_bench.plugins import PluginError

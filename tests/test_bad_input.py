@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import executors, report
+from gcrl_bench import cli, executors, report
 from gcrl_bench.cli import main
 from gcrl_bench.executors import LocalExecutor
 from gcrl_bench.records import (
@@ -202,6 +202,23 @@ def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place
     for folder, message in cases.items():
         status, err = _cli(["report", folder], capsys)
         assert status == 2 and err.count("\n") == 1 and message in err
+    assert _snapshot(place) == before
+
+
+def test_without_the_bench_extra_list_says_how_to_get_it_and_other_verbs_refuse(
+    place, capsys, monkeypatch
+):
+    monkeypatch.setattr(cli, "BENCH_MODULES", (*cli.BENCH_MODULES, "gcrl_bench_absent_module"))
+    missing = "needs the bench extra (gcrl_bench_absent_module missing); install it with pip "
+    assert cli.main(["list"]) == 0
+    listing = capsys.readouterr().out
+    assert "GridEmpty50" in listing  # the tasks are listed all the same
+    assert "\nagents: need the bench extra (gcrl_bench_absent_module missing); " in listing
+    before = _snapshot(place)
+    for argv in (SMOKE, ["report", "results"], ["leaderboard", "tracks"]):
+        status, err = _cli(argv, capsys)
+        assert status == 2 and err.count("\n") == 1, err
+        assert err.startswith(f"gcrl-bench: error: gcrl-bench {argv[0]} ") and missing in err
     assert _snapshot(place) == before
 
 

@@ -73,6 +73,15 @@ def test_episode_truncates_exactly_at_the_horizon_and_never_terminates(env):
         )
 
 
+def test_reset_says_whether_its_goal_is_reached_already(env):
+    # HandReach sets a tenth of its goals to the hand's start, so some resets begin reached
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        assert isinstance(info["is_success"], float)
+        reward = env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+        assert (info["is_success"] == 1.0) == (reward == 0.0)
+
+
 def test_compute_reward_is_vectorized_over_any_batch_shape(env):
     observations, rewards = _rollout(env, seed=2, steps=6)
     achieved = np.stack([o["achieved_goal"] for o in observations[1:]]).reshape(2, 3, -1)
@@ -200,6 +209,27 @@ def test_gym_make_builds_the_registered_ids():
     env = gym.make("gcrl_bench/FetchReach-v0")
     obs, _ = env.reset(seed=0)
     assert obs["observation"].shape == (10,)
+
+
+@pytest.mark.parametrize("name", ["FetchReach", "HandReach", "SawyerReachXYZ", "GridEmpty25"])
+def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
+    made = envs.make(name, render_mode="rgb_array")
+    assert made.spec.id == f"gcrl_bench/{name}-v0"
+    assert made.spec.max_episode_steps == gym.spec(made.spec.id).max_episode_steps
+    assert made.spec.max_episode_steps == envs.task_spec(name).horizon
+    assert made.spec.kwargs == {"task_name": name, "render_mode": "rgb_array"}
+    again = gym.make(made.spec)
+    assert again.render_mode == "rgb_array"
+    first, _ = made.reset(seed=5)
+    second, _ = again.reset(seed=5)
+    for key in first:
+        np.testing.assert_array_equal(first[key], second[key])
+
+
+def test_an_unregistered_task_has_no_spec():
+    assert envs.make(envs.grid_task(9)).spec is None
+    variant = dataclasses.replace(envs.task_spec("GridEmpty25"), description="a variant")
+    assert envs.make(variant).spec is None
 
 
 def test_importing_the_envs_does_not_import_torch():
