@@ -21,7 +21,13 @@ import numpy as np
 
 from gcrl_bench import scoring
 from gcrl_bench.records import RecordError, read_json
-from gcrl_bench.submission import SubmissionError, grouped, read_submission, validate
+from gcrl_bench.submission import (
+    SubmissionError,
+    claimed_builtin,
+    grouped,
+    read_submission,
+    validate,
+)
 from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
 from gcrl_bench.tracks import LISTED, SCORES, TRACKS, Track, run_score
 from gcrl_bench.verify import digest
@@ -44,6 +50,31 @@ class Estimate:
 
 
 @dataclass(frozen=True)
+class Verification:
+    """How much of a submission a recorded replay confirmed: so many of its runs, each for its
+    first so many epochs, with identical records."""
+
+    runs: int
+    total_runs: int
+    epochs: int  # the fewest any replayed run was replayed for
+    total_epochs: int
+    setup: str  # what replayed them: "torch 2.13.0+cpu, mujoco 3.3.0, numpy 2.4.6, AVX2 kernels"
+
+    @property
+    def coverage(self) -> str:
+        """The board's cell: yes for every run to its last epoch, else the share replayed."""
+        if (self.runs, self.epochs) == (self.total_runs, self.total_epochs):
+            return "yes"
+        return f"{self.runs}/{self.total_runs} runs, {self.epochs}/{self.total_epochs} epochs"
+
+    def __str__(self) -> str:
+        return (
+            f"{self.runs} of {self.total_runs} runs x {self.epochs} of {self.total_epochs} "
+            f"epochs ({self.setup})"
+        )
+
+
+@dataclass(frozen=True)
 class Row:
     """One submission on its track's table."""
 
@@ -59,7 +90,7 @@ class Row:
     tasks: dict[str, Estimate]  # task -> mean score over seeds and its interval
     isb: float  # mean over tasks of the per-task mean final ISB; nan without a Q function
     tsb: float
-    verified: str  # "" or what a replay confirmed: "4 runs x 2 epochs (torch 2.13.0, ...)"
+    verified: Verification | None
 
 
 @dataclass(frozen=True)
@@ -84,7 +115,7 @@ class Entry:
     """A valid submission and what the board knows of its verification."""
 
     document: dict
-    verified: str
+    verified: Verification | None
 
 
 # -- reading ---------------------------------------------------------------------------------------
@@ -126,32 +157,71 @@ def load_entries(folder: Path) -> list[Entry]:
     return entries
 
 
-def verification(folder: Path, path: Path, document: dict) -> str:
-    """What verified/<track>/<name>.json confirms of this very file (its sha256); "" if none."""
+def verification(folder: Path, path: Path, document: dict) -> Verification | None:
+    """What verified/<track>/<name>.json confirms of this very file (its sha256): None if there
+    is no such record, the file changed since, or a replayed run mismatched; a LeaderboardError
+    if the record names runs or epochs the submission does not have."""
     record_path = folder / "verified" / document["track"] / f"{document['name']}.json"
     if not record_path.exists():
-        return ""
+        return None
     try:
         record = read_json(record_path, ("sha256", "runs", "versions"))
     except RecordError as error:
         raise LeaderboardError(str(error)) from None
-    runs = record["runs"]
+    runs, epochs_of = (
+        record["runs"],
+        {(r["task"], r["seed"]): r["epochs"] for r in document["runs"]},
+    )
+    problems = _record_problems(runs, epochs_of)
+    if problems:
+        raise LeaderboardError(
+            f"{record_path} is not a verification of {path}; replay it again (gcrl-bench "
+            "leaderboard verify --record):\n  " + "\n  ".join(problems)
+        )
     if record["sha256"] != digest(path) or not runs or not all(r["matches"] for r in runs):
-        return ""  # the submission changed since, or the replay did not match
-    epochs = min(r["epochs"] for r in runs)
+        return None
     versions = record["versions"]
-    shown = ", ".join(f"{name} {versions.get(name)}" for name in ("torch", "mujoco", "numpy"))
+    setup = ", ".join(f"{name} {versions.get(name)}" for name in ("torch", "mujoco", "numpy"))
     cpu = record.get("cpu")  # older records did not say
     if isinstance(cpu, dict) and cpu.get("kernels"):
-        shown += f", {cpu['kernels']} kernels"
-    return f"{len(runs)} runs x {epochs} epochs ({shown})"
+        setup += f", {cpu['kernels']} kernels"
+    return Verification(
+        runs=len(runs),
+        total_runs=len(document["runs"]),
+        epochs=min(r["epochs"] for r in runs),
+        total_epochs=max(epochs_of.values()),
+        setup=setup,
+    )
+
+
+def _record_problems(runs: object, epochs_of: dict[tuple[str, int], int]) -> list[str]:
+    """A verification record's runs: each a run of the submission, once, replayed for at least
+    one of its epochs and at most all of them."""
+    if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
+        return ["runs: not a list of replayed runs"]
+    problems, seen = [], set()
+    for i, run in enumerate(runs):
+        key = (run.get("task"), run.get("seed"))
+        epochs = run.get("epochs")
+        if key not in epochs_of:
+            problems.append(f"runs[{i}]: {key[0]} seed {key[1]} is no run of the submission")
+        elif key in seen:
+            problems.append(f"runs[{i}]: {key[0]} seed {key[1]} is listed twice")
+        elif not (isinstance(epochs, int) and 1 <= epochs <= epochs_of[key]):
+            problems.append(
+                f"runs[{i}].epochs: {epochs!r}, but the run has epochs 1 to {epochs_of[key]}"
+            )
+        if not isinstance(run.get("matches"), bool):
+            problems.append(f"runs[{i}].matches: {run.get('matches')!r}, not true or false")
+        seen.add(key)
+    return problems
 
 
 def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
-    """The built-in agents (gcrl-bench's entry points) that no submission was run with."""
+    """The built-in agents (gcrl-bench's entry points) that no submission is named for."""
     from gcrl_bench.plugins import builtin_agents
 
-    submitted = {d["agent"] for d in documents}
+    submitted = {claimed_builtin(d["name"]) for d in documents}
     return tuple(name for name in builtin_agents() if name not in submitted)
 
 
@@ -299,8 +369,10 @@ def track_note(board: TrackBoard, reps: int, seed: int) -> str:
         f"numpy seeded with {seed}). A task's column is the mean score over seeds with its 95% "
         "Student-t interval. ISB and TSB are the shooting and shifting biases of the last "
         "epoch's test episodes (docs/metrics.md), averaged over seeds, then over tasks; closer "
-        "to 0 is better; n/a for agents without a Q function. Verified: runs replayed by "
-        "`gcrl-bench leaderboard verify` with identical epoch records."
+        "to 0 is better; n/a for agents without a Q function. Verified: yes where `gcrl-bench "
+        "leaderboard verify` replayed every run of the submission to its last epoch with "
+        "identical epoch records (wall times aside), otherwise the share of runs and epochs it "
+        "replayed; what is not replayed is as submitted."
     )
 
 
@@ -342,7 +414,7 @@ def _track_section(tb: TrackBoard, board: Board) -> list[str]:
                 fmt(r.tsb),
                 *(str(r.tasks[t]) for t in tb.track.tasks),
                 str(r.seeds),
-                "yes" if r.verified else "no",
+                r.verified.coverage if r.verified else "no",
             ]
             for r in tb.rows
         ]
@@ -362,7 +434,7 @@ def _details(tb: TrackBoard) -> list[str]:
             md_text(r.agent),
             md_text(", ".join(r.authors)),
             md_text(r.description),
-            md_text(r.verified or "no"),
+            md_text(str(r.verified) if r.verified else "no"),
         ]
         for r in tb.rows
     ]

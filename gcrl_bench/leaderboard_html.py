@@ -127,11 +127,11 @@ def _row(row: Row, tasks: tuple[str, ...]) -> str:
     ]
     cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
     cells += [_cell(_raw(row.tasks[t].value), html.escape(str(row.tasks[t]))) for t in tasks]
-    verified = "yes" if row.verified else "no"
+    verified = row.verified.coverage if row.verified else "no"
     authors = ", ".join(row.authors)
     cells += [
         _cell(str(row.seeds), str(row.seeds)),
-        _cell(verified, verified, text=True, title=row.verified),
+        _cell(verified, html.escape(verified), text=True, title=str(row.verified or "")),
         _cell(authors, html.escape(authors), text=True),
     ]
     return f'<tr data-name="{html.escape(row.name)}">' + "".join(cells) + "</tr>"

@@ -5,8 +5,9 @@ package) for one track (gcrl_bench.tracks): metadata about the agent and one ent
 run (task, seed, final success, ISB, TSB, the success curve, every epoch's record, budget, n,
 config, versions). `validate` checks the schema with jsonschema and then what a schema cannot
 say: the track's tasks, seeds and budget; counters (env steps, updates) that are what that budget
-implies on the task; records that agree with each other; a plausible wall time; the versions
-that shape results; a built-in agent's name used for that agent's own code only. Every problem
+implies on the task; records that agree with each other; a plausible wall time; success rates
+that count test episodes; no run's records under two seeds; the versions that shape results; a
+built-in agent's name used for that agent's own code, with its defaults, only. Every problem
 comes back at once, each with its path in the file (`runs[3].seed`).
 """
 
@@ -236,7 +237,8 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
         if isinstance(run, dict):
             problems += budget_problems(i, run.get("budget"), track)
             problems += run_consistency(i, run, track)
-    problems += coverage_problems(runs, track) + builtin_problems(document, track)
+    problems += coverage_problems(runs, track) + repeat_problems(runs)
+    problems += builtin_problems(document, track)
     return _sorted(problems)
 
 
@@ -370,6 +372,7 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
                 )
             )
     problems += _counter_problems(at, run, records, track)
+    problems += _success_problems(at, records, track)
     times = [r.get("wall_time") for r in records]
     if all(_is_number(t) for t in times) and any(
         b <= a for a, b in zip(times, times[1:], strict=False)
@@ -382,6 +385,22 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
         )
     problems += _speed_problems(at, run.get("task"), last)
     return problems
+
+
+def _success_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
+    """A success rate is a count of successful test episodes over the budget's test episodes."""
+    episodes = track.resolved_budget().test_episodes
+    for i, record in enumerate(records):
+        rate = record.get("success_rate")
+        if _is_number(rate) and abs(rate * episodes - round(rate * episodes)) > 1e-6:
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].success_rate",
+                    f"{rate!r} is no count of the {episodes} test episodes an epoch of the "
+                    f"{track.budget} budget plays (k / {episodes})",
+                )
+            ]
+    return []
 
 
 def _speed_problems(at: str, task: Any, last: dict) -> list[Problem]:
@@ -508,24 +527,47 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
     return problems
 
 
+def repeat_problems(runs: list) -> list[Problem]:
+    """Two seeds never make the same epoch records where these hold losses or biases (they differ
+    in every digit), so one run's records under two seeds are a copy."""
+    first: dict[str, int] = {}
+    problems = []
+    for i, run in enumerate(runs):
+        records = run.get("epoch_records") if isinstance(run, dict) else None
+        if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
+            continue
+        if not any(r.get("bias") or r.get("train") for r in records):
+            continue  # only success rates and counters, which two seeds can share
+        # wall times aside: they are the one field a copy could change without a trace
+        key = json.dumps([{k: v for k, v in r.items() if k != "wall_time"} for r in records])
+        j = first.setdefault(key, i)
+        if j != i and runs[j].get("seed") != run.get("seed"):  # one seed twice: coverage says
+            problems.append(
+                Problem(
+                    f"runs[{i}].epoch_records",
+                    f"the same as runs[{j}]'s (seed {runs[j].get('seed')!r}); each seed's run "
+                    "makes records of its own",
+                )
+            )
+    return problems
+
+
 def builtin_problems(document: dict, track: Track) -> list[Problem]:
-    """A submission named like a built-in agent, or run with one, is that agent's own code: its
-    runs' configs are the built-in's defaults (n aside) and its label is the built-in's."""
-    from gcrl_bench.plugins import builtin_agents
+    """A submission named like a built-in agent is that agent's own code with its defaults (n
+    aside) and its label. A built-in run with other settings goes under a name of its own."""
     from gcrl_bench.runner import RunSpec, resolved_config
 
-    builtins = builtin_agents()
     agent, name = document.get("agent"), document.get("name")
-    claimed = next((b for b in builtins if _claims(name, b)), None)
-    if agent not in builtins and claimed is None:
+    claimed = claimed_builtin(name)
+    if claimed is None:
         return []
-    if agent not in builtins:
+    if agent != claimed:
         return [
             Problem(
                 "name",
                 f"{name!r} is the name of the built-in agent {claimed!r}; only its own code "
-                "(--agent "
-                f"{claimed}) may be submitted under it, and this submission ran {agent!r}",
+                f"(--agent {claimed}) may be submitted under it, and this submission ran "
+                f"{agent!r}",
             )
         ]
     problems = []
@@ -549,9 +591,9 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
             problems.append(
                 Problem(
                     f"runs[{i}].config",
-                    f"differs from the built-in {agent!r}'s in {', '.join(changed)}; a submission "
-                    "of a built-in agent runs its defaults (a changed agent needs a name of its "
-                    "own)",
+                    f"differs from the built-in {agent!r}'s in {', '.join(changed)}; under the "
+                    f"name {name!r} it runs its defaults, and with other settings it goes under "
+                    f"a name of its own, such as {agent + '-tuned'!r}",
                 )
             )
         if document.get("label") != expected["label"]:
@@ -565,12 +607,16 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
     return _unique(problems)
 
 
-def _claims(name: Any, builtin: str) -> bool:
-    """Whether a board name reads as a built-in agent's: `her`, `HER`, `br_mher-n3`."""
+def claimed_builtin(name: Any) -> str | None:
+    """The built-in agent a board name reads as (`her`, `HER`, `br_mher-n3`), if any."""
+    from gcrl_bench.plugins import builtin_agents
+
     if not isinstance(name, str):
-        return False
+        return None
     normal = re.sub(r"[-_.]+", "-", name).lower()
-    return re.fullmatch(re.escape(builtin) + r"(-n\d+)?", normal) is not None
+    return next(
+        (b for b in builtin_agents() if re.fullmatch(re.escape(b) + r"(-n\d+)?", normal)), None
+    )
 
 
 def _unique(problems: list[Problem]) -> list[Problem]:

@@ -20,7 +20,7 @@ from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
 from gcrl_bench.records import PACKAGES, write_json
 from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import cpu_notes, verify
+from gcrl_bench.verify import cpu_notes, digest, verify
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -34,7 +34,8 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
     bias = (
         {} if isb is None else {"isb": isb, "isb_abs": abs(isb), "tsb": -isb, "tsb_abs": abs(isb)}
     )
-    curve = [float(x) for x in np.linspace(0.0, success, budget.epochs)]
+    n = budget.test_episodes  # a success rate counts test episodes
+    curve = [round(x * n) / n for x in np.linspace(0.0, success, budget.epochs)]
     records = []
     for epoch, rate in enumerate(curve, 1):
         steps, updates = budget.counts_after(epoch, spec, random_episodes=100)
@@ -46,7 +47,7 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
                 "updates": updates,
                 "wall_time": steps / 500.0,
                 "bias": bias,
-                "train": {},
+                "train": {"critic": 0.01 * seed + 0.001 * epoch},  # each seed's losses its own
             }
         )
     last = records[-1]
@@ -290,13 +291,14 @@ def test_a_summary_that_disagrees_with_its_records_is_refused(valid):
     valid["runs"][0]["success_rate"] = 1.0
     valid["runs"][0]["success_curve"][-1] = 1.0
     valid["runs"][1]["success_curve"] = valid["runs"][1]["success_curve"][:-1]
+    valid["runs"][1]["success_rate"] = 0.025
     valid["runs"][2]["env_steps"] += 1
     assert _messages(valid) == [
         "runs[0].success_curve: differs from the epoch records' success rates",
         "runs[1].success_curve: 49 values, but epochs is 50; a run records one success rate per "
         "epoch",
         "runs[1].success_curve: differs from the epoch records' success rates",
-        "runs[1].success_rate: 0.02, but the success curve ends at 0.019591836734693877; the "
+        "runs[1].success_rate: 0.025, but the success curve ends at 0.016666666666666666; the "
         "final success is the last epoch's",
         "runs[2].env_steps: 1505401, but the last epoch record has 1505400",
     ]
@@ -324,8 +326,47 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     document["label"] = "her-tuned"
     assert _messages(document) == [
         "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
-        "runs[1].config: differs from the built-in 'her''s in relabel_prob; a submission of a "
-        "built-in agent runs its defaults (a changed agent needs a name of its own)",
+        "runs[1].config: differs from the built-in 'her''s in relabel_prob; under the name 'her' "
+        "it runs its defaults, and with other settings it goes under a name of its own, such as "
+        "'her-tuned'",
+    ]
+
+
+def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
+    document = json.loads(real.read_text())
+    document["runs"][1]["config"]["relabel_prob"] = 0.5
+    document["name"] = document["label"] = "her-p05"
+    assert _messages(document) == []
+    assert leaderboard.pending_builtins([document])[0] == "her"  # no submission named her yet
+    document["name"] = "mher"
+    assert _messages(document) == [
+        "name: 'mher' is the name of the built-in agent 'mher'; only its own code (--agent mher) "
+        "may be submitted under it, and this submission ran 'her'"
+    ]
+
+
+def test_an_epoch_record_holds_the_trainer_s_fields_only(valid):
+    valid["runs"][2]["epoch_records"][0]["note"] = "replayed elsewhere"
+    assert _messages(valid) == [
+        "runs[2].epoch_records[0]: Additional properties are not allowed ('note' was unexpected)"
+    ]
+
+
+def test_a_success_rate_that_no_count_of_test_episodes_makes_is_refused(valid):
+    run = valid["runs"][4]
+    run["epoch_records"][7]["success_rate"] = run["success_curve"][7] = 0.987654
+    assert _messages(valid) == [
+        "runs[4].epoch_records[7].success_rate: 0.987654 is no count of the 120 test episodes "
+        "an epoch of the paper budget plays (k / 120)"
+    ]
+
+
+def test_one_run_s_records_under_two_seeds_are_refused(valid):
+    source, target = _index(valid, "HandReach", 111), _index(valid, "HandReach", 444)
+    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
+    assert _messages(valid) == [
+        f"runs[{target}].epoch_records: the same as runs[{source}]'s (seed 111); each seed's run "
+        "makes records of its own"
     ]
 
 
@@ -649,13 +690,46 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert main(argv) == 0
     assert "2 of 2 runs match" in capsys.readouterr().out
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
-    assert row.verified.startswith("2 runs x 1 epochs (torch ")
-    assert row.verified.endswith(f", {cpu()['kernels']} kernels)")
+    assert str(row.verified).startswith("2 of 2 runs x 1 of 2 epochs (torch ")
+    assert str(row.verified).endswith(f", {cpu()['kernels']} kernels)")
+    assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # what the table shows
+    again = ["leaderboard", "verify", str(path), "--record", "--dir", str(board), "--epochs", "2"]
+    assert main([*again, "--seeds", "222"]) == 0
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified.coverage == "1/2 runs, 2/2 epochs"  # a new record replaces the old
+    assert main(again) == 0
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified.coverage == "yes"  # every run to its last epoch
     document = json.loads(path.read_text())
     document["description"] = "changed after the replay"
     write_json(path, document)
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
-    assert row.verified == ""
+    assert row.verified is None
+
+
+def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_build(
+    real, tmp_path
+):
+    board = tmp_path / "board"
+    path = board / "submissions" / "smoke" / "her.json"
+    path.parent.mkdir(parents=True)
+    shutil.copy(real, path)
+    forged = [
+        {"task": "FetchReach", "seed": 111, "epochs": 2, "matches": True},
+        {"task": "FetchReach", "seed": 111, "epochs": 2, "matches": True},
+        {"task": "FetchReach", "seed": 999, "epochs": 2, "matches": True},
+        {"task": "FetchReach", "seed": 222, "epochs": 5, "matches": "yes"},
+    ]
+    record = {"sha256": digest(path), "versions": {}, "runs": forged}
+    write_json(board / "verified" / "smoke" / "her.json", record)
+    with pytest.raises(leaderboard.LeaderboardError) as error:
+        leaderboard.load_entries(board)
+    assert str(error.value).splitlines()[1:] == [
+        "  runs[1]: FetchReach seed 111 is listed twice",
+        "  runs[2]: FetchReach seed 999 is no run of the submission",
+        "  runs[3].epochs: 5, but the run has epochs 1 to 2",
+        "  runs[3].matches: 'yes', not true or false",
+    ]
 
 
 def test_the_committed_leaderboard_is_what_build_makes_of_the_committed_files(tmp_path):
