@@ -168,10 +168,8 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
         record = read_json(record_path, ("sha256", "runs", "versions"))
     except RecordError as error:
         raise LeaderboardError(str(error)) from None
-    runs, epochs_of = (
-        record["runs"],
-        {(r["task"], r["seed"]): r["epochs"] for r in document["runs"]},
-    )
+    runs = record["runs"]
+    epochs_of = {(r["task"], r["seed"]): len(r["epoch_records"]) for r in document["runs"]}
     problems = _record_problems(runs, epochs_of)
     if problems:
         raise LeaderboardError(
