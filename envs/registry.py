@@ -171,6 +171,16 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
     """Builds a task from its name or its TaskSpec. `seed` seeds its first reset and its action
     space."""
     spec = task_spec(task)
+    if fixed := sorted(set(kwargs) & set(spec.kwargs)):
+        raise ValueError(
+            f"{spec.name}: {', '.join(fixed)} {'is' if len(fixed) == 1 else 'are'} the task's own "
+            f"({', '.join(f'{k}={spec.kwargs[k]!r}' for k in fixed)}); another value is another "
+            "task: give its TaskSpec, such as grid_task(9)"
+        )
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
+    ):
+        raise ValueError(f"{spec.name}: seed {seed!r} is not a whole number of at least 0")
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
 
 

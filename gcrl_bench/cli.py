@@ -256,6 +256,10 @@ def _submit(args: argparse.Namespace) -> int:
         raise ValueError(f"--authors {given} names nobody; give comma-separated names")
     if not (args.description or "").strip():
         raise ValueError("--description is blank; give a sentence or two about the agent")
+    if not args.link.strip():
+        raise ValueError(
+            "--link is blank; give the paper or the code, e.g. https://arxiv.org/abs/..."
+        )
     if args.out is None:
         board = _checkout_board()
         if board is None:
@@ -270,6 +274,8 @@ def _submit(args: argparse.Namespace) -> int:
         raise ValueError(f"--out {out} is a folder; give the file to write, e.g. {out}/NAME.json")
     if out.exists() and not args.force:
         raise ValueError(f"--out {out} exists; pass --force to replace it")
+    if (place := next(p for p in out.absolute().parents if p.exists())).is_file():
+        raise ValueError(f"--out {out}: {place} is a file, so no folder can be made there")
     document, left_out = bundle(
         Path(args.results),
         args.name,
@@ -339,8 +345,15 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     if problems:
         _print_problems(f"{args.file} is not a valid submission; not replayed", problems)
         return 1
-    seeds = [_seed(text) for text in args.seeds.split(",")] if args.seeds else None
-    tasks = [t.strip() for t in args.tasks.split(",")] if args.tasks else None
+    seeds = None if args.seeds is None else [_seed(text) for text in args.seeds.split(",")]
+    tasks = None if args.tasks is None else [t.strip() for t in args.tasks.split(",")]
+    if tasks is not None and not all(tasks):
+        raise ValueError(f"--tasks {args.tasks!r} names no task; give tasks such as FetchReach")
+    if args.record and not (Path(args.dir) / "submissions").is_dir():  # before the replays
+        raise ValueError(
+            f"--dir {args.dir} is not a leaderboard folder (it has no submissions/ folder); give "
+            "the leaderboard folder that --record writes verified/ into"
+        )
 
     def show(replay) -> None:
         verdict = "match" if replay.matches else f"MISMATCH ({len(replay.differences)} values)"
@@ -659,8 +672,10 @@ def main(argv: list[str] | None = None) -> int:
         # names, settings, records, files: one line; a traceback is for bugs
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # every finished epoch is on disk already
-        print("gcrl-bench: interrupted; rerun the same command to resume", file=sys.stderr)
+    except KeyboardInterrupt:
+        # a run keeps every finished epoch on disk; the other commands have nothing to resume
+        then = "; rerun the same command to resume" if args.handler is _run else ""
+        print(f"gcrl-bench: interrupted{then}", file=sys.stderr)
         return 130
 
 

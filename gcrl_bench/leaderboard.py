@@ -165,9 +165,14 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
     if not record_path.exists():
         return None
     try:
-        record = read_json(record_path, ("sha256", "runs", "versions"))
+        advice = "replay the submission again (gcrl-bench leaderboard verify --record)"
+        record = read_json(record_path, ("sha256", "runs", "versions"), advice)
     except RecordError as error:
         raise LeaderboardError(str(error)) from None
+    if not isinstance(record["versions"], dict) or not record["versions"]:
+        raise LeaderboardError(
+            f"{record_path}: versions {record['versions']!r} names no package; {advice}"
+        )
     runs = record["runs"]
     epochs_of = {(r["task"], r["seed"]): len(r["epoch_records"]) for r in document["runs"]}
     problems = _record_problems(runs, epochs_of)
@@ -201,6 +206,9 @@ def _record_problems(runs: object, epochs_of: dict[tuple[str, int], int]) -> lis
     for i, run in enumerate(runs):
         key = (run.get("task"), run.get("seed"))
         epochs = run.get("epochs")
+        if not (isinstance(key[0], str) and isinstance(key[1], int)):
+            problems.append(f"runs[{i}]: task {key[0]!r}, seed {key[1]!r} is no task and seed")
+            continue
         if key not in epochs_of:
             problems.append(f"runs[{i}]: {key[0]} seed {key[1]} is no run of the submission")
         elif key in seen:

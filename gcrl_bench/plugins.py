@@ -9,6 +9,7 @@ the module is imported from sys.path, with the current directory searched last.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import functools
 import importlib
 import inspect
@@ -196,9 +197,14 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
         values["n_steps"] = steps
     for key, text in overrides.items():
         if key not in fields:
+            from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
+
+            valid = [*fields, *BUDGET_FIELDS]
+            close = difflib.get_close_matches(key, valid, n=1)
+            hint = f" Did you mean {close[0]!r}?" if close else ""
             raise ValueError(
-                f"unknown setting {key!r} for agent {agent.name!r}; valid settings: "
-                f"{', '.join(fields)}"
+                f"unknown setting {key!r} for agent {agent.name!r}.{hint} Its settings: "
+                f"{', '.join(fields)}; the budget's fields: {', '.join(BUDGET_FIELDS)}"
             )
         kind, optional = _field_kind(agent.Config, fields[key])
         values[key] = parse_value(key, text, kind, optional)

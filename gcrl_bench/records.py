@@ -118,16 +118,23 @@ def write_json(path: Path, value: Any) -> None:
     write_atomic(path, (json.dumps(value, indent=1, allow_nan=False) + "\n").encode())
 
 
-def read_json(path: Path, required: tuple[str, ...] = ()) -> Any:
+RERUN = "delete the run's folder and rerun to recompute it"  # what mends a run's bad record
+
+
+def read_json(path: Path, required: tuple[str, ...] = (), advice: str = RERUN) -> Any:
+    """A record gcrl-bench wrote: strict JSON (it never writes NaN or Infinity) holding at least
+    the `required` keys, else a RecordError ending in `advice`."""
+
+    def refuse(constant: str) -> None:
+        raise ValueError(f"{constant} is not JSON")
+
     try:
-        value = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise RecordError(f"{path}: unreadable record ({error}); delete it to recompute") from None
+        value = json.loads(path.read_text(), parse_constant=refuse)
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise RecordError(f"{path}: unreadable record ({error}); {advice}") from None
     missing = [key for key in required if not isinstance(value, dict) or key not in value]
     if missing:
-        raise RecordError(
-            f"{path}: partial record, missing {', '.join(missing)}; delete it to recompute"
-        )
+        raise RecordError(f"{path}: partial record, missing {', '.join(missing)}; {advice}")
     return value
 
 
@@ -136,10 +143,11 @@ def check_format(root: Path, advice: str) -> bool:
     marker = root / MARKER
     if not marker.exists():
         return False
-    found = read_json(marker, ("format",))["format"]
-    if found != FORMAT:
+    restore = f'it marks a results folder: write {{"format": {FORMAT}}} into it again'
+    found = read_json(marker, ("format",), restore)["format"]
+    if found != FORMAT or isinstance(found, bool):
         raise RecordError(
-            f"{root} holds results of format {found}, but this gcrl-bench handles format "
+            f"{root} holds results of format {found!r}, but this gcrl-bench handles format "
             f"{FORMAT}; {advice}"
         )
     return True
@@ -215,7 +223,7 @@ class RunFolder:
             return []
         epochs = read_json(self.epochs, ("epochs",))["epochs"]
         if not isinstance(epochs, list) or not all(isinstance(e, dict) for e in epochs):
-            raise RecordError(f"{self.epochs}: epochs is not a list of records; delete the run")
+            raise RecordError(f"{self.epochs}: epochs is not a list of records; {RERUN}")
         return epochs
 
     def read_final(self) -> dict:
@@ -226,7 +234,8 @@ class RunFolder:
         epochs = self.read_epochs()
         if final["epochs"] != len(epochs) or not epochs:
             raise RecordError(
-                f"{self.final}: epochs says {final['epochs']!r}, epochs.json holds {len(epochs)}"
+                f"{self.final}: epochs says {final['epochs']!r}, epochs.json holds {len(epochs)}; "
+                f"{RERUN}"
             )
         last = epochs[-1]
         expected = {
@@ -239,7 +248,7 @@ class RunFolder:
             if final[key] != value:
                 raise RecordError(
                     f"{self.final}: {key} is {final[key]!r}, but epochs.json gives {value!r}; "
-                    "one of the two was changed, delete the run to recompute it"
+                    f"one of the two was changed; {RERUN}"
                 )
         return final
 

@@ -100,8 +100,9 @@ def load_results(root: Path) -> Results:
 
 def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
     config = folder.read_json_config()
-    if not isinstance(config["budget"], dict):
-        raise RecordError(f"{folder.config}: budget {config['budget']!r} is not a budget's fields")
+    budget = config["budget"]
+    if not (isinstance(budget, dict) and isinstance(budget.get("name"), str)):
+        raise RecordError(f"{folder.config}: budget {budget!r} is not a named budget's fields")
     final = folder.read_final()  # checks epochs.json against it
     epochs = folder.read_epochs()
     _check_numbers(folder, final, epochs)
@@ -127,6 +128,11 @@ def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
             number(record.get(key)) for key in ("success_rate", "env_steps")
         ):
             raise RecordError(f"{folder.epochs}: epoch record {record!r} lacks its numbers")
+        if not 0.0 <= record["success_rate"] <= 1.0:
+            raise RecordError(
+                f"{folder.epochs}: epoch {record.get('epoch')!r} has success_rate "
+                f"{record['success_rate']!r}, not a rate in [0, 1]"
+            )
         if not _is_bias(record.get("bias")):
             raise RecordError(
                 f"{folder.epochs}: epoch {record.get('epoch')!r} has bias {record['bias']!r}, "

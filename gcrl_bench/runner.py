@@ -119,7 +119,7 @@ def check_seed(seed: int, option: str = "--seed") -> int:
 def parse_seeds(text: str) -> list[int]:
     """`3` means the first three study seeds (111, 222, 333); `1,2,7` means those seeds."""
     parts = [p.strip() for p in text.split(",") if p.strip()]
-    bad = [p for p in parts if not p.isdecimal()]
+    bad = [p for p in parts if not (p.isascii() and p.isdigit())]
     if not parts or bad:
         raise ValueError(
             f"--seeds {text!r}: give a count of study seeds (such as 3) or a comma-separated "
@@ -128,12 +128,19 @@ def parse_seeds(text: str) -> list[int]:
     if len(parts) == 1:
         count = int(parts[0])
         if not 1 <= count <= 50:  # `--seeds 111` is a seed, not 111 runs
+            one = f", or one seed with --seed {count}" if count <= MAX_SEED else ""
             raise ValueError(
-                f"--seeds {count} asks for {count} seeds; give a count from 1 to 50, "
-                f"a list such as 111,222, or one seed with --seed {count}"
+                f"--seeds {count} asks for {count} seeds; give a count from 1 to 50 or a list "
+                f"such as 111,222{one}"
             )
         return [111 * (i + 1) for i in range(count)]
-    return list(dict.fromkeys(check_seed(int(p), "--seeds") for p in parts))  # drops repeats
+    seeds = [check_seed(int(p), "--seeds") for p in parts]
+    if repeated := sorted({s for s in seeds if seeds.count(s) > 1}):
+        raise ValueError(
+            f"--seeds {text!r} names seed {', '.join(map(str, repeated))} more than once; a seed "
+            "makes one run, so give each once"
+        )
+    return seeds
 
 
 def resolved_config(spec: RunSpec) -> dict[str, Any]:

@@ -221,7 +221,8 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
     problems = schema_problems(document, load_schema() if schema is None else schema)
     if not isinstance(document, dict) or not isinstance(document.get("runs"), list):
         return problems
-    track = TRACKS.get(document.get("track"))  # type: ignore[arg-type]
+    name = document.get("track")
+    track = TRACKS.get(name) if isinstance(name, str) else None
     if track is None:
         if isinstance(document.get("track"), str):
             problems.append(
@@ -324,6 +325,14 @@ def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
                 f"{at}.success_curve",
                 f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per "
                 "epoch",
+            )
+        )
+    config = run.get("config")
+    if isinstance(config, dict) and "n_steps" in config and run.get("n_steps") != config["n_steps"]:
+        problems.append(
+            Problem(
+                f"{at}.n_steps",
+                f"{run.get('n_steps')!r}, but the run's config has n_steps {config['n_steps']!r}",
             )
         )
     final = run.get("success_rate")
@@ -572,8 +581,11 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
         ]
     problems = []
     for i, run in enumerate(document["runs"]):
-        if not (isinstance(run, dict) and run.get("task") in track.tasks and _is_int(run["seed"])):
-            continue
+        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
+            continue  # the schema says what is wrong
+        config = run["config"]
+        if run.get("task") not in track.tasks or not _is_int(run.get("seed")):
+            continue  # coverage_problems says what is wrong
         steps = run.get("n_steps") if _is_int(run.get("n_steps")) else None
         try:
             expected = resolved_config(
@@ -582,18 +594,19 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
         except (ValueError, KeyError) as error:
             problems.append(Problem(f"runs[{i}].n_steps", str(error)))
             continue
-        if run.get("config") != expected["config"]:
+        if config != expected["config"]:
+            absent = object()  # a missing key differs from a default of None
             changed = sorted(
                 key
-                for key in set(expected["config"]) | set(run.get("config") or {})
-                if (run.get("config") or {}).get(key) != expected["config"].get(key)
+                for key in set(expected["config"]) | set(config)
+                if config.get(key, absent) != expected["config"].get(key, absent)
             )
             problems.append(
                 Problem(
                     f"runs[{i}].config",
-                    f"differs from the built-in {agent!r}'s in {', '.join(changed)}; under the "
-                    f"name {name!r} it runs its defaults, and with other settings it goes under "
-                    f"a name of its own, such as {agent + '-tuned'!r}",
+                    f"differs in {', '.join(changed)} from the defaults of the built-in {agent!r}; "
+                    f"under the name {name!r} it runs its defaults, and with other settings it "
+                    f"goes under a name of its own, such as {agent + '-tuned'!r}",
                 )
             )
         if document.get("label") != expected["label"]:

@@ -100,6 +100,10 @@ BAD_RUNS = {
     "no equals": (["--set", "epochs"], "got 'epochs'"),
     "key twice": (["--set", "epochs=3", "--set", "epochs=4"], "--set epochs is given twice"),
     "unknown key": (["--set", "lr=3"], "unknown setting 'lr' for agent 'her'"),
+    "budget field misspelt": (
+        ["--set", "epoch=3"],
+        "unknown setting 'epoch' for agent 'her'. Did you mean 'epochs'? Its settings: ",
+    ),
     "a later agent's bad key": (
         ["--agent", "mher-lambda,her", "--set", "lam=0.5"],
         "unknown setting 'lam' for agent 'her'",
@@ -124,6 +128,12 @@ BAD_RUNS = {
     "seeds bad list": (["--seeds", "1,a"], "--seeds '1,a': give a count of study seeds"),
     "seeds empty": (["--seeds", " , "], "--seeds ' , ': give a count"),
     "seeds zero": (["--seeds", "0"], "--seeds 0 asks for 0 seeds"),
+    "seeds repeated": (["--seeds", "111,222,111"], "names seed 111 more than once; a seed makes"),
+    "seeds not ascii digits": (["--seeds", "\u0663"], "give a count of study seeds"),
+    "seeds too many for one": (
+        ["--seeds", "99999999999"],
+        "asks for 99999999999 seeds; give a count from 1 to 50 or a list such as 111,222\n",
+    ),
     "agent empty": (["--agent", ""], "--agent names nothing; give an agent"),
     "agent commas": (["--agent", ",,"], "--agent names nothing"),
     "task empty": (["--task", " "], "--task names nothing; give a task"),

@@ -226,6 +226,14 @@ def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
         np.testing.assert_array_equal(first[key], second[key])
 
 
+def test_make_refuses_another_value_of_the_task_s_own_settings_and_a_bad_seed():
+    with pytest.raises(ValueError, match=r"GridEmpty25: size is the task's own \(size=25\)"):
+        envs.make("GridEmpty25", size=4)  # a 4x4 grid named GridEmpty25, with its horizon
+    for seed in (-1, 1.5, True, "3"):
+        with pytest.raises(ValueError, match="is not a whole number of at least 0"):
+            envs.make("GridEmpty25", seed=seed)
+
+
 def test_an_unregistered_task_has_no_spec():
     assert envs.make(envs.grid_task(9)).spec is None
     variant = dataclasses.replace(envs.task_spec("GridEmpty25"), description="a variant")

@@ -192,6 +192,20 @@ def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys)
     ) in err
 
 
+def test_verify_refuses_empty_filters_and_a_record_folder_with_no_board_before_replaying(
+    real, tmp_path, capsys
+):
+    for extra, message in [
+        (["--seeds", ""], "--seeds '': give seeds as whole numbers"),
+        (["--tasks", ""], "--tasks '' names no task"),
+        (["--record", "--dir", str(tmp_path)], f"--dir {tmp_path} is not a leaderboard folder"),
+    ]:
+        assert main(["leaderboard", "verify", str(real), *extra]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and message in err  # nothing replayed
+    assert not (tmp_path / "verified").exists()
+
+
 def test_cpu_notes_name_each_other_cpu_and_the_runs_that_recorded_none():
     here = {"model": "A", "kernels": "AVX2"}
     other = {"model": "B", "kernels": "AVX512"}
@@ -326,9 +340,9 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     document["label"] = "her-tuned"
     assert _messages(document) == [
         "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
-        "runs[1].config: differs from the built-in 'her''s in relabel_prob; under the name 'her' "
-        "it runs its defaults, and with other settings it goes under a name of its own, such as "
-        "'her-tuned'",
+        "runs[1].config: differs in relabel_prob from the defaults of the built-in 'her'; under "
+        "the name 'her' it runs its defaults, and with other settings it goes under a name of "
+        "its own, such as 'her-tuned'",
     ]
 
 
@@ -350,6 +364,21 @@ def test_an_epoch_record_holds_the_trainer_s_fields_only(valid):
     assert _messages(valid) == [
         "runs[2].epoch_records[0]: Additional properties are not allowed ('note' was unexpected)"
     ]
+
+
+def test_fields_of_the_wrong_type_are_problems_not_tracebacks(real):
+    document = json.loads(real.read_text())
+    document["track"] = ["smoke"]
+    assert "track: ['smoke'] is not of type 'string'" in _messages(document)
+    document = json.loads(real.read_text())  # named for the built-in her: its config is compared
+    document["runs"][0]["config"] = 5
+    del document["runs"][1]["seed"]
+    messages = _messages(document)
+    assert "runs[0].config: 5 is not of type 'object'" in messages
+    assert "runs[1]: 'seed' is a required property" in messages
+    document = json.loads(real.read_text())
+    document["runs"][0]["n_steps"] = 5
+    assert _messages(document) == ["runs[0].n_steps: 5, but the run's config has n_steps 1"]
 
 
 def test_a_success_rate_that_no_count_of_test_episodes_makes_is_refused(valid):
@@ -719,8 +748,9 @@ def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_
         {"task": "FetchReach", "seed": 111, "epochs": 2, "matches": True},
         {"task": "FetchReach", "seed": 999, "epochs": 2, "matches": True},
         {"task": "FetchReach", "seed": 222, "epochs": 5, "matches": "yes"},
+        {"task": ["FetchReach"], "seed": 111, "epochs": 1, "matches": True},
     ]
-    record = {"sha256": digest(path), "versions": {}, "runs": forged}
+    record = {"sha256": digest(path), "versions": {"torch": "2.13.0"}, "runs": forged}
     write_json(board / "verified" / "smoke" / "her.json", record)
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.load_entries(board)
@@ -729,7 +759,11 @@ def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_
         "  runs[2]: FetchReach seed 999 is no run of the submission",
         "  runs[3].epochs: 5, but the run has epochs 1 to 2",
         "  runs[3].matches: 'yes', not true or false",
+        "  runs[4]: task ['FetchReach'], seed 111 is no task and seed",
     ]
+    write_json(board / "verified" / "smoke" / "her.json", {**record, "runs": [], "versions": "x"})
+    with pytest.raises(leaderboard.LeaderboardError, match="versions 'x' names no package"):
+        leaderboard.load_entries(board)
 
 
 def test_the_committed_leaderboard_is_what_build_makes_of_the_committed_files(tmp_path):

@@ -3,6 +3,7 @@ unfinished and corrupt runs. No training: records are written with gcrl_bench.re
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
@@ -258,6 +259,12 @@ def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tm
     final = RunFolder(tmp_path, "GridEmpty25", "mher-n3", 222).final
     cases = [
         ('{"success_rate": 0.4, "epo', "unreadable record"),
+        # json.dump never writes NaN here (allow_nan=False): it is an edit, refused as one
+        (
+            '{"success_rate": NaN, "epochs": 2, "env_steps": 200, "updates": 8, '
+            '"success_curve": [0.2, NaN]}',
+            "unreadable record (NaN is not JSON); delete the run's folder and rerun to recompute",
+        ),
         (
             '{"success_rate": null, "epochs": 2, "env_steps": 200, "updates": 8, '
             '"success_curve": [0.2, 0.4]}',
@@ -295,6 +302,39 @@ def test_missing_task_single_agent_and_no_bias(tmp_path):
     assert "| FetchReach | her | 1 | 0.50 | [n/a] |" in text
     assert "| 1 | her | 1x1 | 0.50 | [n/a] |" in text
     assert "None: no BR-MHER runs" in text
+
+
+def test_records_no_run_writes_are_bad_records(tmp_path):
+    odd = {
+        "budget name": (lambda run: run.config, ["budget", "name"], 5, "is not a named budget's"),
+        "epoch rate": (
+            lambda run: run.epochs,
+            ["epochs", 0, "success_rate"],
+            -3,
+            "epoch 1 has success_rate -3, not a rate in [0, 1]",
+        ),
+    }
+    for path_of, keys, value, problem in odd.values():
+        run = write_run(tmp_path, "FetchReach", "her", 111, [0.5, 0.5])
+        record = json.loads(path_of(run).read_text())
+        *parents, last = keys
+        inner = record
+        for key in parents:
+            inner = inner[key]
+        inner[last] = value
+        write_json(path_of(run), record)
+        if last == "success_rate":  # final.json's curve agrees, as an edit of both would
+            final = json.loads(run.final.read_text())
+            final["success_curve"][0] = value
+            write_json(run.final, final)
+        (bad,) = load_results(tmp_path).bad
+        assert problem in bad.problem, bad.problem
+
+
+def test_a_marker_of_another_format_names_it_as_written(tmp_path):
+    (tmp_path / "gcrl-bench.json").write_text('{"format": "1"}')
+    with pytest.raises(RecordError, match="holds results of format '1', but this gcrl-bench"):
+        write_report(tmp_path)
 
 
 def test_not_a_results_folder(tmp_path):
