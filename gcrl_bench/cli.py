@@ -117,6 +117,8 @@ def _run(args: argparse.Namespace) -> int:
         torch_threads_per_run,
     )
 
+    if args.address is not None and not args.address.strip():
+        raise ValueError("--address is empty; give a Ray cluster's host:port, or 'auto'")
     if args.address and args.backend != "ray":
         raise ValueError(f"--address {args.address} joins a Ray cluster: add --backend ray")
     if args.backend == "ray":  # before the results folder is made
@@ -222,6 +224,11 @@ def _write_report(root: Path) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    advice = "give the --out folder of a gcrl-bench run"
+    if not args.results.strip():
+        raise ValueError(f"the results folder is empty; {advice}")
+    if not Path(args.results).exists():
+        raise ValueError(f"{args.results} does not exist; {advice}")
     return _write_report(Path(args.results))
 
 

@@ -123,8 +123,8 @@ def load_entries(folder: Path) -> list[Entry]:
     """Every submission under folder/submissions/<track>/, all valid, with its verification; or
     a LeaderboardError with every problem of every file."""
     folder = Path(folder)
-    if not (folder / "submissions").is_dir():
-        raise LeaderboardError(
+    if not (folder / "submissions").is_dir():  # a usage error, not a list of problems
+        raise ValueError(
             f"{folder} is not a leaderboard folder (it has no submissions/ folder); give the "
             "leaderboard folder with --dir"
         )

@@ -152,6 +152,12 @@ def bundle(
         else:
             runs.append(run_entry(folder))
             agent = agent or folder.read_json_config()["agent"]
+    if not runs:
+        raise SubmissionError(
+            f"{results} holds no run of {label} that track {track.name} takes (its tasks "
+            f"{', '.join(track.tasks)}, seeds {', '.join(map(str, track.seeds))}); left out: "
+            f"{', '.join(left_out)}"
+        )
     runs.sort(key=lambda r: (r["task"], r["seed"]))
     metadata = {"authors": list(authors), "link": link, "description": description}
     document = {

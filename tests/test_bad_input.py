@@ -128,6 +128,7 @@ BAD_RUNS = {
     "seeds bad list": (["--seeds", "1,a"], "--seeds '1,a': give a count of study seeds"),
     "seeds empty": (["--seeds", " , "], "--seeds ' , ': give a count"),
     "seeds zero": (["--seeds", "0"], "--seeds 0 asks for 0 seeds"),
+    "address empty": (["--address", ""], "--address is empty; give a Ray cluster's host:port"),
     "seeds repeated": (["--seeds", "111,222,111"], "names seed 111 more than once; a seed makes"),
     "seeds not ascii digits": (["--seeds", "\u0663"], "give a count of study seeds"),
     "seeds too many for one": (
@@ -206,7 +207,8 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
 def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place, capsys):
     before = _snapshot(place)
     cases = {
-        "missing": "missing is not a results folder (no gcrl-bench.json",
+        "missing": "missing does not exist; give the --out folder of a gcrl-bench run",
+        "": "the results folder is empty; give the --out folder",
         "syntax_agent.py": "syntax_agent.py is not a results folder",
     }
     for folder, message in cases.items():

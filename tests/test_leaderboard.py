@@ -550,6 +550,16 @@ def test_submit_leaves_out_the_seeds_the_track_does_not_have(smoke_results, tmp_
     assert [run["seed"] for run in json.loads(out.read_text())["runs"]] == [111, 222]
 
 
+def test_submit_of_no_run_the_track_takes_says_so_first(smoke_results, tmp_path, capsys):
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
+    argv = ["submit", str(smoke_results), "--name", "her", "--track", "paper"]
+    assert main([*argv, "--out", str(tmp_path / "her.json"), *meta]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds no run of her that track paper takes (its tasks " in err
+    assert "left out: FetchReach seed 111 (not a task of track paper), FetchReach seed 222" in err
+    assert not (tmp_path / "her.json").exists()
+
+
 def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_path, capsys):
     meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
     argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", *meta]
@@ -688,10 +698,10 @@ def test_build_refuses_invalid_submissions_and_lists_every_problem(board_folder)
 
 
 def test_build_refuses_a_missing_folder(tmp_path, capsys):
-    assert main(["leaderboard", "build", "--dir", str(tmp_path / "nope")]) == 1
+    assert main(["leaderboard", "build", "--dir", str(tmp_path / "nope")]) == 2
     assert "is not a leaderboard folder (it has no submissions/ folder)" in capsys.readouterr().err
     assert not (tmp_path / "nope").exists()
-    assert main(["leaderboard", "build", "--dir", str(tmp_path)]) == 1  # no submissions/ in it
+    assert main(["leaderboard", "build", "--dir", str(tmp_path)]) == 2  # no submissions/ in it
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(SystemExit) as exit_:
         main(["leaderboard", "build", "--dir", str(tmp_path), "--reps", "0"])
