@@ -275,6 +275,9 @@ def created_problems(created: Any) -> list[Problem]:
     except ValueError:
         moment = None
     if moment is not None and moment.tzinfo is not None:
+        now = datetime.datetime.now(datetime.timezone.utc)
+        if moment > now + datetime.timedelta(days=1):  # a day of slack for clocks
+            return [Problem("created", f"{created!r} is in the future; submit writes the time")]
         return []
     return [
         Problem(

@@ -418,6 +418,13 @@ def test_created_must_be_a_time_with_its_utc_offset(valid, created):
     ]
 
 
+def test_created_cannot_be_in_the_future(valid):
+    valid["created"] = "2099-01-01T00:00:00+00:00"
+    assert _messages(valid) == [
+        "created: '2099-01-01T00:00:00+00:00' is in the future; submit writes the time"
+    ]
+
+
 def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch, capsys):
     path = tmp_path / "big.json"
     path.write_text(" " * 2000 + "{}")
