@@ -119,6 +119,21 @@ def cpu_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
     return notes
 
 
+def version_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
+    """The packages this replay runs at other versions than the runs recorded: a mismatch can
+    come from any of them however honest the runs."""
+    recorded: dict[str, set[str]] = {}
+    for run in runs:
+        for name, version in (run.get("versions") or {}).items():
+            if name in here and version != here[name]:
+                recorded.setdefault(name, set()).add(version)
+    return [
+        f"the runs recorded {name} {', '.join(sorted(found))}, this replay runs {here[name]}: "
+        "they can mismatch however honest; replay them with the versions they recorded"
+        for name, found in recorded.items()
+    ]
+
+
 def _describe_cpu(cpu: dict[str, str]) -> str:
     return f"{cpu['model']} ({cpu['kernels']} kernels)"
 

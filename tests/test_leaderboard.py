@@ -20,7 +20,7 @@ from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
 from gcrl_bench.records import PACKAGES, write_json
 from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import cpu_notes, digest, verify
+from gcrl_bench.verify import cpu_notes, digest, verify, version_notes
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -216,6 +216,16 @@ def test_cpu_notes_name_each_other_cpu_and_the_runs_that_recorded_none():
         "mismatch however honest; replay them on a CPU like theirs",
         "2 runs recorded no CPU (made before gcrl-bench recorded it): on another CPU than "
         "theirs they can mismatch however honest",
+    ]
+
+
+def test_version_notes_name_each_package_the_replay_runs_at_another_version():
+    here = {"torch": "2.13.0+cpu", "numpy": "2.4.6"}
+    assert version_notes([{"versions": dict(here)}, {}], here) == []
+    runs = [{"versions": {"torch": "2.12.0", "numpy": "2.4.6"}}, {"versions": {"torch": "2.11.1"}}]
+    assert version_notes(runs, here) == [
+        "the runs recorded torch 2.11.1, 2.12.0, this replay runs 2.13.0+cpu: they can mismatch "
+        "however honest; replay them with the versions they recorded"
     ]
 
 
