@@ -47,6 +47,11 @@ class TaskSpec:
     description: str = ""
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and re.fullmatch(r"[A-Za-z0-9][\w.-]*", self.name)):
+            raise ValueError(
+                f"TaskSpec name {self.name!r}: it names the runs' folders and the Gymnasium id, "
+                "so give letters, digits, '.', '_' or '-', starting with a letter or digit"
+            )
         for key, allowed in (("family", get_args(Family)), ("action_kind", get_args(ActionKind))):
             if getattr(self, key) not in allowed:
                 raise ValueError(
@@ -59,7 +64,9 @@ class TaskSpec:
                 raise ValueError(
                     f"TaskSpec {self.name!r}: {key} is a whole number of at least 1, got {value!r}"
                 )
-        if not re.fullmatch(r"[\w.]+:\w+", self.entry_point):
+        if not (
+            isinstance(self.entry_point, str) and re.fullmatch(r"[\w.]+:\w+", self.entry_point)
+        ):
             raise ValueError(
                 f"TaskSpec {self.name!r}: entry_point is 'package.module:function', "
                 f"got {self.entry_point!r}"

@@ -182,6 +182,9 @@ def test_suites_name_known_tasks():
         ({"action_kind": "box"}, "'FetchReach': action_kind is one of continuous, discrete"),
         ({"family": "mine"}, "'FetchReach': family is one of fetch, hand, sawyer, grid"),
         ({"entry_point": "robotics"}, "entry_point is 'package.module:function', got 'robotics'"),
+        ({"entry_point": None}, "entry_point is 'package.module:function', got None"),
+        ({"name": None}, "TaskSpec name None: it names the runs' folders and the Gymnasium id"),
+        ({"name": "my/task"}, "TaskSpec name 'my/task': it names"),
     ],
 )
 def test_a_task_spec_out_of_its_ranges_is_refused(change, message):
