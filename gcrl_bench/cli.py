@@ -182,10 +182,14 @@ def _run(args: argparse.Namespace) -> int:
     asked = at_once * (threads + args.overlap)
     on_this_machine = args.backend == "local" or not args.address
     if on_this_machine and asked > (cores := os.cpu_count() or 1):
+        one = at_once == 1
+        effect = (
+            "its threads will contend for them" if one else "the runs will slow each other down"
+        )
         print(
             f"note: {count(at_once, 'run')} at a time with {count(threads, 'torch thread')} "
-            f"each{collector} need {asked} cores, and this machine has {cores}; the runs will "
-            "slow each other down"
+            f"each{collector} need{'s' if one else ''} {asked} cores, and this machine has "
+            f"{cores}; {effect}"
         )
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]

@@ -464,8 +464,8 @@ def test_more_threads_than_cores_is_noted_before_the_plan(
     assert main([*argv, *backend]) == 0
     printed = capsys.readouterr().out
     note = (
-        "note: 1 run at a time with 3 torch threads each need 3 cores, and this machine has 2; "
-        "the runs will slow each other down\nplan: "
+        "note: 1 run at a time with 3 torch threads each needs 3 cores, and this machine has 2; "
+        "its threads will contend for them\nplan: "
     )
     assert printed.startswith(note) == noted
     assert printed.startswith("plan: ") == (not noted)
