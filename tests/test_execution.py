@@ -21,7 +21,7 @@ from gcrl_bench.envs import make, task_spec
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
 from gcrl_bench.runner import RunSpec, run_one, torch_threads_per_run
-from gcrl_bench.submission import bundle
+from gcrl_bench.submission import SubmissionError, bundle
 from gcrl_bench.tracks import get_track
 from gcrl_bench.trainer import Trainer
 
@@ -95,8 +95,10 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task,
     )
     assert read_json(folders[0].config)["overlap"] is True
     if task in get_track("smoke").tasks:  # the leaderboard's tracks take serial runs only
-        _, left_out = bundle(tmp_path / "straight", "mine", get_track("smoke"), "her,overlap")
-        assert left_out == [f"{task} seed 3 (made with --overlap; the tracks collect serially)"]
+        with pytest.raises(SubmissionError) as refused:
+            bundle(tmp_path / "straight", "mine", get_track("smoke"), "her,overlap")
+        left_out = f"left out: {task} seed 3 (made with --overlap; the tracks collect serially)"
+        assert str(refused.value).endswith(left_out)
 
     serial = run_one(dataclasses.replace(spec, overlap=False), tmp_path / "straight")
     serial_records = RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
@@ -243,8 +245,10 @@ def test_a_compiled_run_is_recorded_and_resumes_exactly(tmp_path, stop_run_after
         folders[1].read_epochs()
     )
     assert read_json(folders[0].config)["compile"] is True
-    _, left_out = bundle(tmp_path / "straight", "mine", get_track("smoke"), spec.label)
-    assert left_out == ["FetchReach seed 3 (made with --compile; a submission is replayed eager)"]
+    with pytest.raises(SubmissionError) as refused:
+        bundle(tmp_path / "straight", "mine", get_track("smoke"), spec.label)
+    left_out = "left out: FetchReach seed 3 (made with --compile; a submission is replayed eager)"
+    assert str(refused.value).endswith(left_out)
 
 
 def test_compile_without_a_cxx_compiler_is_a_one_line_error(tmp_path, capsys, monkeypatch):

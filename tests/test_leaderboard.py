@@ -153,6 +153,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     write_json(real, document)
     assert submission.validate(document) == []
     board = tmp_path / "board"
+    (board / "submissions").mkdir(parents=True)
     argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222", "--record"]
     assert main([*argv, "--dir", str(board)]) == 1
     out = capsys.readouterr().out
