@@ -92,12 +92,18 @@ def _check_out(text: str) -> Path:
             )
         place = out
     else:
-        place = next(p for p in out.absolute().parents if p.exists())
-        if not place.is_dir():
-            raise ValueError(f"--out {text}: {place} is a file, so no folder can be made there")
+        place = _nearest_folder(out)
     if not os.access(place, os.W_OK | os.X_OK):
         raise ValueError(f"--out {text}: {place} is not writable; give a folder you can write to")
     return out
+
+
+def _nearest_folder(out: Path) -> Path:
+    """The closest existing folder above --out, where its missing folders would be made."""
+    place = next(p for p in out.absolute().parents if p.exists())
+    if not place.is_dir():
+        raise ValueError(f"--out {out}: {place} is a file, so no folder can be made there")
+    return place
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -285,8 +291,7 @@ def _submit(args: argparse.Namespace) -> int:
         raise ValueError(f"--out {out} is a folder; give the file to write, e.g. {out}/NAME.json")
     if out.exists() and not args.force:
         raise ValueError(f"--out {out} exists; pass --force to replace it")
-    if (place := next(p for p in out.absolute().parents if p.exists())).is_file():
-        raise ValueError(f"--out {out}: {place} is a file, so no folder can be made there")
+    _nearest_folder(out)
     document, left_out = bundle(
         Path(args.results),
         args.name,

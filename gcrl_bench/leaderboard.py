@@ -175,7 +175,7 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
         )
     runs = record["runs"]
     epochs_of = {(r["task"], r["seed"]): len(r["epoch_records"]) for r in document["runs"]}
-    problems = _record_problems(runs, epochs_of)
+    problems = _verification_problems(runs, epochs_of)
     if problems:
         raise LeaderboardError(
             f"{record_path} is not a verification of {path}; replay it again (gcrl-bench "
@@ -197,7 +197,7 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
     )
 
 
-def _record_problems(runs: object, epochs_of: dict[tuple[str, int], int]) -> list[str]:
+def _verification_problems(runs: object, epochs_of: dict[tuple[str, int], int]) -> list[str]:
     """A verification record's runs: each a run of the submission, once, replayed for at least
     one of its epochs and at most all of them."""
     if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
