@@ -90,6 +90,13 @@ class RunSpec:
                 f"n = {n_steps} is longer than {task.name}'s episodes of {task.horizon} steps; "
                 f"give --steps of at most {task.horizon}"
             )
+        buffer_size = getattr(config, "buffer_size", task.horizon)
+        if buffer_size < task.horizon:  # the replay keeps whole episodes
+            raise ValueError(
+                f"buffer_size = {buffer_size} transitions holds no whole episode of "
+                f"{task.name}'s {task.horizon} steps; give --set buffer_size of at least "
+                f"{task.horizon}"
+            )
         config = config.for_task(task)  # task-dependent defaults, as recorded
         return budget, config
 

@@ -123,6 +123,11 @@ BAD_RUNS = {
         ["--agent", "mher", "--set", "n_steps=80"],
         "n = 80 is longer than GridEmpty25's episodes",
     ),
+    "buffer under one episode": (
+        ["--set", "buffer_size=10"],
+        "buffer_size = 10 transitions holds no whole episode of GridEmpty25's 75 steps; "
+        "give --set buffer_size of at least 75",
+    ),
     "seeds word": (["--seed", "x"], "argument --seed: invalid int value: 'x'"),
     "seed negative": (["--seed", "-1"], "--seed -1: a seed is a whole number from 0 to"),
     "seeds bad list": (["--seeds", "1,a"], "--seeds '1,a': give a count of study seeds"),

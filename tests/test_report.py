@@ -12,6 +12,7 @@ import pytest
 from rliable import library, metrics
 
 from gcrl_bench import scoring
+from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.cli import main
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, write_json
 from gcrl_bench.report import final_success, load_results, write_report
@@ -236,16 +237,18 @@ def test_unfinished_run_is_listed_not_scored(tmp_path):
     assert "| FetchReach | her | 3 | 0.60 |" in text  # still three seeds
 
 
-def test_a_failed_run_is_listed_with_its_error_until_it_is_retried(tmp_path, capsys):
+def test_a_failed_run_is_listed_with_its_error_until_it_is_retried(tmp_path, capsys, monkeypatch):
     # before: listed as a plain unfinished run, so the cause was only in the console's scrollback
     out = tmp_path / "results"
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
     argv += ["--set", "epochs=1", "--out", str(out)]
-    assert main([*argv, "--set", "buffer_size=10"]) == 1
-    error = "ValueError: a buffer of 10 transitions holds no whole episode of 50 steps"
+    with monkeypatch.context() as patch:  # a failure inside the run, after its config is written
+        patch.setattr(HER, "train", lambda self, batches: 1 / 0)
+        assert main(argv) == 1
+    error = "ZeroDivisionError: division by zero"
     text = (out / "report.md").read_text()
     assert "0 finished runs (0 agents x 0 tasks), 1 unfinished (1 failed)" in text
-    assert f"| FetchReach | her,buffer_size=10 | 1 | 0 of 1 epochs; failed: {error}" in text
+    assert f"| FetchReach | her | 1 | 0 of 1 epochs; failed: {error}" in text
     folder = RunFolder(out, "FetchReach", "her", 1)
     assert main(argv) == 0
     folder.error.write_text("RuntimeError: from an earlier attempt\n")
