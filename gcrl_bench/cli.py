@@ -349,9 +349,16 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 
 def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
-    from gcrl_bench.records import versions, write_json
+    from gcrl_bench.records import source_commit, versions, write_json
     from gcrl_bench.submission import SubmissionError, read_submission, validate
-    from gcrl_bench.verify import cpu_notes, select_runs, verification_record, verify, version_notes
+    from gcrl_bench.verify import (
+        code_notes,
+        cpu_notes,
+        select_runs,
+        verification_record,
+        verify,
+        version_notes,
+    )
 
     try:
         document = read_submission(Path(args.file))
@@ -384,7 +391,8 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         f"{epochs} epoch(s) each"
         + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
     )
-    for note in [*cpu_notes(chosen, cpu()), *version_notes(chosen, versions())]:
+    notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
+    for note in notes + code_notes(chosen, source_commit()):
         print(f"note: {note}")
     replays = verify(document, args.epochs, seeds, tasks, show)
     matched = sum(r.matches for r in replays)

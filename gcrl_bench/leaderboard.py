@@ -188,6 +188,9 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
     cpu = record.get("cpu")  # older records did not say
     if isinstance(cpu, dict) and cpu.get("kernels"):
         setup += f", {cpu['kernels']} kernels"
+    code = record.get("code")  # nor this
+    if isinstance(code, dict) and isinstance(code.get("commit"), str):
+        setup += f", gcrl-bench {code['commit'][:7]}"
     return Verification(
         runs=len(runs),
         total_runs=len(document["runs"]),

@@ -2,7 +2,7 @@
 
 RESULTS/gcrl-bench.json                      the results format this folder was written with
 RESULTS/runs/<task>/<agent>/seed<seed>/
-    config.json        the resolved run: agent config, budget, seed, versions
+    config.json        the resolved run: agent config, budget, seed, versions, code commit
     epochs.json        one record per finished epoch
     progress.csv       the same records as a flat CSV log
     tensorboard/       the same as TensorBoard scalars, where tensorboard is installed
@@ -20,6 +20,7 @@ import os
 import pickle
 import re
 import secrets
+import subprocess
 import time
 from importlib import metadata
 from pathlib import Path
@@ -54,6 +55,32 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             found[name] = "not installed"
     return found
+
+
+SOURCE_PATHS = ("gcrl_bench", "baselines", "envs", "pyproject.toml")  # the code behind a run
+CHECKOUT = Path(__file__).resolve().parent.parent  # the git checkout, for an editable install
+
+
+def source_commit(checkout: Path = CHECKOUT) -> dict[str, Any] | None:
+    """The git commit of this gcrl-bench's code: {"commit", "modified"} where it runs from a git
+    checkout (modified: its source differs from the commit) or was pip-installed from a git
+    URL (modified: None, unknown); None for a release, which its version names."""
+    if (checkout / ".git").exists():
+        git = ["git", "-C", str(checkout)]
+        try:
+            head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True)
+            diff = subprocess.run([*git, "diff", "--quiet", "HEAD", "--", *SOURCE_PATHS])
+        except OSError:  # no git on this machine
+            return None
+        if head.returncode == 0 and diff.returncode in (0, 1):
+            return {"commit": head.stdout.strip(), "modified": diff.returncode == 1}
+        return None
+    try:
+        direct_url = json.loads(metadata.distribution("gcrl-bench").read_text("direct_url.json"))
+    except (metadata.PackageNotFoundError, TypeError, ValueError):  # TypeError: no such file
+        return None
+    commit = (direct_url.get("vcs_info") or {}).get("commit_id")
+    return {"commit": commit, "modified": None} if isinstance(commit, str) else None
 
 
 def write_atomic(path: Path, data: bytes) -> None:

@@ -21,6 +21,7 @@ from gcrl_bench.records import (
     RecordError,
     RunFolder,
     differing_fields,
+    source_commit,
     versions,
     write_atomic,
     write_json,
@@ -213,7 +214,12 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         final = folder.read_final()
         report({"kind": "skip", "run": spec.describe(), "final": final})
         return final
-    machine = {"versions": versions(), "torch_threads": torch_threads(), "cpu": cpu()}
+    machine = {
+        "versions": versions(),
+        "code": source_commit(),
+        "torch_threads": torch_threads(),
+        "cpu": cpu(),
+    }
     write_json(folder.config, {**wanted, **machine})
 
     budget, config = spec.resolve()

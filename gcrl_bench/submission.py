@@ -105,6 +105,7 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
         "torch_threads": config.get("torch_threads"),
         "precision": config.get("precision", "fp32"),
         **({"cpu": config["cpu"]} if "cpu" in config else {}),  # older runs did not record it
+        **({"code": config["code"]} if "code" in config else {}),  # nor this
         "epoch_records": folder.read_epochs(),
     }
 

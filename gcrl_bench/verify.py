@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import differing_fields, versions
+from gcrl_bench.records import differing_fields, source_commit, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
 
@@ -134,6 +134,27 @@ def version_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
     ]
 
 
+def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
+    """The runs made by gcrl-bench code of another commit than this replay's, or from a checkout
+    with changes: where the code changed in between, a mismatch need not mean a forgery."""
+    others: dict[str, list[dict]] = {}
+    for run in runs:
+        code = run.get("code")
+        if code and (code != here or code["modified"]):
+            others.setdefault(_describe_code(code), []).append(run)
+    this = _describe_code(here) if here else "a release without a commit"
+    return [
+        f"{_count(group)} ran gcrl-bench {where}, this replay runs {this}: where the code "
+        "changed in between they can mismatch however honest"
+        for where, group in others.items()
+    ]
+
+
+def _describe_code(code: dict[str, Any]) -> str:
+    changes = {True: " with changes", False: "", None: ""}[code["modified"]]
+    return f"commit {code['commit'][:12]}{changes}"
+
+
 def _describe_cpu(cpu: dict[str, str]) -> str:
     return f"{cpu['model']} ({cpu['kernels']} kernels)"
 
@@ -167,6 +188,7 @@ def verification_record(path: Path, document: dict, replays: Sequence[Replay]) -
         "sha256": digest(path),
         "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
+        "code": source_commit(),
         "cpu": cpu(),
         "runs": [
             {"task": r.task, "seed": r.seed, "epochs": r.epochs, "matches": r.matches}

@@ -18,9 +18,9 @@ from gcrl_bench import leaderboard, submission
 from gcrl_bench.baselines.threads import cpu
 from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
-from gcrl_bench.records import PACKAGES, write_json
+from gcrl_bench.records import PACKAGES, source_commit, write_json
 from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import cpu_notes, digest, verify, version_notes
+from gcrl_bench.verify import code_notes, cpu_notes, digest, verify, version_notes
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -139,6 +139,7 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
     assert submission.validate(document) == []
     assert document["runs"][0]["versions"]["torch"] and document["runs"][0]["epoch_records"]
     assert document["runs"][0]["cpu"] == cpu()
+    assert document["runs"][0]["code"] == source_commit()  # the code the run ran
     replays = verify(document, epochs=2)
     assert [(r.task, r.seed, r.epochs, r.matches) for r in replays] == [
         ("FetchReach", 111, 2, True),
@@ -228,6 +229,44 @@ def test_version_notes_name_each_package_the_replay_runs_at_another_version():
         "the runs recorded torch 2.11.1, 2.12.0, this replay runs 2.13.0+cpu: they can mismatch "
         "however honest; replay them with the versions they recorded"
     ]
+
+
+def test_code_notes_name_runs_of_another_commit_or_of_a_changed_checkout():
+    here = {"commit": "a" * 40, "modified": False}
+    other = {"commit": "b" * 40, "modified": None}
+    assert code_notes([{"code": dict(here)}, {"code": None}, {}], here) == []
+    runs = [{"code": other}, {"code": {**here, "modified": True}}, {"code": other}]
+    assert code_notes(runs, here) == [
+        f"2 runs ran gcrl-bench commit {'b' * 12}, this replay runs commit {'a' * 12}: where "
+        "the code changed in between they can mismatch however honest",
+        f"1 run ran gcrl-bench commit {'a' * 12} with changes, this replay runs commit "
+        f"{'a' * 12}: where the code changed in between they can mismatch however honest",
+    ]
+    assert code_notes([{"code": here}], None)[0].endswith(
+        "this replay runs a release without a commit: where the code changed in between they "
+        "can mismatch however honest"
+    )
+
+
+@pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
+def test_source_commit_names_the_checkout_commit_and_whether_its_source_changed(tmp_path):
+    def git(*args: str) -> str:
+        command = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t"]
+        return subprocess.run([*command, *args], check=True, capture_output=True, text=True).stdout
+
+    assert source_commit(tmp_path) is None  # not a checkout, and not this distribution's
+    (tmp_path / "baselines").mkdir()
+    (tmp_path / "baselines" / "td3.py").write_text("gamma = 0.98\n")
+    (tmp_path / "README.md").write_text("a benchmark\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "first")
+    head = git("rev-parse", "HEAD").strip()
+    assert source_commit(tmp_path) == {"commit": head, "modified": False}
+    (tmp_path / "README.md").write_text("docs only\n")  # not code a run depends on
+    assert source_commit(tmp_path) == {"commit": head, "modified": False}
+    (tmp_path / "baselines" / "td3.py").write_text("gamma = 0.99\n")
+    assert source_commit(tmp_path) == {"commit": head, "modified": True}
 
 
 def test_a_missing_task_is_named(valid):
@@ -748,7 +787,9 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert "2 of 2 runs match" in capsys.readouterr().out
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
     assert str(row.verified).startswith("2 of 2 runs x 1 of 2 epochs (torch ")
-    assert str(row.verified).endswith(f", {cpu()['kernels']} kernels)")
+    code = source_commit()  # the checkout the tests run from, if it is one
+    tail = f", gcrl-bench {code['commit'][:7]})" if code else ")"
+    assert str(row.verified).endswith(f", {cpu()['kernels']} kernels{tail}")
     assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # what the table shows
     again = ["leaderboard", "verify", str(path), "--record", "--dir", str(board), "--epochs", "2"]
     assert main([*again, "--seeds", "222"]) == 0
