@@ -182,9 +182,9 @@ def _run(args: argparse.Namespace) -> int:
             "\n  ".join([f"{count(len(conflicts), 'run')} cannot resume:", *conflicts[:10]])
             + ("\n  ..." if len(conflicts) > 10 else "")
         )
-    threads = torch_threads_per_run(args.jobs, args.backend, args.cpus_per_run, args.overlap)
-    collector = " and a collector process" if args.overlap else ""
     at_once = min(args.jobs, len(specs))
+    threads = torch_threads_per_run(at_once, args.backend, args.cpus_per_run, args.overlap)
+    collector = " and a collector process" if args.overlap else ""
     asked = at_once * (threads + args.overlap)
     on_this_machine = args.backend == "local" or not args.address
     if on_this_machine and asked > (cores := os.cpu_count() or 1):
@@ -200,13 +200,13 @@ def _run(args: argparse.Namespace) -> int:
     total_epochs = sum(spec.resolve()[0].epochs for spec in specs)
     done = [epochs_done(spec, root) for spec in specs]
     seconds = sum(estimate_seconds(spec, k) for spec, k in zip(specs, done, strict=True))
-    minutes = seconds / 60 / max(1, min(args.jobs, len(specs)))
+    minutes = seconds / 60 / max(1, at_once)
     resumed = f" ({sum(done)} of {total_epochs} epochs done already)" if any(done) else ""
     duration = ("roughly " if minutes >= 1 else "") + format_duration(minutes * 60)
     print(
         f"plan: {count(len(specs), 'run')} ({count(len({s.agent for s in specs}), 'agent')} x "
         f"{count(len({s.task for s in specs}), 'task')} x {count(len(seeds), 'seed')}), "
-        f"budget {args.budget}, {count(args.jobs, 'job')} at a time, "
+        f"budget {args.budget}, {count(at_once, 'job')} at a time, "
         f"{count(threads, 'torch thread')} each{collector}; "
         f"{duration} on a 2-core machine{resumed}; results in {root}"
     )

@@ -338,6 +338,7 @@ def run_many(
     training as None; the others go on.
     """
     overlap = any(spec.overlap for spec in specs)
+    jobs = max(1, min(jobs, len(specs)))  # the whole plan, finished runs too: a resume keeps it
     threads = torch_threads_per_run(jobs, backend, cpus_per_run, overlap)
     if backend == "local" and jobs <= 1:
         return _run_here(specs, root, report, threads)

@@ -4,6 +4,7 @@
 
 import copy
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -193,7 +194,8 @@ def test_the_command_records_both_modes_and_plans_threads(tmp_path, capsys):
     argv = ["run", "--task", "FetchReach", "--seed", "1", "--budget", "smoke", "--no-report"]
     assert main([*argv, "--precision", "bf16", "--jobs", "2", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "1 torch thread each" in printed
+    threads = os.cpu_count() or 1  # one run: --jobs 2 leaves it every core, not half of them
+    assert f"1 job at a time, {threads} torch thread{'s' if threads > 1 else ''} each" in printed
     config = read_json(RunFolder(out, "FetchReach", "her,precision=bf16", 1).config)
     assert config["precision"] == "bf16" and "overlap" not in config
 
