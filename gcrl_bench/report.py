@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,12 +20,22 @@ import numpy as np
 
 from gcrl_bench import scoring
 from gcrl_bench.records import RecordError, RunFolder, check_format, run_folders, write_atomic
-from gcrl_bench.tables import fmt, fmt_interval, md_table, ranked
+from gcrl_bench.tables import fmt, fmt_interval, md_table, md_text, ranked
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
 
 
 # -- loading --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Setup:
+    """What fixes a run's numbers besides its config and seed, as its config.json recorded it."""
+
+    code: str = "not recorded"
+    libraries: str = "not recorded"
+    torch_threads: str = "not recorded"
+    cpu: str = "not recorded"
+
+
 @dataclass
 class Run:
     task: str
@@ -33,6 +44,7 @@ class Run:
     budget: str  # the budget's name, plus the fields a --set changed
     final: dict
     epochs: list[dict]
+    setup: Setup = Setup()
 
 
 @dataclass
@@ -106,7 +118,26 @@ def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
     final = folder.read_final()  # checks epochs.json against it
     epochs = folder.read_epochs()
     _check_numbers(folder, final, epochs)
-    return Run(task, label, seed, _describe_budget(config["budget"]), final, epochs)
+    budget_text = _describe_budget(config["budget"])
+    return Run(task, label, seed, budget_text, final, epochs, _setup(config))
+
+
+def _setup(config: dict) -> Setup:
+    versions, code, cpu = config.get("versions"), config.get("code"), config.get("cpu")
+    threads = config.get("torch_threads")
+    setup = Setup()
+    if isinstance(versions, dict) and versions:
+        own = str(versions.get("gcrl-bench", "?"))
+        libraries = ", ".join(f"{k} {v}" for k, v in sorted(versions.items()) if k != "gcrl-bench")
+        setup = dataclasses.replace(setup, code=f"gcrl-bench {own}", libraries=libraries)
+    if isinstance(code, dict) and isinstance(code.get("commit"), str):
+        changes = " with changes" if code.get("modified") else ""
+        setup = dataclasses.replace(setup, code=f"{setup.code} at {code['commit'][:12]}{changes}")
+    if isinstance(threads, int):
+        setup = dataclasses.replace(setup, torch_threads=str(threads))
+    if isinstance(cpu, dict) and {"model", "kernels"} <= cpu.keys():
+        setup = dataclasses.replace(setup, cpu=f"{cpu['model']} ({cpu['kernels']} kernels)")
+    return setup
 
 
 def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
@@ -484,6 +515,31 @@ def _curve_section(runs: list[Run], figure: _Figures, colors: dict) -> list[str]
     return md
 
 
+def _setup_section(runs: list[Run]) -> list[str]:
+    if not runs:
+        return []
+    counts = Counter(run.setup for run in runs)
+    shared = "one setup" if len(counts) == 1 else f"{len(counts)} setups"
+    md = [
+        "## How the runs were made",
+        "",
+        "A seed fixes a run's numbers for given code, library versions, torch thread count and "
+        "CPU: rerun with the same and they come back to the bit; elsewhere they drift apart "
+        f"from the last bits on. The finished runs have {shared}, as their config.json "
+        "recorded them.",
+        "",
+    ]
+    md += md_table(
+        ["runs", "code", "libraries", "torch threads", "CPU"],
+        [
+            [str(n), md_text(s.code), md_text(s.libraries), s.torch_threads, md_text(s.cpu)]
+            for s, n in counts.most_common()
+        ],
+        [True, False, False, True, False],
+    )
+    return md + [""]
+
+
 def _unfinished_section(unfinished: list[Unfinished]) -> list[str]:
     md = ["## Unfinished runs", ""]
     if not unfinished:
@@ -546,7 +602,8 @@ def render_report(
         md += _aggregate_sections(
             scoring.final_scores(final_success(runs)), figure, colors, reps, seed
         )
-    md += _curve_section(runs, figure, colors) + _unfinished_section(results.unfinished)
+    md += _curve_section(runs, figure, colors) + _setup_section(runs)
+    md += _unfinished_section(results.unfinished)
     md += _bad_section(results.bad)
     path = results.root / "report.md"
     write_atomic(path, "\n".join(md).encode())

@@ -225,6 +225,28 @@ def test_improvement_probability_is_rliables():
     ]
 
 
+def test_the_report_says_how_the_runs_were_made_one_row_per_setup(tmp_path):
+    machine = {
+        "versions": {"gcrl-bench": "0.1.0", "torch": "2.13.0+cpu", "numpy": "2.4.6"},
+        "code": {"commit": "0123456789abcdef" * 2 + "01234567", "modified": True},
+        "torch_threads": 2,
+        "cpu": {"model": "AMD EPYC", "kernels": "AVX2"},
+    }
+    for seed in (1, 2, 3):
+        folder = write_run(tmp_path, "FetchReach", "her", seed, [0.5])
+        if seed != 3:  # the third is an older run that recorded none of it
+            write_json(folder.config, {**json.loads(folder.config.read_text()), **machine})
+    text = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    section = text[text.index("## How the runs were made") : text.index("## Unfinished runs")]
+    assert "The finished runs have 2 setups, as their config.json recorded them." in section
+    rows = [line for line in section.splitlines() if line.startswith("| ")][1:]
+    assert rows == [
+        "| 2 | gcrl-bench 0.1.0 at 0123456789ab with changes | numpy 2.4.6, torch 2.13.0\\+cpu | 2 "
+        "| AMD EPYC \\(AVX2 kernels\\) |",
+        "| 1 | not recorded | not recorded | not recorded | not recorded |",
+    ]
+
+
 def test_unfinished_run_is_listed_not_scored(tmp_path):
     write_suite(tmp_path)
     write_run(tmp_path, "FetchReach", "her", 444, [0.9], finished=False)
