@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from gcrl_bench.baselines.agent import Agent
 from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
 from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import task_spec
@@ -83,7 +84,13 @@ class RunSpec:
             get_budget(self.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
         )
         agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
-        config = build_config(agent_class(self.agent), self.steps, agent_settings)
+        agent = agent_class(self.agent)
+        if self.overlap and agent.behaviour_state is Agent.behaviour_state:  # returns None
+            raise ValueError(
+                f"agent {self.agent!r} defines no behaviour_state, so no copy of it can collect "
+                "in another process: run it without --overlap"
+            )
+        config = build_config(agent, self.steps, agent_settings)
         task = task_spec(self.task)
         n_steps = getattr(config, "n_steps", 1)
         if n_steps > task.horizon:  # every window would be cut at the episode's end

@@ -112,6 +112,11 @@ BAD_RUNS = {
         ["--agent", "strict_agent:Strict", "--set", "rate=5"],
         "agent 'strict' refuses the config rate=5.0: rate must be in [0, 1], got 5.0",
     ),
+    "overlap without a behaviour state": (
+        ["--agent", "strict_agent:Strict", "--overlap"],
+        "agent 'strict_agent:Strict' defines no behaviour_state, so no copy of it can collect in "
+        "another process: run it without --overlap",
+    ),
     "jobs 0": (["--jobs", "0"], "argument --jobs: '0' is not a whole number of at least 1"),
     "jobs -1": (["--jobs", "-1"], "argument --jobs: '-1' is not a whole number"),
     "steps 0": (["--steps", "0"], "argument --steps: '0' is not a whole number of at least 1"),
