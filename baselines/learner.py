@@ -113,11 +113,15 @@ class ReplayLearner(Agent):
         )
 
     def train(self, batches: int) -> dict[str, float]:
+        """Runs `batches` steps; each statistic is its mean over the steps that gave it (TD3's
+        actor loss comes from every actor_delay-th step only)."""
         totals: dict[str, float] = {}
+        counts: dict[str, int] = {}
         for _ in range(batches):
             for key, value in self.train_step().items():
                 totals[key] = totals.get(key, 0.0) + value
-        return {key: value / max(batches, 1) for key, value in totals.items()}
+                counts[key] = counts.get(key, 0) + 1
+        return {key: totals[key] / counts[key] for key in totals}
 
     def behaviour_state(self) -> dict[str, Any]:
         return {

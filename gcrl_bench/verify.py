@@ -21,6 +21,9 @@ from typing import Any
 from gcrl_bench.records import differing_fields, source_commit, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
+# Runs made before gcrl-bench recorded its code commit averaged TD3's actor loss over every
+# critic step, though only every actor_delay-th step has one: a replay cannot give it back.
+IGNORED_BEFORE_CODE = (*IGNORED, "actor_loss")
 
 
 @dataclass(frozen=True)
@@ -64,7 +67,8 @@ def select_runs(
 
 def replay(agent: str, run: dict, epochs: int) -> Replay:
     """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
-    budget, thread count and precision, and compares every epoch record but the wall time."""
+    budget, thread count and precision, and compares every epoch record but the wall time (and,
+    on runs that recorded no code commit, the actor loss)."""
     import torch
 
     from gcrl_bench.budgets import get_budget
@@ -85,11 +89,12 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
             replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
     finally:
         torch.set_num_threads(threads)
+    ignored = IGNORED if "code" in run else IGNORED_BEFORE_CODE
     differences = []
     for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
         differences += [
             f"epoch {epoch} {field}: submitted {a!r}, replayed {b!r}"
-            for field, a, b in differing_fields(submitted, got, IGNORED)
+            for field, a, b in differing_fields(submitted, got, ignored)
         ]
     return Replay(run["task"], run["seed"], epochs, tuple(differences))
 

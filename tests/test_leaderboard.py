@@ -163,6 +163,17 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     assert not (board / "verified").exists()
 
 
+def test_an_older_run_is_replayed_without_its_actor_loss_which_was_averaged_otherwise(real):
+    document = json.loads(real.read_text())
+    run = document["runs"][1]
+    run["epoch_records"][0]["train"]["actor_loss"] /= 2  # as runs made before the fix hold it
+    (replay,) = verify(document, epochs=1, seeds=[222])
+    assert replay.differences[0].startswith("epoch 1 train.actor_loss: submitted")
+    del run["code"]  # made before gcrl-bench recorded its commit, and fixed the mean
+    (replay,) = verify(document, epochs=1, seeds=[222])
+    assert replay.matches
+
+
 def test_a_replay_on_another_cpu_than_the_runs_says_so_first(real, capsys):
     document = json.loads(real.read_text())
     document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
