@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, wait
@@ -110,6 +111,25 @@ class RunSpec:
 
     def describe(self) -> str:
         return f"{self.label} on {self.task}, seed {self.seed}"
+
+
+def _check_finite(record: dict, spec: RunSpec) -> None:
+    """Stops a run whose epoch record holds NaN or an infinity (JSON has neither), before its
+    checkpoint, so the run's files stay those of its last good epoch."""
+    bad = [f"{path} = {value}" for path, value in _numbers(record) if not math.isfinite(value)]
+    if bad:
+        raise FloatingPointError(
+            f"{spec.describe()} diverged at epoch {record.get('epoch')}: {', '.join(bad)}; its "
+            "records stop at the epoch before (a rerun, being deterministic, diverges again)"
+        )
+
+
+def _numbers(value: Any, at: str = "") -> list[tuple[str, float]]:
+    if isinstance(value, dict):
+        return [pair for key, item in value.items() for pair in _numbers(item, f"{at}{key}.")]
+    if isinstance(value, float):
+        return [(at.rstrip("."), value)]
+    return []
 
 
 def _label_text(key: str, value: Any) -> str:
@@ -257,6 +277,7 @@ def _train(
     tensorboard = TensorBoardLog(folder.path / "tensorboard")
     while not trainer.done:
         record = trainer.run_epoch().to_dict()
+        _check_finite(record, spec)
         records.append(record)
         _check_still_there(folder, wanted, spec, marker)
         folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})

@@ -1,6 +1,7 @@
 """Runs: records on disk, exact resume, skipping finished runs, surviving a kill or a signal."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.cli import main
 from gcrl_bench.locks import run_lock
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
@@ -77,6 +79,34 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task, stop_run_afte
         RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
     )
     assert not folder.checkpoint.exists()  # finished runs keep no replay
+
+
+def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_good_epoch(
+    tmp_path, monkeypatch
+):
+    spec = RunSpec("her", "FetchReach", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    straight = run_one(spec, tmp_path / "straight")
+    train, calls = HER.train, []
+
+    def diverging(self, batches):  # smoke: 2 cycles an epoch, so epoch 2 starts at call 3
+        calls.append(batches)
+        stats = train(self, batches)
+        return {**stats, "critic_loss": math.nan} if len(calls) >= 3 else stats
+
+    with monkeypatch.context() as patch:
+        patch.setattr(HER, "train", diverging)
+        with pytest.raises(FloatingPointError) as diverged:
+            run_one(spec, tmp_path / "run")
+    assert str(diverged.value).startswith(
+        "her on FetchReach, seed 3 diverged at epoch 2: train.critic_loss = nan; its records "
+        "stop at the epoch before"
+    )
+    folder = RunFolder(tmp_path / "run", "FetchReach", "her", 3)
+    assert [r["epoch"] for r in folder.read_epochs()] == [1]
+    assert folder.load_checkpoint()["records"] == folder.read_epochs()
+    assert "FloatingPointError: her on FetchReach, seed 3 diverged" in folder.error.read_text()
+    resumed = run_one(spec, tmp_path / "run")  # the cause gone, it resumes after epoch 1
+    assert resumed["success_curve"] == straight["success_curve"]
 
 
 SUITE = [

@@ -153,11 +153,13 @@ class MMHER(GoalTD3):
 
     def update(self, batch: Batch) -> dict[str, float]:
         model_loss = self.train_model(self.config.model_updates_per_batch)
-        return {**super().update(batch), "model_loss": model_loss}
+        stats = super().update(batch)
+        return stats if model_loss is None else {**stats, "model_loss": model_loss}
 
-    def train_model(self, steps: int) -> float:
-        """`steps` L1 updates of the model on uniform replay transitions; returns the last loss."""
-        last = float("nan")
+    def train_model(self, steps: int) -> float | None:
+        """`steps` L1 updates of the model on uniform replay transitions; returns the last loss
+        (None for no step)."""
+        last = None
         for _ in range(steps):
             batch = sample_windows(
                 self.buffer, self.config.model_batch_size, 1, 0.0, self.reward_fn, self.rng
