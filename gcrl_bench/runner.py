@@ -56,15 +56,15 @@ class RunSpec:
     @property
     def label(self) -> str:
         """The agent's name in records: its name, the window n of multi-step agents, and the
-        agent settings --set changed from their defaults (so a sweep over a setting keeps its
-        runs apart), then `overlap`, `precision=bf16` and `compile` where a run uses them.
+        agent settings --set changed from their defaults on the task (so a sweep over a setting
+        keeps its runs apart), then `overlap`, `precision=bf16` and `compile` where a run uses them.
         Values are shown as parsed, so `0.5` and `.5` name the same run."""
         agent = agent_class(self.agent)
         config = self.resolve()[1]
         label = self.agent.replace(":", ".")
         if is_multi_step(agent):
             label += f"-n{config.n_steps}"
-        default = build_config(agent, None, {})
+        default = build_config(agent, None, {}).for_task(task_spec(self.task))  # as resolved
         keys = sorted({k for k, _ in self.settings} - set(BUDGET_FIELDS) - {"n_steps"})
         changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
         label += "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)

@@ -140,6 +140,15 @@ def test_wgcsl_records_the_public_codes_percentile_step_for_the_task(task, step)
 def test_an_explicit_percentile_step_wins_over_the_tasks():
     spec = RunSpec("wgcsl", "FetchPush", seed=1, budget="smoke", settings=(("baw_step", "0.15"),))
     assert spec.resolve()[1].baw_step == 0.15
+    assert spec.label == "wgcsl,baw_step=0.15"
+
+
+@pytest.mark.parametrize("value", ["0.15", "none"])
+def test_a_setting_given_at_the_tasks_own_value_is_the_default_run(value):
+    # before: labelled by the task-free default (None), so one config got two folders
+    spec = RunSpec("wgcsl", "FetchReach", seed=1, budget="smoke", settings=(("baw_step", value),))
+    assert spec.label == "wgcsl"
+    assert resolved_config(spec) == resolved_config(RunSpec("wgcsl", "FetchReach", 1, "smoke"))
 
 
 def test_configs_without_task_settings_resolve_unchanged():
