@@ -69,11 +69,13 @@ def source_commit(checkout: Path = CHECKOUT) -> dict[str, Any] | None:
         git = ["git", "-C", str(checkout)]
         try:
             head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True)
-            diff = subprocess.run([*git, "diff", "--quiet", "HEAD", "--", *SOURCE_PATHS])
+            changes = subprocess.run(  # edited, staged or new files, ignored ones aside
+                [*git, "status", "--porcelain", "--", *SOURCE_PATHS], capture_output=True, text=True
+            )
         except OSError:  # no git on this machine
             return None
-        if head.returncode == 0 and diff.returncode in (0, 1):
-            return {"commit": head.stdout.strip(), "modified": diff.returncode == 1}
+        if head.returncode == 0 and changes.returncode == 0:
+            return {"commit": head.stdout.strip(), "modified": bool(changes.stdout.strip())}
         return None
     try:
         direct_url = json.loads(metadata.distribution("gcrl-bench").read_text("direct_url.json"))

@@ -276,6 +276,9 @@ def test_source_commit_names_the_checkout_commit_and_whether_its_source_changed(
     assert source_commit(tmp_path) == {"commit": head, "modified": False}
     (tmp_path / "README.md").write_text("docs only\n")  # not code a run depends on
     assert source_commit(tmp_path) == {"commit": head, "modified": False}
+    (tmp_path / "baselines" / "new_agent.py").write_text("class New: ...\n")  # not committed
+    assert source_commit(tmp_path) == {"commit": head, "modified": True}
+    (tmp_path / "baselines" / "new_agent.py").unlink()
     (tmp_path / "baselines" / "td3.py").write_text("gamma = 0.99\n")
     assert source_commit(tmp_path) == {"commit": head, "modified": True}
 
