@@ -16,8 +16,9 @@ from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
 # what the `bench` extra installs, by import name: every command but `list` needs it
 BENCH_MODULES = ("torch", "rliable", "pandas", "matplotlib", "rich", "jsonschema", "filelock")
 INSTALL_BENCH = (
-    "install it with pip install 'gcrl-bench[bench]' (adding --extra-index-url "
-    "https://download.pytorch.org/whl/cpu fetches PyTorch's CPU build, which is enough)"
+    "install it with pip install -e '.[bench]' from the gcrl-bench repository (adding "
+    "--extra-index-url https://download.pytorch.org/whl/cpu fetches PyTorch's CPU build, which "
+    "is enough)"
 )
 
 
@@ -460,7 +461,13 @@ def _add_leaderboard_verbs(verbs) -> None:
         "verify", help="re-run a submission's seeds for a few epochs and compare the records"
     )
     replay.add_argument("file", metavar="FILE")
-    replay.add_argument("--epochs", type=_count, default=2, help="epochs replayed per run")
+    replay.add_argument(
+        "--epochs",
+        type=_count,
+        default=2,
+        help="epochs replayed per run (default: %(default)s); the board's verified 'yes' needs "
+        "every epoch of every run replayed, and --record",
+    )
     replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
     replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")
     replay.add_argument(
@@ -468,11 +475,25 @@ def _add_leaderboard_verbs(verbs) -> None:
         action="store_true",
         help="on a full match, write DIR/verified/TRACK/NAME.json for the board",
     )
-    replay.add_argument("--dir", default="leaderboard", help="the leaderboard folder (--record)")
+    replay.add_argument(
+        "--dir",
+        default="leaderboard",
+        help="the leaderboard folder --record writes into (default: %(default)s, in the current "
+        "folder)",
+    )
     replay.set_defaults(handler=_leaderboard_verify, parser=replay)
     build = actions.add_parser("build", help="README.md, index.html, plots from submissions/")
-    build.add_argument("--dir", default="leaderboard", help="the folder holding submissions/")
-    build.add_argument("--reps", type=_count, default=2000, help="bootstrap resamples per interval")
+    build.add_argument(
+        "--dir",
+        default="leaderboard",
+        help="the folder holding submissions/ (default: %(default)s, in the current folder)",
+    )
+    build.add_argument(
+        "--reps",
+        type=_count,
+        default=2000,
+        help="bootstrap resamples per interval (default: %(default)s)",
+    )
     build.set_defaults(handler=_leaderboard_build, parser=build)
     tracks = actions.add_parser("tracks", help="the tracks: tasks, budget, seeds, score")
     tracks.set_defaults(handler=_leaderboard_tracks, parser=tracks)
@@ -540,7 +561,9 @@ def _add_backend_options(run) -> None:
         "--cpus-per-run",
         type=_count,
         metavar="N",
-        help="CPUs, and torch threads, of each run (default: cores / jobs; 1 with Ray)",
+        help="CPUs, and torch threads, of each run (default: cores / jobs, less one with "
+        "--overlap, which leaves that core to the run's collector, at least 1; 1 with Ray, "
+        "which gives an overlapping run one CPU more for its collector)",
     )
 
 
@@ -586,7 +609,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--steps",
         type=_count,
         help="n, the window of the multi-step agents (default: 3; the study used 3, 5, 7 on "
-        "robotics, 10 on the grid); HER and WGCSL have no n",
+        "robotics, 3, 5, 10 on the grid); HER and WGCSL have no n",
     )
     run.add_argument(
         "--budget",
@@ -629,14 +652,15 @@ def build_parser() -> argparse.ArgumentParser:
         dest="compiled",
         action="store_true",
         help="run the agents' MLPs through torch.compile (TorchInductor, which needs a C++ "
-        "compiler): faster updates after a first minute of compiling; numbers differ from "
-        "eager ones in their last bits",
+        "compiler): faster updates once the first cycles have waited tens of seconds for the "
+        "compiler; numbers differ from eager ones in their last bits",
     )
     run.add_argument(
         "--out",
         default="results",
-        help="results folder: OUT/runs/TASK/AGENT/seedS/ holds each run's records, progress.csv "
-        "and tensorboard/; OUT/report.md the report (default: %(default)s)",
+        help="results folder: OUT/runs/TASK/LABEL/seedS/ holds each run's records, progress.csv "
+        "and tensorboard/ (LABEL: the agent, its n and what sets the run apart, e.g. mher-n3, "
+        "her,overlap); OUT/report.md the report (default: %(default)s)",
     )
     _add_backend_options(run)
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
