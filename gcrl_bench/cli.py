@@ -355,6 +355,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.verify import (
         code_notes,
         cpu_notes,
+        resume_notes,
         select_runs,
         verification_record,
         verify,
@@ -393,7 +394,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
     )
     notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
-    for note in notes + code_notes(chosen, source_commit()):
+    for note in notes + code_notes(chosen, source_commit()) + resume_notes(chosen):
         print(f"note: {note}")
     replays = verify(document, args.epochs, seeds, tasks, show)
     matched = sum(r.matches for r in replays)

@@ -34,6 +34,7 @@ class Setup:
     libraries: str = "not recorded"
     torch_threads: str = "not recorded"
     cpu: str = "not recorded"
+    resumed_from: str = "none"  # the epochs after which a resume changed the setup
 
 
 @dataclass
@@ -137,6 +138,10 @@ def _setup(config: dict) -> Setup:
         setup = dataclasses.replace(setup, torch_threads=str(threads))
     if isinstance(cpu, dict) and {"model", "kernels"} <= cpu.keys():
         setup = dataclasses.replace(setup, cpu=f"{cpu['model']} ({cpu['kernels']} kernels)")
+    earlier = config.get("earlier_setups")
+    if isinstance(earlier, list) and earlier:
+        epochs = ", ".join(str(e.get("epochs")) for e in earlier if isinstance(e, dict))
+        setup = dataclasses.replace(setup, resumed_from=f"after epoch {epochs}")
     return setup
 
 
@@ -526,16 +531,18 @@ def _setup_section(runs: list[Run]) -> list[str]:
         "A seed fixes a run's numbers for given code, library versions, torch thread count and "
         "CPU: rerun with the same and they come back to the bit; elsewhere they drift apart "
         f"from the last bits on. The finished runs have {shared}, as their config.json "
-        "recorded them.",
+        "recorded them (the setup of their last start; a run resumed on another setup than its "
+        "earlier attempts' says after which epochs).",
         "",
     ]
     md += md_table(
-        ["runs", "code", "libraries", "torch threads", "CPU"],
+        ["runs", "code", "libraries", "torch threads", "CPU", "setup changed"],
         [
             [str(n), md_text(s.code), md_text(s.libraries), s.torch_threads, md_text(s.cpu)]
+            + [s.resumed_from]
             for s, n in counts.most_common()
         ],
-        [True, False, False, True, False],
+        [True, False, False, True, False, False],
     )
     return md + [""]
 

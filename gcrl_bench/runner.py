@@ -230,8 +230,10 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
     # a results folder opened with its marker must keep it: writing on would recreate it bare
     marker = root / MARKER if (root / MARKER).exists() else None
     folder.remove_orphans()  # temp files of writes a kill interrupted
+    earlier: dict = {}
     if folder.config.exists():
         _check_config(folder, wanted, spec)
+        earlier = folder.read_json_config()
     elif folder.has_records():
         raise RecordError(
             f"{folder.path} holds records of {spec.describe()} but no config.json, so its "
@@ -241,18 +243,41 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         final = folder.read_final()
         report({"kind": "skip", "run": spec.describe(), "final": final})
         return final
-    machine = {
+    setup = {
         "versions": versions(),
         "code": source_commit(),
         "torch_threads": torch_threads(),
         "cpu": cpu(),
     }
-    write_json(folder.config, {**wanted, **machine})
+    history = earlier.get("earlier_setups", [])
+    write_json(
+        folder.config, {**wanted, **setup, **({"earlier_setups": history} if history else {})}
+    )
 
     budget, config = spec.resolve()
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
     with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision, spec.compiled) as trainer:
-        return _train(trainer, folder, wanted, spec, marker, report)
+        return _train(trainer, folder, wanted, spec, marker, report, earlier)
+
+
+SETUP_FIELDS = (
+    "versions",
+    "code",
+    "torch_threads",
+    "cpu",
+)  # what fixes a run's numbers, seed aside
+
+
+def _note_setup_change(folder: RunFolder, earlier: dict, epochs_done: int) -> None:
+    """A run resumed on another setup than its last attempt's keeps that setup in its
+    config.json, under earlier_setups with the epochs done by then: its records are no one
+    setup's, and a replay on one can mismatch however honest."""
+    config = folder.read_json_config()
+    before = {key: earlier.get(key) for key in SETUP_FIELDS}
+    if epochs_done == 0 or before == {key: config.get(key) for key in SETUP_FIELDS}:
+        return
+    history = [*config.get("earlier_setups", []), {"epochs": epochs_done, **before}]
+    write_json(folder.config, {**config, "earlier_setups": history})
 
 
 def _train(
@@ -262,8 +287,10 @@ def _train(
     spec: RunSpec,
     marker: Path | None,
     report: Callable[[Event], None],
+    earlier: dict,
 ) -> dict:
-    """Trains the run from its checkpoint, if any, to its last epoch, recording each epoch."""
+    """Trains the run from its checkpoint, if any, to its last epoch, recording each epoch;
+    `earlier` is the config.json of its last attempt, if any."""
     budget = trainer.budget
     records: list[dict] = []
     checkpoint = folder.load_checkpoint()
@@ -271,6 +298,7 @@ def _train(
         trainer.load_state_dict(checkpoint["trainer"])
         records = checkpoint["records"]
         folder.write_epochs(records)  # the checkpoint is the source of truth after a kill
+        _note_setup_change(folder, earlier, len(records))
     report(
         {"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch}
     )

@@ -139,6 +139,19 @@ def version_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
     ]
 
 
+def resume_notes(runs: Sequence[dict]) -> list[str]:
+    """The runs resumed on another setup than they began with: no one machine can replay them."""
+    mixed = [run for run in runs if run.get("earlier_setups")]
+    if not mixed:
+        return []
+    they, their = ("it", "its") if len(mixed) == 1 else ("they", "their")
+    return [
+        f"{_count(mixed)} resumed on another setup (versions, code, torch threads or CPU) than "
+        f"{they} began with (see {their} earlier_setups): a replay on one setup can mismatch "
+        "however honest"
+    ]
+
+
 def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
     """The runs made by gcrl-bench code of another commit than this replay's, or from a checkout
     with changes: where the code changed in between, a mismatch need not mean a forgery."""

@@ -235,15 +235,20 @@ def test_the_report_says_how_the_runs_were_made_one_row_per_setup(tmp_path):
     for seed in (1, 2, 3):
         folder = write_run(tmp_path, "FetchReach", "her", seed, [0.5])
         if seed != 3:  # the third is an older run that recorded none of it
-            write_json(folder.config, {**json.loads(folder.config.read_text()), **machine})
+            resumed = {"earlier_setups": [{"epochs": 1, **machine}]} if seed == 2 else {}
+            write_json(
+                folder.config, {**json.loads(folder.config.read_text()), **machine, **resumed}
+            )
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
     section = text[text.index("## How the runs were made") : text.index("## Unfinished runs")]
-    assert "The finished runs have 2 setups, as their config.json recorded them." in section
+    assert "The finished runs have 3 setups, as their config.json recorded them (the" in section
     rows = [line for line in section.splitlines() if line.startswith("| ")][1:]
+    same = "gcrl-bench 0.1.0 at 0123456789ab with changes | numpy 2.4.6, torch 2.13.0\\+cpu | 2 "
+    same += "| AMD EPYC \\(AVX2 kernels\\)"
     assert rows == [
-        "| 2 | gcrl-bench 0.1.0 at 0123456789ab with changes | numpy 2.4.6, torch 2.13.0\\+cpu | 2 "
-        "| AMD EPYC \\(AVX2 kernels\\) |",
-        "| 1 | not recorded | not recorded | not recorded | not recorded |",
+        f"| 1 | {same} | none |",
+        f"| 1 | {same} | after epoch 1 |",
+        "| 1 | not recorded | not recorded | not recorded | not recorded | none |",
     ]
 
 

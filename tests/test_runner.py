@@ -16,6 +16,7 @@ from gcrl_bench.cli import main
 from gcrl_bench.locks import run_lock
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
 from gcrl_bench.runner import RunSpec, parse_seeds, run_one
+from gcrl_bench.verify import resume_notes
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)
 
@@ -107,6 +108,28 @@ def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_g
     assert "FloatingPointError: her on FetchReach, seed 3 diverged" in folder.error.read_text()
     resumed = run_one(spec, tmp_path / "run")  # the cause gone, it resumes after epoch 1
     assert resumed["success_curve"] == straight["success_curve"]
+
+
+def test_a_run_resumed_on_another_setup_keeps_the_earlier_one_with_its_epochs(
+    tmp_path, stop_run_after, monkeypatch
+):
+    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    folder = RunFolder(tmp_path, "GridEmpty25", "her", 3)
+    stop_run_after(spec, tmp_path, epoch=1)
+    first = read_json(folder.config)
+    stop_run_after(spec, tmp_path, epoch=2)  # the same setup: nothing to keep
+    assert "earlier_setups" not in read_json(folder.config)
+    other = {"commit": "f" * 40, "modified": False}
+    monkeypatch.setattr("gcrl_bench.runner.source_commit", lambda: other)
+    run_one(spec, tmp_path)
+    config = read_json(folder.config)
+    assert config["code"] == other
+    setup = ("versions", "code", "torch_threads", "cpu")
+    assert config["earlier_setups"] == [{"epochs": 2, **{key: first[key] for key in setup}}]
+    assert resume_notes([{"earlier_setups": config["earlier_setups"]}, {}]) == [
+        "1 run resumed on another setup (versions, code, torch threads or CPU) than it began "
+        "with (see its earlier_setups): a replay on one setup can mismatch however honest"
+    ]
 
 
 SUITE = [
