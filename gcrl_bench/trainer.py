@@ -102,6 +102,9 @@ class Trainer:
             count = min(count, self.budget.max_random_episodes)
         for _ in range(math.ceil(count / len(self.train_envs))):
             self._store(collect(self.train_envs, self.agent, "random"))
+        if count == 0 and self.collector is not None:
+            for env in self.train_envs:  # their first reset seeds them, before the collector
+                env.reset()  # gets their generators (serially, the first episode resets them)
         self.random_done = True
 
     def run_epoch(self) -> EpochRecord:

@@ -108,6 +108,18 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task,
     assert _without_wall_time(serial_records) != _without_wall_time(folders[0].read_epochs())
 
 
+def test_an_overlapping_run_without_random_episodes_is_deterministic(tmp_path):
+    # before: its envs were never reset in this process, so the collector got unseeded ones
+    settings = (("epochs", "1"), ("random_episodes", "0"))
+    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=settings, overlap=True)
+    records = []
+    for name in ("first", "second"):
+        run_one(spec, tmp_path / name)
+        folder = RunFolder(tmp_path / name, "GridEmpty25", spec.label, 3)
+        records.append(_without_wall_time(folder.read_epochs()))
+    assert records[0] == records[1]
+
+
 def test_an_agent_without_a_behaviour_state_cannot_overlap():
     class Opaque(HER):
         def behaviour_state(self):
