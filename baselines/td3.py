@@ -1,7 +1,8 @@
 """Goal-conditioned TD3 over hindsight-relabelled episodes: the learner all agents but WGCSL share.
 
 An agent is this learner plus its critic target (`target`) and, for QR/BR, its critic loss
-(`critic_loss`). Everything else, from exploration to the delayed actor update, is common.
+(`critic_loss`); MMHER adds its learned model. Everything else, from exploration to the delayed
+actor update, is common.
 """
 
 from __future__ import annotations

@@ -33,8 +33,6 @@ from gcrl_bench.tensorboard import TensorBoardLog
 if TYPE_CHECKING:
     from gcrl_bench.trainer import Trainer  # imported where used: it imports torch
 
-STUDY_SEEDS = (111, 222, 333, 444, 555)
-
 # {"kind": "start" | "epoch" | "done" | "skip" | "error" | "busy", "run": label, ...}
 Event = dict[str, Any]
 

@@ -40,7 +40,7 @@ class EpochRecord:
     success_rate: float  # fraction of deterministic test episodes successful at their last step
     env_steps: int  # training env steps so far, random episodes included
     updates: int  # gradient steps so far
-    wall_time: float  # seconds spent training this run so far (resumed runs add up)
+    wall_time: float  # seconds of its epochs so far: episodes, updates, tests; resumes add up
     bias: dict[str, float] = field(default_factory=dict)  # ISB/TSB; empty without a Q function
     train: dict[str, float] = field(default_factory=dict)  # mean losses of the epoch's updates
 

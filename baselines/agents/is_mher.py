@@ -19,7 +19,7 @@ in which Q'(s_t, a_t) cancels, so it is never evaluated. The terms:
   symmetric and zero-mean) or at its mode (discrete). It is not a sampled or summed expectation:
   so IS-MHER bootstraps exactly as HER and MHER do and differs from them only by its traces.
 - Q'(s, a) = min(Q1', Q2')(s, a, g) at the stored action a.
-- mu: the behaviour density recorded when the action was taken (GoalTD3.act).
+- mu: the behaviour density recorded when the action was taken (ReplayLearner.act).
 - pi, the target actor made stochastic (Sect. C.2):
   continuous: a = pi'(s, g) + clip(N(0, sigma^2), -c, c) per dimension, sigma = 0.2, c = 0.5
   (times max_u). Its density is prod_d N(a_d; pi'(s, g)_d, sigma^2) on the open box
