@@ -258,12 +258,8 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         return _train(trainer, folder, wanted, spec, marker, report, earlier)
 
 
-SETUP_FIELDS = (
-    "versions",
-    "code",
-    "torch_threads",
-    "cpu",
-)  # what fixes a run's numbers, seed aside
+# what fixes a run's numbers besides its config and seed
+SETUP_FIELDS = ("versions", "code", "torch_threads", "cpu")
 
 
 def _note_setup_change(folder: RunFolder, earlier: dict, epochs_done: int) -> None:
