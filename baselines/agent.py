@@ -47,7 +47,7 @@ class LearnerConfig(AgentConfig):
     buffer_size: int = 1_000_000  # transitions
     tau: float = 0.005  # soft target update, polyak 0.995
     random_eps: float = 0.3  # epsilon-greedy exploration
-    noise_eps: float = 0.2  # Gaussian action noise std, times max_u (continuous actions only)
+    noise_eps: float = 0.2  # Gaussian action noise std, actions in [-1, 1] (continuous only)
     relabel_prob: float = 0.8  # "future" relabelling probability p_h
     clip_target: bool = True  # clip targets to the range of returns
     norm_eps: float = 1e-4

@@ -16,7 +16,7 @@ class Exploration:
     - "random": a uniform action (a uniform one-hot on discrete tasks), log mu = log uniform;
     - "greedy": the actor's action (the argmax of its logits on discrete tasks), log mu = 0;
     - "explore": with probability `random_eps` a uniform action, otherwise the actor's action plus
-      Gaussian noise of std `noise_eps * max_u`, clipped to the bounds (continuous), or a draw from
+      Gaussian noise of std `noise_eps`, clipped to the bounds [-1, 1] (continuous), or a draw from
       softmax(logits) (discrete); mu = random_eps * uniform + (1 - random_eps) * (Gaussian or
       softmax). Clipping at the bounds is not modelled in mu.
 
@@ -29,9 +29,8 @@ class Exploration:
         random_eps: float,
         noise_eps: float,
         rng: np.random.Generator,
-        max_u: float = 1.0,
     ):
-        self.spec, self.rng, self.max_u = spec, rng, max_u
+        self.spec, self.rng = spec, rng
         self.random_eps, self.noise_eps = random_eps, noise_eps
 
     def act(self, actor: Actor, x: torch.Tensor, mode: ActMode) -> tuple[np.ndarray, np.ndarray]:
@@ -59,8 +58,8 @@ class Exploration:
             actions = np.eye(d, dtype=np.float32)[choice]
             mu = eps / d + (1 - eps) * probs[np.arange(count), choice]
             return actions, np.log(mu).astype(np.float32)
-        sigma = self.noise_eps * self.max_u
-        noisy = np.clip(pi + sigma * self.rng.standard_normal(pi.shape), -self.max_u, self.max_u)
+        sigma = self.noise_eps
+        noisy = np.clip(pi + sigma * self.rng.standard_normal(pi.shape), -1.0, 1.0)
         actions = np.where(random[:, None], self._random_actions(count), noisy).astype(np.float32)
         log_gauss = (
             -0.5 * np.square((actions - pi) / sigma) - np.log(sigma * np.sqrt(2 * np.pi))
@@ -71,10 +70,10 @@ class Exploration:
     @property
     def _log_uniform(self) -> float:
         d = self.spec.action_dim
-        return -np.log(d) if self.spec.discrete else -d * np.log(2 * self.max_u)
+        return -np.log(d) if self.spec.discrete else -d * np.log(2.0)
 
     def _random_actions(self, count: int) -> np.ndarray:
         d = self.spec.action_dim
         if self.spec.discrete:
             return np.eye(d, dtype=np.float32)[self.rng.integers(d, size=count)]
-        return self.rng.uniform(-self.max_u, self.max_u, (count, d)).astype(np.float32)
+        return self.rng.uniform(-1.0, 1.0, (count, d)).astype(np.float32)

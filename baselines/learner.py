@@ -28,7 +28,6 @@ class ReplayLearner(Agent):
     in their __init__ and implement `train_step`; `state_dict` covers `_MODULES`, the
     normalizers and the generators, and subclasses add their own counters to it."""
 
-    max_u = 1.0  # every task's actions lie in [-1, 1]
     _MODULES: ClassVar[tuple[str, ...]] = (
         "actor",
         "critic",
@@ -41,9 +40,7 @@ class ReplayLearner(Agent):
     def __init__(self, spec: TaskSpec, config: LearnerConfig, seed: int):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
-        self.exploration = Exploration(
-            spec, config.random_eps, config.noise_eps, self.rng, self.max_u
-        )
+        self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng)
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
         self.reward_fn = make(spec).compute_reward

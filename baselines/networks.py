@@ -32,12 +32,13 @@ def mlp(in_size: int, hidden_size: int, hidden_layers: int, out_size: int) -> ML
 class Actor(nn.Module):
     """pi(s, g) on normalized inputs.
 
-    Continuous: max_u * tanh. Discrete: the output is a one-hot action; `hard_sample=True` draws
-    it with the straight-through Gumbel-softmax (main actor, differentiable), otherwise it is the
-    argmax (target actor, greedy acting). With `bounded_logits` (TD3's actor, as in the study's
-    code) the logits are tanh'd into [-1, 1], so softmax(logits) keeps at least e^-2 times the
-    top action's probability on every other action: the sampled policy keeps exploring, and an
-    early wrong preference cannot grow into a near-deterministic one.
+    Continuous: tanh, in [-1, 1] as every task's actions. Discrete: the output is a one-hot
+    action; `hard_sample=True` draws it with the straight-through Gumbel-softmax (main actor,
+    differentiable), otherwise it is the argmax (target actor, greedy acting). With
+    `bounded_logits` (TD3's actor, as in the study's code) the logits are tanh'd into [-1, 1],
+    so softmax(logits) keeps at least e^-2 times the top action's probability on every other
+    action: the sampled policy keeps exploring, and an early wrong preference cannot grow into a
+    near-deterministic one.
     """
 
     def __init__(
@@ -47,12 +48,11 @@ class Actor(nn.Module):
         hidden_size,
         hidden_layers,
         discrete,
-        max_u=1.0,
         bounded_logits=False,
     ):
         super().__init__()
         self.body = mlp(in_size, hidden_size, hidden_layers, action_dim)
-        self.discrete, self.max_u, self.bounded_logits = discrete, max_u, bounded_logits
+        self.discrete, self.bounded_logits = discrete, bounded_logits
 
     def logits(self, x: torch.Tensor) -> torch.Tensor:
         out = self.body(x)
@@ -60,7 +60,7 @@ class Actor(nn.Module):
 
     def forward(self, x: torch.Tensor, hard_sample: bool = False) -> torch.Tensor:
         if not self.discrete:
-            return self.max_u * torch.tanh(self.body(x))
+            return torch.tanh(self.body(x))
         out = self.logits(x)
         if hard_sample:
             return F.gumbel_softmax(out, tau=1.0, hard=True)

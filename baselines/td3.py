@@ -86,14 +86,14 @@ class GoalTD3(ReplayLearner):
             noise = (noise * self.config.target_noise).clamp(
                 -self.config.target_noise_clip, self.config.target_noise_clip
             )
-            action = (action + noise * self.max_u).clamp(-self.max_u, self.max_u)
+            action = (action + noise).clamp(-1.0, 1.0)
         return action
 
     def bootstrap_value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """Q'(s) = min(Q1', Q2')(s, pi'(s, g), g) for obs [..., obs_dim] and goal [B, goal_dim]."""
         goal = goal.view(goal.shape[0], *([1] * (obs.dim() - 2)), goal.shape[-1])
         x = self.inputs(obs, goal)
-        return self.critic_target.min_q(x, self.target_action(obs, goal) / self.max_u)
+        return self.critic_target.min_q(x, self.target_action(obs, goal))
 
     # -- training ----------------------------------------------------------------------------
     def sample(self) -> Batch:
@@ -106,7 +106,7 @@ class GoalTD3(ReplayLearner):
         """One critic step; every `actor_delay` steps also an actor step and the target update."""
         y = self.clipped_target(batch)
         x = self.inputs(batch.obs, batch.goal)
-        q1, q2 = self.critic(x, batch.action / self.max_u)
+        q1, q2 = self.critic(x, batch.action)
         critic_loss = self.critic_loss(q1, y) + self.critic_loss(q2, y)
         self.critic_optim.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -120,10 +120,10 @@ class GoalTD3(ReplayLearner):
 
         if self.critic_updates % self.config.actor_delay == 0:
             pi = self.actor(x, hard_sample=True)
-            actor_loss = -self.critic.q1(torch.cat([x, pi / self.max_u], -1)).mean()
+            actor_loss = -self.critic.q1(torch.cat([x, pi], -1)).mean()
             # on a straight-through one-hot sample the penalty's gradient lowers the sampled
             # action's probability, which keeps the Gumbel-softmax logits from saturating
-            actor_loss = actor_loss + self.config.action_l2 * (pi / self.max_u).pow(2).mean()
+            actor_loss = actor_loss + self.config.action_l2 * pi.pow(2).mean()
             self.actor_optim.zero_grad(set_to_none=True)
             # the actor's gradient only: the critic's weight gradients would be computed for
             # nothing, as the critic's next step starts from zero_grad
@@ -139,7 +139,7 @@ class GoalTD3(ReplayLearner):
                 torch.as_tensor(obs, dtype=torch.float32),
                 torch.as_tensor(goal, dtype=torch.float32),
             )
-            return self.critic.min_q(x, self.actor(x) / self.max_u).numpy()
+            return self.critic.min_q(x, self.actor(x)).numpy()
 
     # -- checkpoints ---------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:

@@ -22,9 +22,9 @@ in which Q'(s_t, a_t) cancels, so it is never evaluated. The terms:
 - mu: the behaviour density recorded when the action was taken (ReplayLearner.act).
 - pi, the target actor made stochastic (Sect. C.2):
   continuous: a = pi'(s, g) + clip(N(0, sigma^2), -c, c) per dimension, sigma = 0.2, c = 0.5
-  (times max_u). Its density is prod_d N(a_d; pi'(s, g)_d, sigma^2) on the open box
+  (actions in [-1, 1]). Its density is prod_d N(a_d; pi'(s, g)_d, sigma^2) on the open box
   |a_d - pi'(s, g)_d| < c and 0 outside; the clip's atoms on the box's faces are never hit by
-  a behaviour action. Like mu, it ignores the clamp of actions to [-max_u, max_u].
+  a behaviour action. Like mu, it ignores the clamp of actions to [-1, 1].
   discrete: pi(a | s) = softmax of the target actor's logits (the main actor's Gumbel-softmax
   samples from the softmax of its logits).
 With n = 1, or lam = 0, y is HER's target; with all c_i = 1 and Q'(s, a) = Q'(s), it is MHER's.
@@ -52,8 +52,8 @@ ActionFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 class ISMHERConfig(TD3Config):
     n_steps: int = 3  # n; the study used 3, 5, 7 on robotics and 10 on the grid (Sect. D)
     lam: float = 0.7  # lambda of the traces c_i (Eq. A9, Sect. C.2)
-    pi_noise: float = 0.2  # std of pi's Gaussian noise around pi'(s, g), times max_u (Sect. C.2)
-    pi_noise_clip: float = 0.5  # pi's noise is clipped to +-this, times max_u (Sect. C.2)
+    pi_noise: float = 0.2  # std of pi's Gaussian noise around pi'(s, g) (Sect. C.2)
+    pi_noise_clip: float = 0.5  # pi's noise is clipped to +-this (Sect. C.2)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -113,7 +113,7 @@ class ISMHER(GoalTD3):
         self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
         """Q'(s, a) = min(Q1', Q2')(s, a, g) for obs [B, k, obs_dim], action [B, k, action_dim]."""
-        return self.critic_target.min_q(self.inputs(obs, goal[:, None]), action / self.max_u)
+        return self.critic_target.min_q(self.inputs(obs, goal[:, None]), action)
 
     def target_log_prob(
         self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
@@ -123,5 +123,5 @@ class ISMHER(GoalTD3):
         if self.spec.discrete:  # actions are stored one-hot
             return (torch.log_softmax(self.actor_target.logits(x), -1) * action).sum(-1)
         pi = self.actor_target(x)
-        sigma, clip = self.config.pi_noise * self.max_u, self.config.pi_noise_clip * self.max_u
+        sigma, clip = self.config.pi_noise, self.config.pi_noise_clip
         return clipped_gaussian_log_prob(action, pi, sigma, clip)

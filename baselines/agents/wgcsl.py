@@ -187,12 +187,12 @@ class WGCSL(ReplayLearner):
     def value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """V(s, g) = Q(s, pi(s, g), g), current actor (greedy on discrete tasks) and critic."""
         x = self.inputs(obs, goal)
-        return self._q(self.critic, x, self.actor(x) / self.max_u)
+        return self._q(self.critic, x, self.actor(x))
 
     def target_value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """Q'(s, pi'(s, g), g) with the target networks."""
         x = self.inputs(obs, goal)
-        return self._q(self.critic_target, x, self.actor_target(x) / self.max_u)
+        return self._q(self.critic_target, x, self.actor_target(x))
 
     # -- training ----------------------------------------------------------------------------
     def sample(self, relabel_prob: float) -> Batch:
@@ -231,7 +231,7 @@ class WGCSL(ReplayLearner):
         q = self._q(
             self.critic,
             self.inputs(critic_batch.obs, critic_batch.goal),
-            critic_batch.action / self.max_u,
+            critic_batch.action,
         )
         critic_loss = F.mse_loss(q, y)
         self.critic_optim.zero_grad(set_to_none=True)
