@@ -305,18 +305,19 @@ class RunFolder:
         return state
 
 
-def _flatten(record: dict, prefix: str = "") -> dict:
+def flatten(record: dict, prefix: str = "") -> dict:
+    """A nested record by dotted paths: {"bias": {"isb": 1.0}} gives {"bias.isb": 1.0}."""
     flat = {}
     for key, value in record.items():
         if isinstance(value, dict):
-            flat.update(_flatten(value, f"{prefix}{key}."))
+            flat.update(flatten(value, f"{prefix}{key}."))
         else:
             flat[f"{prefix}{key}"] = value
     return flat
 
 
 def _as_csv(records: list[dict]) -> str:
-    rows = [_flatten(record) for record in records]
+    rows = [flatten(record) for record in records]
     columns = list(dict.fromkeys(key for row in rows for key in row))
     out = io.StringIO()
     writer = csv.DictWriter(out, columns)

@@ -23,6 +23,7 @@ from gcrl_bench.records import (
     RecordError,
     RunFolder,
     differing_fields,
+    flatten,
     source_commit,
     versions,
     write_atomic,
@@ -114,20 +115,13 @@ class RunSpec:
 def _check_finite(record: dict, spec: RunSpec) -> None:
     """Stops a run whose epoch record holds NaN or an infinity (JSON has neither), before its
     checkpoint, so the run's files stay those of its last good epoch."""
-    bad = [f"{path} = {value}" for path, value in _numbers(record) if not math.isfinite(value)]
+    numbers = {path: v for path, v in flatten(record).items() if isinstance(v, float)}
+    bad = [f"{path} = {v}" for path, v in numbers.items() if not math.isfinite(v)]
     if bad:
         raise FloatingPointError(
             f"{spec.describe()} diverged at epoch {record.get('epoch')}: {', '.join(bad)}; its "
             "records stop at the epoch before (a rerun, being deterministic, diverges again)"
         )
-
-
-def _numbers(value: Any, at: str = "") -> list[tuple[str, float]]:
-    if isinstance(value, dict):
-        return [pair for key, item in value.items() for pair in _numbers(item, f"{at}{key}.")]
-    if isinstance(value, float):
-        return [(at.rstrip("."), value)]
-    return []
 
 
 def _label_text(key: str, value: Any) -> str:
