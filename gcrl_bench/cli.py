@@ -112,17 +112,9 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.plugins import resolve_agents
     from gcrl_bench.progress import ProgressDisplay, count, format_duration
     from gcrl_bench.records import open_results
-    from gcrl_bench.runner import (
-        RunSpec,
-        check_seed,
-        config_conflict,
-        epochs_done,
-        estimate_seconds,
-        parse_seeds,
-        resolved_config,
-        run_many,
-        torch_threads_per_run,
-    )
+    from gcrl_bench.runner import config_conflict
+    from gcrl_bench.schedule import epochs_done, estimate_seconds, run_many, torch_threads_per_run
+    from gcrl_bench.specs import RunSpec, check_seed, parse_seeds, resolved_config
 
     if args.address is not None and not args.address.strip():
         raise ValueError("--address is empty; give a Ray cluster's host:port, or 'auto'")

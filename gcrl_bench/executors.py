@@ -18,7 +18,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 from gcrl_bench.records import RecordError
-from gcrl_bench.runner import Event, RunSpec, run_one
+from gcrl_bench.runner import Event, run_one
+from gcrl_bench.specs import RunSpec
 
 RAY_RETRIES = 2  # a run whose worker or node is lost starts again this often, from its checkpoint
 INSTALL_RAY = 'pip install -e ".[bench,ray]"'

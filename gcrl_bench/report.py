@@ -40,7 +40,7 @@ class Setup:
 @dataclass
 class Run:
     task: str
-    agent: str  # the run's label (gcrl_bench.runner.RunSpec.label), plus @budget when mixed
+    agent: str  # the run's label (gcrl_bench.specs.RunSpec.label), plus @budget when mixed
     seed: int
     budget: str  # the budget's name, plus the fields a --set changed
     final: dict

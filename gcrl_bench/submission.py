@@ -575,7 +575,7 @@ def repeat_problems(runs: list) -> list[Problem]:
 def builtin_problems(document: dict, track: Track) -> list[Problem]:
     """A submission named like a built-in agent is that agent's own code with its defaults (n
     aside) and its label. A built-in run with other settings goes under a name of its own."""
-    from gcrl_bench.runner import RunSpec, resolved_config
+    from gcrl_bench.specs import RunSpec, resolved_config
 
     agent, name = document.get("agent"), document.get("name")
     claimed = claimed_builtin(name)

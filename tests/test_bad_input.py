@@ -25,7 +25,8 @@ from gcrl_bench.records import (
     open_results,
     write_json,
 )
-from gcrl_bench.runner import RunSpec, resolved_config, run_one
+from gcrl_bench.runner import run_one
+from gcrl_bench.specs import RunSpec, resolved_config
 
 PLUGINS = {
     "raises_agent": "raise RuntimeError('no GPU here')\n",

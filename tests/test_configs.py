@@ -7,7 +7,7 @@ import pytest
 
 from gcrl_bench.cli import main
 from gcrl_bench.plugins import builtin_agents
-from gcrl_bench.runner import RunSpec, resolved_config
+from gcrl_bench.specs import RunSpec, resolved_config
 
 AGENTS = builtin_agents()
 

@@ -21,7 +21,9 @@ from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
-from gcrl_bench.runner import RunSpec, run_one, torch_threads_per_run
+from gcrl_bench.runner import run_one
+from gcrl_bench.schedule import torch_threads_per_run
+from gcrl_bench.specs import RunSpec
 from gcrl_bench.submission import SubmissionError, bundle
 from gcrl_bench.tracks import get_track
 from gcrl_bench.trainer import Trainer
@@ -193,7 +195,7 @@ def test_a_bf16_update_keeps_parameters_optimizer_state_and_losses_in_fp32():
 def test_each_run_gets_its_share_of_the_cores_less_one_for_an_overlapping_runs_collector(
     monkeypatch,
 ):
-    monkeypatch.setattr("gcrl_bench.runner.os.cpu_count", lambda: 16)
+    monkeypatch.setattr("gcrl_bench.schedule.os.cpu_count", lambda: 16)
     assert torch_threads_per_run(jobs=2) == 8
     assert torch_threads_per_run(jobs=2, overlap=True) == 7
     assert torch_threads_per_run(jobs=16, overlap=True) == 1  # never below one thread

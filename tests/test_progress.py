@@ -100,7 +100,7 @@ def test_a_run_to_a_pipe_prints_its_plan_and_epochs(tmp_path, capsys, monkeypatc
             report({"kind": "done", "run": spec.describe(), "final": final})
         return [final for _ in specs]
 
-    monkeypatch.setattr("gcrl_bench.runner.run_many", run_many)
+    monkeypatch.setattr("gcrl_bench.schedule.run_many", run_many)
     out = str(tmp_path / "results")
     args = ["run", "--task", "GridEmpty25", "--seed", "1", "--budget", "smoke", "--out", out]
     assert main([*args, "--no-report"]) == 0

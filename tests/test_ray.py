@@ -18,7 +18,9 @@ from gcrl_bench import executors
 from gcrl_bench.cli import main
 from gcrl_bench.locks import holder
 from gcrl_bench.records import RunFolder, open_results
-from gcrl_bench.runner import RunSpec, _outcome, run_one
+from gcrl_bench.runner import run_one
+from gcrl_bench.schedule import _outcome
+from gcrl_bench.specs import RunSpec
 
 try:
     import ray  # noqa: F401

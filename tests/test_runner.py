@@ -15,7 +15,8 @@ from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.cli import main
 from gcrl_bench.locks import run_lock
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
-from gcrl_bench.runner import RunSpec, parse_seeds, run_one
+from gcrl_bench.runner import run_one
+from gcrl_bench.specs import RunSpec, parse_seeds
 from gcrl_bench.verify import resume_notes
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)

@@ -1,0 +1,155 @@
+"""A run's identity: agent, task, seed, budget and settings; its label, its resolved config, and
+the seeds a command line names."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from gcrl_bench.baselines.agent import Agent
+from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
+from gcrl_bench.budgets import Budget, get_budget, with_settings
+from gcrl_bench.envs import task_spec
+from gcrl_bench.plugins import agent_class, build_config, is_multi_step
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: (agent, task, seed, budget, config)."""
+
+    agent: str
+    task: str
+    seed: int
+    budget: str = "quick"
+    steps: int | None = None  # n of multi-step agents; None keeps the agent's default
+    settings: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # --set key=value
+    overlap: bool = False  # collect the next cycle while training this one (see trainer.py)
+    precision: str = "fp32"  # the updates' precision: fp32 or bf16 autocast
+    compiled: bool = False  # the agent's MLPs through torch.compile
+
+    @property
+    def label(self) -> str:
+        """The agent's name in records: its name, the window n of multi-step agents, and the
+        agent settings --set changed from their defaults on the task (so a sweep over a setting
+        keeps its runs apart), then `overlap`, `precision=bf16` and `compile` where a run uses them.
+        Values are shown as parsed, so `0.5` and `.5` name the same run."""
+        agent = agent_class(self.agent)
+        config = self.resolve()[1]
+        label = self.agent.replace(":", ".")
+        if is_multi_step(agent):
+            label += f"-n{config.n_steps}"
+        default = build_config(agent, None, {}).for_task(task_spec(self.task))  # as resolved
+        keys = sorted({k for k, _ in self.settings} - set(BUDGET_FIELDS) - {"n_steps"})
+        changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
+        label += "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
+        return label + "".join(f",{key}" for key in self.execution())
+
+    def execution(self) -> list[str]:
+        """How the run executes where that is not the study's serial fp32 loop."""
+        return (
+            (["overlap"] if self.overlap else [])
+            + ([f"precision={self.precision}"] if self.precision != "fp32" else [])
+            + (["compile"] if self.compiled else [])
+        )
+
+    def resolve(self) -> tuple[Budget, Any]:
+        """The budget and the agent config, with `--set` keys applied to whichever has them."""
+        settings = dict(self.settings)
+        budget = with_settings(
+            get_budget(self.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
+        )
+        agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
+        agent = agent_class(self.agent)
+        if self.overlap and agent.behaviour_state is Agent.behaviour_state:  # returns None
+            raise ValueError(
+                f"agent {self.agent!r} defines no behaviour_state, so no copy of it can collect "
+                "in another process: run it without --overlap"
+            )
+        config = build_config(agent, self.steps, agent_settings)
+        task = task_spec(self.task)
+        n_steps = getattr(config, "n_steps", 1)
+        if n_steps > task.horizon:  # every window would be cut at the episode's end
+            raise ValueError(
+                f"n = {n_steps} is longer than {task.name}'s episodes of {task.horizon} steps; "
+                f"give --steps of at most {task.horizon}"
+            )
+        buffer_size = getattr(config, "buffer_size", task.horizon)
+        if buffer_size < task.horizon:  # the replay keeps whole episodes
+            raise ValueError(
+                f"buffer_size = {buffer_size} transitions holds no whole episode of "
+                f"{task.name}'s {task.horizon} steps; give --set buffer_size of at least "
+                f"{task.horizon}"
+            )
+        config = config.for_task(task)  # task-dependent defaults, as recorded
+        return budget, config
+
+    def describe(self) -> str:
+        return f"{self.label} on {self.task}, seed {self.seed}"
+
+
+def _label_text(key: str, value: Any) -> str:
+    text = value if isinstance(value, str) else json.dumps(value)
+    if any(c in text for c in "/\\") or not text.isprintable():  # the label is a folder name
+        raise ValueError(
+            f"--set {key}={text!r}: the value names the run's folder, so it cannot hold a slash, "
+            "a backslash or a control character"
+        )
+    return text
+
+
+MAX_SEED = 2**32 - 1  # numpy and Gymnasium refuse negative seeds; 32 bits suit every seeder
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    if not 0 <= seed <= MAX_SEED:
+        raise ValueError(f"{option} {seed}: a seed is a whole number from 0 to {MAX_SEED}")
+    return seed
+
+
+def parse_seeds(text: str) -> list[int]:
+    """`3` means the first three study seeds (111, 222, 333); `1,2,7` means those seeds."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    bad = [p for p in parts if not (p.isascii() and p.isdigit())]
+    if not parts or bad:
+        raise ValueError(
+            f"--seeds {text!r}: give a count of study seeds (such as 3) or a comma-separated "
+            f"list of seeds (such as 111,222){f', not {bad[0]!r}' if bad else ''}"
+        )
+    if len(parts) == 1:
+        count = int(parts[0])
+        if not 1 <= count <= 50:  # `--seeds 111` is a seed, not 111 runs
+            one = f", or one seed with --seed {count}" if count <= MAX_SEED else ""
+            raise ValueError(
+                f"--seeds {count} asks for {count} seeds; give a count from 1 to 50 or a list "
+                f"such as 111,222{one}"
+            )
+        return [111 * (i + 1) for i in range(count)]
+    seeds = [check_seed(int(p), "--seeds") for p in parts]
+    if repeated := sorted({s for s in seeds if seeds.count(s) > 1}):
+        raise ValueError(
+            f"--seeds {text!r} names seed {', '.join(map(str, repeated))} more than once; a seed "
+            "makes one run, so give each once"
+        )
+    return seeds
+
+
+def resolved_config(spec: RunSpec) -> dict[str, Any]:
+    budget, config = spec.resolve()
+    resolved = {
+        "agent": spec.agent,
+        "label": spec.label,
+        "task": spec.task,
+        "seed": spec.seed,
+        "budget": dataclasses.asdict(budget),
+        "config": dataclasses.asdict(config),
+    }
+    # recorded only where they differ from the serial fp32 loop, so older records still match
+    if spec.overlap:
+        resolved["overlap"] = True
+    if spec.precision != "fp32":
+        resolved["precision"] = spec.precision
+    if spec.compiled:
+        resolved["compile"] = True
+    return json.loads(json.dumps(resolved))  # as it reads back from config.json
