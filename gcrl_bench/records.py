@@ -85,6 +85,11 @@ def source_commit(checkout: Path = CHECKOUT) -> dict[str, Any] | None:
     return {"commit": commit, "modified": None} if isinstance(commit, str) else None
 
 
+def describe_cpu(cpu: dict[str, str]) -> str:
+    """A run's recorded `cpu` in words: "AMD EPYC (AVX2 kernels)"."""
+    return f"{cpu['model']} ({cpu['kernels']} kernels)"
+
+
 def write_atomic(path: Path, data: bytes) -> None:
     """Writes a file so that readers see the old or the new content, never a part."""
     path.parent.mkdir(parents=True, exist_ok=True)

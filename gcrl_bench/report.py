@@ -19,7 +19,14 @@ from pathlib import Path
 import numpy as np
 
 from gcrl_bench import scoring
-from gcrl_bench.records import RecordError, RunFolder, check_format, run_folders, write_atomic
+from gcrl_bench.records import (
+    RecordError,
+    RunFolder,
+    check_format,
+    describe_cpu,
+    run_folders,
+    write_atomic,
+)
 from gcrl_bench.tables import fmt, fmt_interval, md_table, md_text, ranked
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
@@ -137,7 +144,7 @@ def _setup(config: dict) -> Setup:
     if isinstance(threads, int):
         setup = dataclasses.replace(setup, torch_threads=str(threads))
     if isinstance(cpu, dict) and {"model", "kernels"} <= cpu.keys():
-        setup = dataclasses.replace(setup, cpu=f"{cpu['model']} ({cpu['kernels']} kernels)")
+        setup = dataclasses.replace(setup, cpu=describe_cpu(cpu))
     earlier = config.get("earlier_setups")
     if isinstance(earlier, list) and earlier:
         epochs = ", ".join(str(e.get("epochs")) for e in earlier if isinstance(e, dict))

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import differing_fields, source_commit, versions
+from gcrl_bench.records import describe_cpu, differing_fields, source_commit, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
 # Runs made before gcrl-bench recorded its code commit averaged TD3's actor loss over every
@@ -110,9 +110,9 @@ def cpu_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
     elsewhere: dict[str, list[dict]] = {}
     for run in runs:
         if "cpu" in run and run["cpu"] != here:
-            elsewhere.setdefault(_describe_cpu(run["cpu"]), []).append(run)
+            elsewhere.setdefault(describe_cpu(run["cpu"]), []).append(run)
     notes = [
-        f"{_count(group)} ran on {where}, this replay runs on {_describe_cpu(here)}: they can "
+        f"{_count(group)} ran on {where}, this replay runs on {describe_cpu(here)}: they can "
         "mismatch however honest; replay them on a CPU like theirs"
         for where, group in elsewhere.items()
     ]
@@ -171,10 +171,6 @@ def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
 def _describe_code(code: dict[str, Any]) -> str:
     changes = {True: " with changes", False: "", None: ""}[code["modified"]]
     return f"commit {code['commit'][:12]}{changes}"
-
-
-def _describe_cpu(cpu: dict[str, str]) -> str:
-    return f"{cpu['model']} ({cpu['kernels']} kernels)"
 
 
 def _count(runs: Sequence[dict]) -> str:
