@@ -342,9 +342,11 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 
 def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
+    from gcrl_bench.plugins import agent_class, agent_source
     from gcrl_bench.records import source_commit, versions, write_json
     from gcrl_bench.submission import SubmissionError, read_submission, validate
     from gcrl_bench.verify import (
+        agent_code_notes,
         code_notes,
         cpu_notes,
         resume_notes,
@@ -386,7 +388,9 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
     )
     notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
-    for note in notes + code_notes(chosen, source_commit()) + resume_notes(chosen):
+    notes += code_notes(chosen, source_commit())
+    notes += agent_code_notes(chosen, agent_source(agent_class(document["agent"])))
+    for note in notes + resume_notes(chosen):
         print(f"note: {note}")
     replays = verify(document, args.epochs, seeds, tasks, show)
     matched = sum(r.matches for r in replays)

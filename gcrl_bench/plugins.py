@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import hashlib
 import importlib
 import inspect
 import json
@@ -21,11 +22,13 @@ import sys
 import types
 import typing
 from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 from gcrl_bench.envs import UnknownNameError
 
 GROUP = "gcrl_bench.agents"
+BUILTIN_MODULES = "gcrl_bench.baselines.agents."  # where the built-in agents' classes live
 DISTRIBUTION = "gcrl-bench"  # the distribution whose entry points are the built-in agents
 
 
@@ -158,6 +161,27 @@ def _import_path(path: str) -> type:
             f"give package.module:Class with the name of your Agent class"
         )
     return _check_agent(getattr(module, class_name), f"--agent {path}")
+
+
+def agent_source(agent: type) -> dict[str, Any] | None:
+    """Which code a plug-in agent is, for its runs' records: its class, the SHA-256 of the file
+    that defines it (None where it has no file) and the distribution that installed it (None
+    where none did); None for a built-in agent, whose code gcrl-bench's own commit names."""
+    if agent.__module__.startswith(BUILTIN_MODULES):
+        return None
+    try:
+        path = inspect.getsourcefile(agent)
+    except TypeError:  # defined where no file holds it
+        path = None
+    sha256 = hashlib.sha256(Path(path).read_bytes()).hexdigest() if path else None
+    top_level = agent.__module__.partition(".")[0]
+    names = metadata.packages_distributions().get(top_level, [])
+    distribution = f"{names[0]} {metadata.version(names[0])}" if names else None
+    return {
+        "agent": f"{agent.__module__}:{agent.__qualname__}",
+        "sha256": sha256,
+        "distribution": distribution,
+    }
 
 
 def _one_line(error: BaseException) -> str:

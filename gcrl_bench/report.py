@@ -141,6 +141,11 @@ def _setup(config: dict) -> Setup:
     if isinstance(code, dict) and isinstance(code.get("commit"), str):
         changes = " with changes" if code.get("modified") else ""
         setup = dataclasses.replace(setup, code=f"{setup.code} at {code['commit'][:12]}{changes}")
+    plugin = config.get("agent_code")
+    if isinstance(plugin, dict) and isinstance(plugin.get("agent"), str):
+        sha256 = plugin.get("sha256")
+        source = f"SHA-256 {sha256[:12]}" if isinstance(sha256, str) else "no source file"
+        setup = dataclasses.replace(setup, code=f"{setup.code}; agent {plugin['agent']} ({source})")
     if isinstance(threads, int):
         setup = dataclasses.replace(setup, torch_threads=str(threads))
     if isinstance(cpu, dict) and {"model", "kernels"} <= cpu.keys():

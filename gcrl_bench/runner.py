@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from gcrl_bench.envs import task_spec
 from gcrl_bench.locks import run_lock
-from gcrl_bench.plugins import agent_class
+from gcrl_bench.plugins import agent_class, agent_source
 from gcrl_bench.records import (
     MARKER,
     RecordError,
@@ -82,6 +82,8 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         "torch_threads": torch_threads(),
         "cpu": cpu(),
     }
+    if plugin := agent_source(agent_class(spec.agent)):  # a built-in's code is gcrl-bench's
+        setup["agent_code"] = plugin
     history = earlier.get("earlier_setups", [])
     write_json(
         folder.config, {**wanted, **setup, **({"earlier_setups": history} if history else {})}
@@ -94,7 +96,7 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
 
 
 # what fixes a run's numbers besides its config and seed
-SETUP_FIELDS = ("versions", "code", "torch_threads", "cpu")
+SETUP_FIELDS = ("versions", "code", "agent_code", "torch_threads", "cpu")
 
 
 def _note_setup_change(folder: RunFolder, earlier: dict, epochs_done: int) -> None:
@@ -102,9 +104,9 @@ def _note_setup_change(folder: RunFolder, earlier: dict, epochs_done: int) -> No
     config.json, under earlier_setups with the epochs done by then: its records are no one
     setup's, and a replay on one can mismatch however honest."""
     config = folder.read_json_config()
-    before = {key: earlier.get(key) for key in SETUP_FIELDS}
-    if epochs_done == 0 or before == {key: config.get(key) for key in SETUP_FIELDS}:
+    if epochs_done == 0 or all(earlier.get(key) == config.get(key) for key in SETUP_FIELDS):
         return
+    before = {key: earlier[key] for key in SETUP_FIELDS if key in earlier}  # as recorded
     history = [*config.get("earlier_setups", []), {"epochs": epochs_done, **before}]
     write_json(folder.config, {**config, "earlier_setups": history})
 

@@ -106,6 +106,7 @@ def run_entry(folder: RunFolder) -> dict[str, Any]:
         "precision": config.get("precision", "fp32"),
         **({"cpu": config["cpu"]} if "cpu" in config else {}),  # older runs did not record it
         **({"code": config["code"]} if "code" in config else {}),  # nor this
+        **({"agent_code": config["agent_code"]} if "agent_code" in config else {}),  # plug-ins
         **({"earlier_setups": config["earlier_setups"]} if "earlier_setups" in config else {}),
         "epoch_records": folder.read_epochs(),
     }

@@ -168,6 +168,29 @@ def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
     ]
 
 
+def agent_code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
+    """The runs of a plug-in agent whose class or defining file differ from those this replay
+    loads: where the agent's code changed in between, a mismatch need not mean a forgery."""
+    others: dict[str, list[dict]] = {}
+    for run in runs:
+        code = run.get("agent_code")
+        if code and (
+            here is None or (code["agent"], code["sha256"]) != (here["agent"], here["sha256"])
+        ):
+            others.setdefault(_describe_agent_code(code), []).append(run)
+    this = _describe_agent_code(here) if here else "a built-in agent"
+    return [
+        f"{_count(group)} ran {where}, this replay loads {this}: where the agent's code "
+        "changed in between they can mismatch however honest"
+        for where, group in others.items()
+    ]
+
+
+def _describe_agent_code(code: dict[str, Any]) -> str:
+    sha256 = f"SHA-256 {code['sha256'][:12]}" if code["sha256"] else "no source file"
+    return f"{code['agent']} ({sha256})"
+
+
 def _describe_code(code: dict[str, Any]) -> str:
     changes = {True: " with changes", False: "", None: ""}[code["modified"]]
     return f"commit {code['commit'][:12]}{changes}"
@@ -196,13 +219,16 @@ def verification_record(path: Path, document: dict, replays: Sequence[Replay]) -
     """What the board shows of a verification: which file, which runs, with which versions, on
     which CPU."""
     from gcrl_bench.baselines.threads import cpu
+    from gcrl_bench.plugins import agent_class, agent_source
 
+    plugin = agent_source(agent_class(document["agent"]))
     return {
         "submission": f"{document['track']}/{document['name']}.json",
         "sha256": digest(path),
         "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
         "code": source_commit(),
+        **({"agent_code": plugin} if plugin else {}),
         "cpu": cpu(),
         "runs": [
             {"task": r.task, "seed": r.seed, "epochs": r.epochs, "matches": r.matches}

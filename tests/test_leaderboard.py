@@ -20,7 +20,14 @@ from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
 from gcrl_bench.records import PACKAGES, source_commit, write_json
 from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import code_notes, cpu_notes, digest, verify, version_notes
+from gcrl_bench.verify import (
+    agent_code_notes,
+    code_notes,
+    cpu_notes,
+    digest,
+    verify,
+    version_notes,
+)
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -257,6 +264,22 @@ def test_code_notes_name_runs_of_another_commit_or_of_a_changed_checkout():
         "this replay runs a release without a commit: where the code changed in between they "
         "can mismatch however honest"
     )
+
+
+def test_agent_code_notes_name_plugin_runs_of_another_class_or_file():
+    here = {"agent": "mine:Agent", "sha256": "a" * 64, "distribution": None}
+    edited = {**here, "sha256": "b" * 64}
+    assert agent_code_notes([{"agent_code": dict(here)}, {}], here) == []
+    assert agent_code_notes([{"agent_code": edited}, {"agent_code": edited}], here) == [
+        f"2 runs ran mine:Agent (SHA-256 {'b' * 12}), this replay loads mine:Agent (SHA-256 "
+        f"{'a' * 12}): where the agent's code changed in between they can mismatch however "
+        "honest"
+    ]
+    unfiled = {**here, "agent": "other:Agent", "sha256": None}
+    assert agent_code_notes([{"agent_code": unfiled}], None) == [
+        "1 run ran other:Agent (no source file), this replay loads a built-in agent: where the "
+        "agent's code changed in between they can mismatch however honest"
+    ]
 
 
 @pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
@@ -512,6 +535,18 @@ def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
     ]
     assert "runs[0].success_curve[7]: 'high' is not of type 'number'" in messages
     assert f"runs[{seed_run}].seed: '333' is not of type 'integer'" in messages
+
+
+def test_a_plugin_run_s_agent_code_is_checked_field_by_field(valid):
+    for run in valid["runs"]:
+        run["agent_code"] = {"agent": "pkg.mod:Agent", "sha256": "c" * 64, "distribution": None}
+    assert _messages(valid) == []
+    valid["runs"][1]["agent_code"]["sha256"] = "c" * 12
+    del valid["runs"][2]["agent_code"]["distribution"]
+    assert _messages(valid) == [
+        f"runs[1].agent_code.sha256: '{'c' * 12}' does not match '^[0-9a-f]{{64}}$'",
+        "runs[2].agent_code: 'distribution' is a required property",
+    ]
 
 
 def test_a_duplicated_run_is_reported(valid):

@@ -1,5 +1,6 @@
 """Plug-in agents: entry-point discovery, `--agent module:Class`, clear errors for broken ones."""
 
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -8,7 +9,13 @@ import pytest
 
 from gcrl_bench import plugins
 from gcrl_bench.cli import main
-from gcrl_bench.plugins import PluginError, agent_class, agent_entry_points, builtin_agents
+from gcrl_bench.plugins import (
+    PluginError,
+    agent_class,
+    agent_entry_points,
+    agent_source,
+    builtin_agents,
+)
 from gcrl_bench.records import RunFolder
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "random_agent"
@@ -55,6 +62,22 @@ def test_an_installed_plugin_is_found_by_its_entry_point_name(plugin_path, capsy
     assert plugins.resolve_agents("her,random") == ["her", "random"]
     assert main(["list"]) == 0
     assert "plug-in agents: random (random_agent:RandomAgent)" in capsys.readouterr().out
+
+
+def test_a_plugins_code_is_named_by_its_class_file_hash_and_distribution(plugin_path):
+    """What a plug-in run records as its agent_code; a built-in's code is gcrl-bench's commit."""
+    _install_fake(plugin_path, {"random": "random_agent:RandomAgent"})
+    (plugin_path / "fake_plugin-0.1.dist-info" / "top_level.txt").write_text("random_agent\n")
+    source = (EXAMPLE / "random_agent.py").read_bytes()
+    assert agent_source(agent_class("random")) == {
+        "agent": "random_agent:RandomAgent",
+        "sha256": hashlib.sha256(source).hexdigest(),
+        "distribution": "fake-plugin 0.1",
+    }
+    assert agent_source(agent_class("her")) is None
+    (plugin_path / "mine.py").write_text(source.decode().replace("RandomAgent", "Mine"))
+    mine = agent_source(agent_class("mine:Mine"))  # a module no distribution installed
+    assert mine["distribution"] is None and mine["sha256"] != hashlib.sha256(source).hexdigest()
 
 
 def test_a_plugin_that_fails_to_import_names_its_entry_point_and_the_error(plugin_path, capsys):
@@ -146,6 +169,12 @@ def test_the_example_agent_runs_through_module_class_from_its_folder(tmp_path, m
     folder = RunFolder(out, "FetchReach", "random_agent.RandomAgent", 111)
     config = json.loads(folder.config.read_text())
     assert config["agent"] == "random_agent:RandomAgent" and config["budget"]["name"] == "smoke"
+    sha256 = hashlib.sha256((EXAMPLE / "random_agent.py").read_bytes()).hexdigest()
+    assert config["agent_code"] == {
+        "agent": "random_agent:RandomAgent",
+        "sha256": sha256,
+        "distribution": None,
+    }
     assert len(folder.read_epochs()) == 2
     final = folder.read_final()
     assert final["bias"] == {}  # no Q function, so no ISB/TSB

@@ -232,23 +232,26 @@ def test_the_report_says_how_the_runs_were_made_one_row_per_setup(tmp_path):
         "torch_threads": 2,
         "cpu": {"model": "AMD EPYC", "kernels": "AVX2"},
     }
-    for seed in (1, 2, 3):
+    plugin = {"agent_code": {"agent": "mine:Agent", "sha256": "ab" * 32, "distribution": None}}
+    for seed in (1, 2, 3, 4):
         folder = write_run(tmp_path, "FetchReach", "her", seed, [0.5])
         if seed != 3:  # the third is an older run that recorded none of it
             resumed = {"earlier_setups": [{"epochs": 1, **machine}]} if seed == 2 else {}
-            write_json(
-                folder.config, {**json.loads(folder.config.read_text()), **machine, **resumed}
-            )
+            mine = plugin if seed == 4 else {}  # as if a plug-in's
+            config = json.loads(folder.config.read_text())
+            write_json(folder.config, {**config, **machine, **resumed, **mine})
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
     section = text[text.index("## How the runs were made") : text.index("## Unfinished runs")]
-    assert "The finished runs have 3 setups, as their config.json recorded them (the" in section
+    assert "The finished runs have 4 setups, as their config.json recorded them (the" in section
     rows = [line for line in section.splitlines() if line.startswith("| ")][1:]
     same = "gcrl-bench 0.1.0 at 0123456789ab with changes | numpy 2.4.6, torch 2.13.0\\+cpu | 2 "
     same += "| AMD EPYC \\(AVX2 kernels\\)"
+    mine = same.replace(" |", f"; agent mine:Agent \\(SHA-256 {'ab' * 6}\\) |", 1)
     assert rows == [
         f"| 1 | {same} | none |",
         f"| 1 | {same} | after epoch 1 |",
         "| 1 | not recorded | not recorded | not recorded | not recorded | none |",
+        f"| 1 | {mine} | none |",
     ]
 
 
