@@ -344,7 +344,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
     from gcrl_bench.plugins import agent_class, agent_source
     from gcrl_bench.records import source_commit, versions, write_json
-    from gcrl_bench.submission import SubmissionError, read_submission, validate
+    from gcrl_bench.submission import SubmissionError, load_submission, validate
     from gcrl_bench.verify import (
         agent_code_notes,
         code_notes,
@@ -357,7 +357,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     )
 
     try:
-        document = read_submission(Path(args.file))
+        document, sha256 = load_submission(Path(args.file))
     except SubmissionError as error:
         raise ValueError(str(error)) from None
     problems = validate(document)
@@ -402,10 +402,22 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
             "and cpu)"
         )
     if args.record and matched == len(replays):
+        if _changed_since(args.file, sha256):  # the record would vouch for what was not replayed
+            print(f"{args.file} changed while it was replayed; not recorded: verify it again")
+            return 1
         path = Path(args.dir) / "verified" / document["track"] / f"{document['name']}.json"
-        write_json(path, verification_record(Path(args.file), document, replays))
+        write_json(path, verification_record(sha256, document, replays))
         print(f"recorded: {path}")
     return 0 if matched == len(replays) else 1
+
+
+def _changed_since(file: str, sha256: str) -> bool:
+    from gcrl_bench.verify import digest
+
+    try:
+        return digest(Path(file)) != sha256
+    except OSError:  # deleted or moved: not what was read
+        return True
 
 
 def _leaderboard_tracks(args: argparse.Namespace) -> int:

@@ -14,9 +14,11 @@ comes back at once, each with its path in the file (`runs[3].seed`).
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import math
 import re
+import struct
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -179,6 +181,12 @@ def bundle(
 # -- reading a submission --------------------------------------------------------------------------
 def read_submission(path: Path) -> Any:
     """The parsed file; strict JSON (NaN and Infinity are refused), at most MAX_BYTES."""
+    return load_submission(path)[0]
+
+
+def load_submission(path: Path) -> tuple[Any, str]:
+    """The parsed file and the SHA-256 of the very bytes parsed (a verification vouches for
+    those)."""
 
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON; write null for a missing value")
@@ -191,7 +199,8 @@ def read_submission(path: Path) -> Any:
                 f"{path}: {size:,} bytes, over the {MAX_BYTES:,} a submission may have; a "
                 "submission holds one track's runs and their epoch records, nothing else"
             )
-        return json.loads(path.read_text(), parse_constant=refuse)
+        data = path.read_bytes()
+        return json.loads(data.decode(), parse_constant=refuse), hashlib.sha256(data).hexdigest()
     except (OSError, UnicodeDecodeError, ValueError) as error:
         if isinstance(error, SubmissionError):
             raise
@@ -247,7 +256,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
         if isinstance(run, dict):
             problems += budget_problems(i, run.get("budget"), track)
             problems += run_consistency(i, run, track)
-    problems += coverage_problems(runs, track) + repeat_problems(runs)
+    problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
     problems += builtin_problems(document, track)
     return _sorted(problems)
 
@@ -409,11 +418,12 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
 
 
 def _success_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
-    """A success rate is a count of successful test episodes over the budget's test episodes."""
+    """A success rate is a count of successful test episodes over the budget's test episodes, as
+    the trainer writes it: k / n in float32 (the mean of a float32 array), or in float64."""
     episodes = track.resolved_budget().test_episodes
     for i, record in enumerate(records):
         rate = record.get("success_rate")
-        if _is_number(rate) and abs(rate * episodes - round(rate * episodes)) > 1e-6:
+        if _is_number(rate) and rate not in _rates(round(rate * episodes), episodes):
             return [
                 Problem(
                     f"{at}.epoch_records[{i}].success_rate",
@@ -422,6 +432,11 @@ def _success_problems(at: str, records: list[dict], track: Track) -> list[Proble
                 )
             ]
     return []
+
+
+def _rates(k: int, n: int) -> tuple[float, float]:
+    """k / n in float64 and in float32: the two ways a success rate of k in n is written."""
+    return k / n, struct.unpack("f", struct.pack("f", k / n))[0]
 
 
 def _speed_problems(at: str, task: Any, last: dict) -> list[Problem]:
@@ -549,8 +564,8 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
 
 
 def repeat_problems(runs: list) -> list[Problem]:
-    """Two seeds never make the same epoch records where these hold losses or biases (they differ
-    in every digit), so one run's records under two seeds are a copy."""
+    """Two runs (seeds, or tasks) never make the same epoch records where these hold losses or
+    biases (they differ in every digit), so one run's records under two names are a copy."""
     first: dict[str, int] = {}
     problems = []
     for i, run in enumerate(runs):
@@ -560,17 +575,57 @@ def repeat_problems(runs: list) -> list[Problem]:
         if not any(r.get("bias") or r.get("train") for r in records):
             continue  # only success rates and counters, which two seeds can share
         # wall times aside: they are the one field a copy could change without a trace
-        key = json.dumps([{k: v for k, v in r.items() if k != "wall_time"} for r in records])
-        j = first.setdefault(key, i)
-        if j != i and runs[j].get("seed") != run.get("seed"):  # one seed twice: coverage says
+        kept = [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
+        j = first.setdefault(json.dumps(kept, sort_keys=True), i)  # in any order of the keys
+        where = [(r.get("task"), r.get("seed")) for r in (runs[j], run)]
+        if j != i and where[0] != where[1]:  # one run twice: coverage says
+            task, seed = where[0]
             problems.append(
                 Problem(
                     f"runs[{i}].epoch_records",
-                    f"the same as runs[{j}]'s (seed {runs[j].get('seed')!r}); each seed's run "
-                    "makes records of its own",
+                    f"the same as runs[{j}]'s ({task} seed {seed!r}); each run makes records of "
+                    "its own",
                 )
             )
     return problems
+
+
+def config_problems(runs: list) -> list[Problem]:
+    """A submission is one agent with one config: its runs on a task share their config (the
+    defaults of some fields depend on the task), and all its runs their n and precision."""
+    problems = []
+    first_on: dict[Any, int] = {}
+    first = None
+    for i, run in enumerate(runs):
+        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
+            continue  # the schema says what is wrong
+        j = first_on.setdefault(json.dumps(run.get("task")), i)
+        if changed := _changed(runs[j]["config"], run["config"]):
+            problems.append(
+                Problem(
+                    f"runs[{i}].config",
+                    f"differs in {', '.join(changed)} from runs[{j}]'s, on the same task; a "
+                    "submission's runs are one config's, so submit each config under a name of "
+                    "its own",
+                )
+            )
+        first = i if first is None else first
+        for key, missing in (("n_steps", None), ("precision", "fp32")):
+            value, shared = run.get(key, missing), runs[first].get(key, missing)
+            if value != shared:
+                problems.append(
+                    Problem(
+                        f"runs[{i}].{key}",
+                        f"{value!r}, but runs[{first}] has {shared!r}; a submission's runs "
+                        f"share their {key}",
+                    )
+                )
+    return problems
+
+
+def _changed(a: dict, b: dict) -> list[str]:
+    absent = object()  # a missing key differs from a value of None
+    return sorted(key for key in set(a) | set(b) if a.get(key, absent) != b.get(key, absent))
 
 
 def builtin_problems(document: dict, track: Track) -> list[Problem]:
@@ -606,19 +661,23 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
         except (ValueError, KeyError) as error:
             problems.append(Problem(f"runs[{i}].n_steps", str(error)))
             continue
-        if config != expected["config"]:
-            absent = object()  # a missing key differs from a default of None
-            changed = sorted(
-                key
-                for key in set(expected["config"]) | set(config)
-                if config.get(key, absent) != expected["config"].get(key, absent)
-            )
+        if changed := _changed(expected["config"], config):
             problems.append(
                 Problem(
                     f"runs[{i}].config",
                     f"differs in {', '.join(changed)} from the defaults of the built-in {agent!r}; "
                     f"under the name {name!r} it runs its defaults, and with other settings it "
                     f"goes under a name of its own, such as {agent + '-tuned'!r}",
+                )
+            )
+        precision = run.get("precision", "fp32")
+        if precision != "fp32":
+            problems.append(
+                Problem(
+                    f"runs[{i}].precision",
+                    f"{precision!r}, but under the name {name!r} the built-in {agent!r} runs the "
+                    f"study's fp32; a {precision} run goes under a name of its own, such as "
+                    f"{f'{agent}-{precision}'!r}",
                 )
             )
         if document.get("label") != expected["label"]:

@@ -21,9 +21,6 @@ from typing import Any
 from gcrl_bench.records import describe_cpu, differing_fields, source_commit, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
-# Runs made before gcrl-bench recorded its code commit averaged TD3's actor loss over every
-# critic step, though only every actor_delay-th step has one: a replay cannot give it back.
-IGNORED_BEFORE_CODE = (*IGNORED, "actor_loss")
 
 
 @dataclass(frozen=True)
@@ -67,8 +64,8 @@ def select_runs(
 
 def replay(agent: str, run: dict, epochs: int) -> Replay:
     """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
-    budget, thread count and precision, and compares every epoch record but the wall time (and,
-    on runs that recorded no code commit, the actor loss)."""
+    budget, thread count and precision, and compares every epoch record but the wall time (on
+    runs that recorded no code commit, the actor loss as they recorded it)."""
     import torch
 
     from gcrl_bench.budgets import get_budget
@@ -89,7 +86,13 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
             replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
     finally:
         torch.set_num_threads(threads)
-    ignored = IGNORED if "code" in run else IGNORED_BEFORE_CODE
+    ignored = IGNORED
+    if "code" not in run:
+        factor = actor_loss_before_code(run)
+        for record in replayed:
+            if factor is not None and "actor_loss" in record.get("train", {}):
+                record["train"]["actor_loss"] *= factor
+        ignored = IGNORED if factor is not None else (*IGNORED, "actor_loss")
     differences = []
     for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
         differences += [
@@ -97,6 +100,21 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
             for field, a, b in differing_fields(submitted, got, ignored)
         ]
     return Replay(run["task"], run["seed"], epochs, tuple(differences))
+
+
+def actor_loss_before_code(run: dict) -> float | None:
+    """Runs made before gcrl-bench recorded its code commit averaged each statistic over all of
+    a cycle's steps, so TD3's actor loss, from every actor_delay-th step only, holds 1 /
+    actor_delay of its mean. The factor that makes a replay's actor loss that, where it is
+    exact (actor_delay a power of two dividing the cycle's steps); None elsewhere."""
+    delay = run["config"].get("actor_delay", 1)
+    batches = run["budget"].get("batches_per_cycle")
+    exact = _is_int(delay) and delay > 0 and delay & (delay - 1) == 0
+    return 1 / delay if exact and _is_int(batches) and batches % delay == 0 else None
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _as_json(value: Any) -> Any:
@@ -215,16 +233,16 @@ def verify(
     return replays
 
 
-def verification_record(path: Path, document: dict, replays: Sequence[Replay]) -> dict:
-    """What the board shows of a verification: which file, which runs, with which versions, on
-    which CPU."""
+def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) -> dict:
+    """What the board shows of a verification: which file (the SHA-256 of the bytes replayed),
+    which runs, with which versions and code, on which CPU."""
     from gcrl_bench.baselines.threads import cpu
     from gcrl_bench.plugins import agent_class, agent_source
 
     plugin = agent_source(agent_class(document["agent"]))
     return {
         "submission": f"{document['track']}/{document['name']}.json",
-        "sha256": digest(path),
+        "sha256": sha256,
         "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
         "code": source_commit(),

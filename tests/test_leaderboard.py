@@ -54,7 +54,8 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
                 "updates": updates,
                 "wall_time": steps / 500.0,
                 "bias": bias,
-                "train": {"critic": 0.01 * seed + 0.001 * epoch},  # each seed's losses its own
+                # each run's losses its own
+                "train": {"critic": 0.01 * seed + 0.001 * epoch + track.tasks.index(task)},
             }
         )
     last = records[-1]
@@ -170,7 +171,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     assert not (board / "verified").exists()
 
 
-def test_an_older_run_is_replayed_without_its_actor_loss_which_was_averaged_otherwise(real):
+def test_an_older_run_s_actor_loss_is_compared_as_it_was_averaged_then(real):
     document = json.loads(real.read_text())
     run = document["runs"][1]
     run["epoch_records"][0]["train"]["actor_loss"] /= 2  # as runs made before the fix hold it
@@ -178,7 +179,44 @@ def test_an_older_run_is_replayed_without_its_actor_loss_which_was_averaged_othe
     assert replay.differences[0].startswith("epoch 1 train.actor_loss: submitted")
     del run["code"]  # made before gcrl-bench recorded its commit, and fixed the mean
     (replay,) = verify(document, epochs=1, seeds=[222])
-    assert replay.matches
+    assert replay.matches  # to the bit: halving is exact
+    run["epoch_records"][0]["train"]["actor_loss"] = 123.0  # dropping `code` hides no forgery
+    (replay,) = verify(document, epochs=1, seeds=[222])
+    assert [d.split(",")[0] for d in replay.differences] == [
+        "epoch 1 train.actor_loss: submitted 123.0"
+    ]
+
+
+def test_a_file_changed_while_it_is_replayed_is_not_recorded(real, tmp_path, capsys, monkeypatch):
+    from gcrl_bench import verify as verify_module
+
+    def verify_then_edit(document, *args, **kwargs):
+        replays = verify(document, *args, **kwargs)
+        edited = json.loads(real.read_text())
+        edited["runs"][0]["success_rate"] = 1.0  # a number the replay never saw
+        write_json(real, edited)
+        return replays
+
+    monkeypatch.setattr(verify_module, "verify", verify_then_edit)
+    board = tmp_path / "board"
+    (board / "submissions").mkdir(parents=True)
+    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222", "--record"]
+    assert main([*argv, "--dir", str(board)]) == 1
+    out = capsys.readouterr().out
+    assert "1 of 1 runs match" in out
+    assert f"{real} changed while it was replayed; not recorded: verify it again" in out
+    assert not (board / "verified").exists()
+
+
+def test_a_bf16_run_is_no_run_of_a_built_in_under_its_name(real):
+    document = json.loads(real.read_text())
+    for run in document["runs"]:
+        run["precision"] = "bf16"
+    assert _messages(document) == [
+        f"runs[{i}].precision: 'bf16', but under the name 'her' the built-in 'her' runs the "
+        "study's fp32; a bf16 run goes under a name of its own, such as 'her-bf16'"
+        for i in range(len(document["runs"]))
+    ]
 
 
 def test_a_replay_on_another_cpu_than_the_runs_says_so_first(real, capsys):
@@ -427,6 +465,8 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     document["label"] = "her-tuned"
     assert _messages(document) == [
         "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
+        "runs[1].config: differs in relabel_prob from runs[0]'s, on the same task; a "
+        "submission's runs are one config's, so submit each config under a name of its own",
         "runs[1].config: differs in relabel_prob from the defaults of the built-in 'her'; under "
         "the name 'her' it runs its defaults, and with other settings it goes under a name of "
         "its own, such as 'her-tuned'",
@@ -435,7 +475,8 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
 
 def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
     document = json.loads(real.read_text())
-    document["runs"][1]["config"]["relabel_prob"] = 0.5
+    for run in document["runs"]:
+        run["config"]["relabel_prob"] = 0.5
     document["name"] = document["label"] = "her-p05"
     assert _messages(document) == []
     assert leaderboard.pending_builtins([document])[0] == "her"  # no submission named her yet
@@ -465,7 +506,10 @@ def test_fields_of_the_wrong_type_are_problems_not_tracebacks(real):
     assert "runs[1]: 'seed' is a required property" in messages
     document = json.loads(real.read_text())
     document["runs"][0]["n_steps"] = 5
-    assert _messages(document) == ["runs[0].n_steps: 5, but the run's config has n_steps 1"]
+    assert _messages(document) == [
+        "runs[0].n_steps: 5, but the run's config has n_steps 1",
+        "runs[1].n_steps: 1, but runs[0] has 5; a submission's runs share their n_steps",
+    ]
 
 
 def test_a_success_rate_that_no_count_of_test_episodes_makes_is_refused(valid):
@@ -481,8 +525,60 @@ def test_one_run_s_records_under_two_seeds_are_refused(valid):
     source, target = _index(valid, "HandReach", 111), _index(valid, "HandReach", 444)
     valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
     assert _messages(valid) == [
-        f"runs[{target}].epoch_records: the same as runs[{source}]'s (seed 111); each seed's run "
-        "makes records of its own"
+        f"runs[{target}].epoch_records: the same as runs[{source}]'s (HandReach seed 111); each "
+        "run makes records of its own"
+    ]
+
+
+def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
+    source, target = (
+        _index(valid, "FetchPickAndPlace", 111),
+        _index(valid, "FetchPickAndPlace", 444),
+    )
+    copied = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
+    copied["epoch_records"] = [dict(reversed(r.items())) for r in copied["epoch_records"]]
+    valid["runs"][target] = copied
+    assert _messages(valid) == [
+        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchPickAndPlace seed "
+        "111); each run makes records of its own"
+    ]
+    valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
+    source, target = _index(valid, "FetchPickAndPlace", 111), _index(valid, "FetchSlide", 111)
+    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "task": "FetchSlide"}
+    assert _messages(valid) == [  # the two tasks' counters agree: only the copy check tells
+        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchPickAndPlace seed "
+        "111); each run makes records of its own"
+    ]
+
+
+def test_success_rates_in_float32_as_the_trainer_writes_them_are_counts(valid):
+    run = valid["runs"][0]
+    rates = [float(np.float32(k / 120)) for k in range(36, 36 + len(run["epoch_records"]))]
+    assert rates[0] == 0.30000001192092896  # 36 / 120 in float32: 3.6e-6 from 36 in 120
+    for record, rate in zip(run["epoch_records"], rates, strict=True):
+        record["success_rate"] = rate
+    run["success_curve"], run["success_rate"] = rates, rates[-1]
+    assert _messages(valid) == []
+    run["epoch_records"][3]["success_rate"] = run["success_curve"][3] = 0.3000002
+    assert _messages(valid) == [
+        "runs[0].epoch_records[3].success_rate: 0.3000002 is no count of the 120 test episodes "
+        "an epoch of the paper budget plays (k / 120)"
+    ]
+
+
+def test_a_submission_is_one_config_on_each_task_with_one_n_and_precision(valid):
+    first, other = _index(valid, "SawyerReachXYZ", 111), _index(valid, "SawyerReachXYZ", 333)
+    valid["runs"][other]["config"]["relabel_prob"] = 0.5  # a seed's run tuned apart
+    valid["runs"][3]["n_steps"] = valid["runs"][3]["config"]["n_steps"] = 5
+    valid["runs"][4]["precision"] = "bf16"
+    assert _messages(valid) == [
+        "runs[3].config: differs in n_steps from runs[0]'s, on the same task; a submission's runs "
+        "are one config's, so submit each config under a name of its own",
+        "runs[3].n_steps: 5, but runs[0] has 3; a submission's runs share their n_steps",
+        "runs[4].precision: 'bf16', but runs[0] has 'fp32'; a submission's runs share their "
+        "precision",
+        f"runs[{other}].config: differs in relabel_prob from runs[{first}]'s, on the same task; a "
+        "submission's runs are one config's, so submit each config under a name of its own",
     ]
 
 
