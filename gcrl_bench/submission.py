@@ -630,7 +630,8 @@ def _changed(a: dict, b: dict) -> list[str]:
 
 def builtin_problems(document: dict, track: Track) -> list[Problem]:
     """A submission named like a built-in agent is that agent's own code with its defaults (n
-    aside) and its label. A built-in run with other settings goes under a name of its own."""
+    aside), in fp32, named and labelled as its runs are. A built-in run with other settings goes
+    under a name of its own."""
     from gcrl_bench.specs import RunSpec, resolved_config
 
     agent, name = document.get("agent"), document.get("name")
@@ -686,6 +687,15 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
                     "label",
                     f"{document.get('label')!r}, but runs of the built-in {agent!r} are labelled "
                     f"{expected['label']!r}",
+                )
+            )
+        if name != expected["label"]:  # `HER` beside `her` would be a second row of one agent
+            problems.append(
+                Problem(
+                    "name",
+                    f"{name!r} reads as the built-in {agent!r}, whose runs here are labelled "
+                    f"{expected['label']!r}; submit them under that name, so the board has one "
+                    "row for them",
                 )
             )
     return _unique(problems)

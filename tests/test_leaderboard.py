@@ -473,6 +473,15 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     ]
 
 
+def test_a_built_in_goes_under_its_own_label_so_the_board_has_one_row_of_it(real):
+    document = json.loads(real.read_text())
+    document["name"] = "HER"
+    assert _messages(document) == [
+        "name: 'HER' reads as the built-in 'her', whose runs here are labelled 'her'; submit them "
+        "under that name, so the board has one row for them"
+    ]
+
+
 def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
     document = json.loads(real.read_text())
     for run in document["runs"]:
