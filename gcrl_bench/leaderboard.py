@@ -67,6 +67,11 @@ class Verification:
             return "yes"
         return f"{self.runs}/{self.total_runs} runs, {self.epochs}/{self.total_epochs} epochs"
 
+    @property
+    def share(self) -> float:
+        """The share of the submission's run-epochs that the replay made again."""
+        return self.runs * self.epochs / (self.total_runs * self.total_epochs)
+
     def __str__(self) -> str:
         return (
             f"{self.runs} of {self.total_runs} runs x {self.epochs} of {self.total_epochs} "

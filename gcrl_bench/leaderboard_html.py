@@ -103,7 +103,7 @@ def _headers(tasks: tuple[str, ...]) -> list[str]:
     ]
     cells += [_header("ISB", True, "ascending"), _header("TSB", True, "ascending")]
     cells += [_header(task, True, "descending") for task in tasks]
-    cells += [_header("seeds", True, "descending"), _header("verified", False, "descending")]
+    cells += [_header("seeds", True, "descending"), _header("verified", True, "descending")]
     cells += [_header("authors", False, "ascending")]
     return cells
 
@@ -128,10 +128,11 @@ def _row(row: Row, tasks: tuple[str, ...]) -> str:
     cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
     cells += [_cell(_raw(row.tasks[t].value), html.escape(str(row.tasks[t]))) for t in tasks]
     verified = row.verified.coverage if row.verified else "no"
+    replayed = row.verified.share if row.verified else 0.0  # sorted by the share made again
     authors = ", ".join(row.authors)
     cells += [
         _cell(str(row.seeds), str(row.seeds)),
-        _cell(verified, html.escape(verified), text=True, title=str(row.verified or "")),
+        _cell(_raw(replayed), html.escape(verified), title=str(row.verified or "")),
         _cell(authors, html.escape(authors), text=True),
     ]
     return f'<tr data-name="{html.escape(row.name)}">' + "".join(cells) + "</tr>"

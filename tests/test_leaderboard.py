@@ -945,10 +945,12 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     tail = f", gcrl-bench {code['commit'][:7]})" if code else ")"
     assert str(row.verified).endswith(f", {cpu()['kernels']} kernels{tail}")
     assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # what the table shows
+    assert row.verified.share == 0.5  # what the table sorts it by: "yes" 1, "no" 0
     again = ["leaderboard", "verify", str(path), "--record", "--dir", str(board), "--epochs", "2"]
     assert main([*again, "--seeds", "222"]) == 0
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
     assert row.verified.coverage == "1/2 runs, 2/2 epochs"  # a new record replaces the old
+    assert row.verified.share == 0.5
     assert main(again) == 0
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
     assert row.verified.coverage == "yes"  # every run to its last epoch
