@@ -351,6 +351,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         cpu_notes,
         resume_notes,
         select_runs,
+        settings_problems,
         verification_record,
         verify,
         version_notes,
@@ -363,6 +364,11 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     problems = validate(document)
     if problems:
         _print_problems(f"{args.file} is not a valid submission; not replayed", problems)
+        return 1
+    if problems := settings_problems(document):
+        print(f"{args.file} holds runs of more than one config; not replayed:")
+        print("\n".join(f"  {problem}" for problem in problems))
+        print("a submission is one config of its agent: submit each under a name of its own")
         return 1
     seeds = None if args.seeds is None else [_seed(text) for text in args.seeds.split(",")]
     tasks = None if args.tasks is None else [t.strip() for t in args.tasks.split(",")]

@@ -62,6 +62,35 @@ def select_runs(
     return chosen
 
 
+def settings_problems(document: dict) -> list[str]:
+    """A submission is one config: where the agent's defaults depend on the task, its runs on
+    each task differ from them (n aside) in the same settings, by the same values. The problems
+    where they do not (runs tuned per task under one label), one line per way they differ."""
+    from gcrl_bench.envs import task_spec
+    from gcrl_bench.plugins import agent_class, build_config
+
+    agent = agent_class(document["agent"])
+    ways: dict[str, list[str]] = {}
+    for run in document["runs"]:
+        default = build_config(agent, run.get("n_steps"), {}).for_task(task_spec(run["task"]))
+        defaults = _as_json(dataclasses.asdict(default))
+        changed = {k: v for k, v in run["config"].items() if k not in defaults or defaults[k] != v}
+        ways.setdefault(json.dumps(changed, sort_keys=True), []).append(
+            f"{run['task']} seed {run['seed']}"
+        )
+    if len(ways) <= 1:
+        return []
+    problems = []
+    for way, runs in ways.items():
+        changed = ", ".join(f"{k}={json.dumps(v)}" for k, v in json.loads(way).items())
+        shown = ", ".join(runs[:3]) + (", ..." if len(runs) > 3 else "")
+        problems.append(
+            f"{_count(runs)} ({shown}) differ from the agent's defaults on their task in "
+            f"{changed or 'nothing'}"
+        )
+    return problems
+
+
 def replay(agent: str, run: dict, epochs: int) -> Replay:
     """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
     budget, thread count and precision, and compares every epoch record but the wall time (on

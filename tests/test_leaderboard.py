@@ -25,6 +25,7 @@ from gcrl_bench.verify import (
     code_notes,
     cpu_notes,
     digest,
+    settings_problems,
     verify,
     version_notes,
 )
@@ -216,6 +217,32 @@ def test_a_bf16_run_is_no_run_of_a_built_in_under_its_name(real):
         f"runs[{i}].precision: 'bf16', but under the name 'her' the built-in 'her' runs the "
         "study's fp32; a bf16 run goes under a name of its own, such as 'her-bf16'"
         for i in range(len(document["runs"]))
+    ]
+
+
+def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monkeypatch):
+    from gcrl_bench.specs import RunSpec, resolved_config
+
+    def run(task: str, seed: int, **changed) -> dict:
+        config = resolved_config(RunSpec("wgcsl", task, seed))["config"]  # its task's defaults
+        return {"task": task, "seed": seed, "n_steps": None, "config": {**config, **changed}}
+
+    tuned = [run("FetchReach", 1), run("GridEmpty25", 1), run("GridEmpty25", 2)]
+    assert settings_problems({"agent": "wgcsl", "runs": tuned}) == []  # baw_step is the task's
+    tuned[1]["config"]["lr_actor"] = tuned[2]["config"]["lr_actor"] = 0.01
+    assert settings_problems({"agent": "wgcsl", "runs": tuned}) == [
+        "1 run (FetchReach seed 1) differ from the agent's defaults on their task in nothing",
+        "2 runs (GridEmpty25 seed 1, GridEmpty25 seed 2) differ from the agent's defaults on "
+        "their task in lr_actor=0.01",
+    ]
+    # the CLI says so before it replays (the smoke track has one task: validate says it there)
+    monkeypatch.setattr("gcrl_bench.verify.settings_problems", lambda document: ["as above"])
+    assert main(["leaderboard", "verify", str(real)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out == [
+        f"{real} holds runs of more than one config; not replayed:",
+        "  as above",
+        "a submission is one config of its agent: submit each under a name of its own",
     ]
 
 
