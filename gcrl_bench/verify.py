@@ -116,12 +116,14 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
     finally:
         torch.set_num_threads(threads)
     ignored = IGNORED
-    if "code" not in run:
+    if "code" not in run:  # made before TD3's actor loss was the mean of its own steps
         factor = actor_loss_before_code(run)
-        for record in replayed:
-            if factor is not None and "actor_loss" in record.get("train", {}):
-                record["train"]["actor_loss"] *= factor
-        ignored = IGNORED if factor is not None else (*IGNORED, "actor_loss")
+        if factor is None:
+            ignored = (*IGNORED, "actor_loss")
+        else:
+            for train in (record.get("train", {}) for record in replayed):
+                if "actor_loss" in train:
+                    train["actor_loss"] *= factor
     differences = []
     for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
         differences += [
