@@ -84,12 +84,18 @@ def load_agent(entry: metadata.EntryPoint) -> type:
 
 
 def _check_agent(agent: Any, origin: str) -> type:
-    from gcrl_bench.baselines.agent import Agent
+    from gcrl_bench.baselines.agent import Agent, AgentConfig
 
     if not (isinstance(agent, type) and issubclass(agent, Agent)):
         raise PluginError(
             f"{origin} gives {agent!r}, which is not a subclass of "
             "gcrl_bench.baselines.agent.Agent; point it at your Agent class"
+        )
+    config = getattr(agent, "Config", None)
+    if not (isinstance(config, type) and issubclass(config, AgentConfig)):
+        raise PluginError(
+            f"{origin} gives {agent.__qualname__}, whose Config is {config!r}; make Config a "
+            "dataclass subclass of gcrl_bench.baselines.agent.AgentConfig"
         )
     if inspect.isabstract(agent):
         missing = ", ".join(sorted(agent.__abstractmethods__))

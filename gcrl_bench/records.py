@@ -164,7 +164,7 @@ def read_json(path: Path, required: tuple[str, ...] = (), advice: str = RERUN) -
 
     try:
         value = json.loads(path.read_text(), parse_constant=refuse)
-    except (OSError, UnicodeDecodeError, ValueError) as error:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as error:
         raise RecordError(f"{path}: unreadable record ({error}); {advice}") from None
     missing = [key for key in required if not isinstance(value, dict) or key not in value]
     if missing:

@@ -186,21 +186,32 @@ def read_submission(path: Path) -> Any:
 
 def load_submission(path: Path) -> tuple[Any, str]:
     """The parsed file and the SHA-256 of the very bytes parsed (a verification vouches for
-    those)."""
+    those). Strict JSON: NaN, Infinity and a key given twice in one object are refused."""
 
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON; write null for a missing value")
 
+    def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+        keys = [key for key, _ in pairs]
+        if twice := sorted({key for key in keys if keys.count(key) > 1}):
+            raise ValueError(f"the key {twice[0]!r} is given twice in one object")
+        return dict(pairs)
+
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
+        if path.exists() and not path.is_file():  # a folder, a device or a pipe: no JSON file
+            raise SubmissionError(f"{path}: not a regular file; give a submission's .json file")
+        with path.open("rb") as file:
+            data = file.read(MAX_BYTES + 1)  # the size a stat gives can lie (/proc, links)
+        if len(data) > MAX_BYTES:
             raise SubmissionError(
-                f"{path}: {size:,} bytes, over the {MAX_BYTES:,} a submission may have; a "
-                "submission holds one track's runs and their epoch records, nothing else"
+                f"{path}: over the {MAX_BYTES:,} bytes a submission may have; a submission "
+                "holds one track's runs and their epoch records, nothing else"
             )
-        data = path.read_bytes()
-        return json.loads(data.decode(), parse_constant=refuse), hashlib.sha256(data).hexdigest()
+        document = json.loads(data.decode(), parse_constant=refuse, object_pairs_hook=unique_keys)
+        return document, hashlib.sha256(data).hexdigest()
+    except RecursionError:
+        raise SubmissionError(f"{path}: not a readable JSON file (nested too deeply)") from None
     except (OSError, UnicodeDecodeError, ValueError) as error:
         if isinstance(error, SubmissionError):
             raise

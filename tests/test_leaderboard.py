@@ -649,7 +649,22 @@ def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch, capsy
     path.write_text(" " * 2000 + "{}")
     monkeypatch.setattr(submission, "MAX_BYTES", 1000)
     assert main(["leaderboard", "validate", str(path)]) == 1
-    assert "big.json: 2,002 bytes, over the 1,000 a submission may have" in capsys.readouterr().out
+    assert "big.json: over the 1,000 bytes a submission may have" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="needs /dev/zero")
+def test_files_that_are_no_json_are_refused_without_a_traceback(tmp_path, capsys):
+    (tmp_path / "zero.json").symlink_to("/dev/zero")  # endless, and its stat says 0 bytes
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp_path / "twice.json").write_text('{"name": "a", "name": "b"}')
+    expected = {
+        "zero.json": "not a regular file; give a submission's .json file",
+        "deep.json": "not a readable JSON file (nested too deeply)",
+        "twice.json": "not a readable JSON file (the key 'name' is given twice in one object)",
+    }
+    for name, message in expected.items():
+        assert main(["leaderboard", "validate", str(tmp_path / name)]) == 1
+        assert f"{name}: {message}" in capsys.readouterr().out
 
 
 def test_bad_types_are_reported_with_their_paths_all_at_once(valid):

@@ -104,6 +104,15 @@ def test_a_plugin_that_is_not_an_agent_is_refused(plugin_path):
         agent_class("notagent")
 
 
+def test_an_agent_whose_config_is_no_agent_config_is_refused(plugin_path):
+    (plugin_path / "noconfig.py").write_text(
+        "from random_agent import RandomAgent\n\n\n"
+        "class NoConfig(RandomAgent):\n    Config = None\n"
+    )
+    with pytest.raises(PluginError, match="whose Config is None; make Config a dataclass subclass"):
+        agent_class("noconfig:NoConfig")
+
+
 def test_an_agent_class_left_abstract_is_refused_before_any_run(tmp_path, capsys):
     # before: the plan went ahead and every run failed alike, "Can't instantiate abstract class"
     out = tmp_path / "r"
