@@ -366,7 +366,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         _print_problems(f"{args.file} is not a valid submission; not replayed", problems)
         return 1
     if problems := settings_problems(document):
-        print(f"{args.file} holds runs of more than one config; not replayed:")
+        print(f"{args.file}: its runs are no one config of {document['agent']}; not replayed:")
         print("\n".join(f"  {problem}" for problem in problems))
         print("a submission is one config of its agent: submit each under a name of its own")
         return 1

@@ -224,6 +224,7 @@ class RunFolder:
     """The files of one run."""
 
     def __init__(self, root: Path, task: str, agent_label: str, seed: int):
+        self.task, self.label, self.seed = task, agent_label, seed
         self.path = root / "runs" / task / agent_label / f"seed{seed}"
 
     config = property(lambda self: self.path / "config.json")
@@ -250,12 +251,29 @@ class RunFolder:
             return None
 
     def read_json_config(self) -> dict:
-        return read_json(self.config, ("agent", "task", "seed", "budget", "config"))
+        """config.json, checked against the folder it is in: a run moved or copied under another
+        task, label or seed is corruption, not a second run."""
+        config = read_json(self.config, ("agent", "task", "seed", "budget", "config"))
+        folder = {"task": self.task, "label": self.label, "seed": self.seed}
+        said = {key: config.get(key, value) for key, value in folder.items()}  # older: no label
+        if wrong := [key for key in folder if said[key] != folder[key]]:
+            shown = ", ".join(f"{key} {said[key]!r}" for key in wrong)
+            raise RecordError(
+                f"{self.config}: says {shown}, but the run's folder is {self.task}/{self.label}/"
+                f"seed{self.seed}; it was moved or copied there, so {RERUN}"
+            )
+        return config
 
     def read_epochs(self) -> list[dict]:
         if not self.epochs.exists():
             return []
-        epochs = read_json(self.epochs, ("epochs",))["epochs"]
+        record = read_json(self.epochs, ("epochs",))
+        if record.get("format", FORMAT) != FORMAT:
+            raise RecordError(
+                f"{self.epochs}: records of format {record.get('format')!r}, and this gcrl-bench "
+                f"reads format {FORMAT}; use the gcrl-bench that wrote them, or {RERUN}"
+            )
+        epochs = record["epochs"]
         if not isinstance(epochs, list) or not all(isinstance(e, dict) for e in epochs):
             raise RecordError(f"{self.epochs}: epochs is not a list of records; {RERUN}")
         return epochs

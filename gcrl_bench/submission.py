@@ -13,6 +13,7 @@ comes back at once, each with its path in the file (`runs[3].seed`).
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import hashlib
 import json
@@ -268,7 +269,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
             problems += budget_problems(i, run.get("budget"), track)
             problems += run_consistency(i, run, track)
     problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
-    problems += builtin_problems(document, track)
+    problems += builtin_problems(document, track) + builtin_agent_problems(document)
     return _sorted(problems)
 
 
@@ -707,6 +708,39 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
                     f"{name!r} reads as the built-in {agent!r}, whose runs here are labelled "
                     f"{expected['label']!r}; submit them under that name, so the board has one "
                     "row for them",
+                )
+            )
+    return _unique(problems)
+
+
+def builtin_agent_problems(document: dict) -> list[Problem]:
+    """Runs of a built-in agent, under any name, hold that agent's settings and its label."""
+    from gcrl_bench.plugins import builtin_agents, is_multi_step
+
+    name = document.get("agent")
+    agent = builtin_agents().get(name) if isinstance(name, str) else None
+    if agent is None:
+        return []  # a plug-in's settings are known where it is installed: verify checks them
+    fields = {f.name for f in dataclasses.fields(agent.Config)}
+    problems = []
+    for i, run in enumerate(document["runs"]):
+        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
+            continue  # the schema says what is wrong
+        if unknown := sorted(set(run["config"]) - fields):
+            problems.append(
+                Problem(f"runs[{i}].config", f"{', '.join(unknown)}: no setting of {agent.name}")
+            )
+        if missing := sorted(fields - set(run["config"])):
+            problems.append(
+                Problem(f"runs[{i}].config", f"lacks {agent.name}'s {', '.join(missing)}")
+            )
+        n = run["config"].get("n_steps")
+        head = agent.name + (f"-n{n}" if is_multi_step(agent) else "")
+        label = document.get("label")
+        if isinstance(label, str) and label != head and not label.startswith(head + ","):
+            problems.append(
+                Problem(
+                    "label", f"{label!r} is no label of {agent.name}'s runs, which begin {head!r}"
                 )
             )
     return _unique(problems)

@@ -63,13 +63,23 @@ def select_runs(
 
 
 def settings_problems(document: dict) -> list[str]:
-    """A submission is one config: where the agent's defaults depend on the task, its runs on
-    each task differ from them (n aside) in the same settings, by the same values. The problems
-    where they do not (runs tuned per task under one label), one line per way they differ."""
+    """A submission is one config of its agent: its runs' configs hold the agent's settings, no
+    more and no fewer, and where its defaults depend on the task, the runs on each task differ
+    from them (n aside) in the same settings, by the same values. The problems where they do not
+    (runs tuned per task under one label: one line per way they differ)."""
     from gcrl_bench.envs import task_spec
     from gcrl_bench.plugins import agent_class, build_config
 
     agent = agent_class(document["agent"])
+    fields = {f.name for f in dataclasses.fields(agent.Config)}
+    problems = []
+    for i, run in enumerate(document["runs"]):
+        if unknown := sorted(set(run["config"]) - fields):
+            problems.append(f"runs[{i}].config: {', '.join(unknown)}: no setting of {agent.name}")
+        if missing := sorted(fields - set(run["config"])):
+            problems.append(f"runs[{i}].config: lacks {agent.name}'s {', '.join(missing)}")
+    if problems:  # a replay would fail, or run a default the run may not have had
+        return problems
     ways: dict[str, list[str]] = {}
     for run in document["runs"]:
         default = build_config(agent, run.get("n_steps"), {}).for_task(task_spec(run["task"]))
@@ -80,7 +90,6 @@ def settings_problems(document: dict) -> list[str]:
         )
     if len(ways) <= 1:
         return []
-    problems = []
     for way, runs in ways.items():
         changed = ", ".join(f"{k}={json.dumps(v)}" for k, v in json.loads(way).items())
         shown = ", ".join(runs[:3]) + (", ..." if len(runs) > 3 else "")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 import os
 import shutil
 import subprocess
@@ -371,6 +372,7 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
     bad = _finished_run(tmp_path)
     good = RunFolder(tmp_path, "GridEmpty25", "her", 2)
     shutil.copytree(bad.path, good.path)
+    write_json(good.config, {**json.loads(good.config.read_text()), "seed": 2})
     write_json(bad.final, {**bad.read_final(), "success_rate": 1.0})  # a hand edit
     status = main(["report", str(tmp_path)])
     out = capsys.readouterr().out
@@ -383,6 +385,23 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
     assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in text
     assert "| GridEmpty25 | her | 1 | 0.50 |" in text  # seed 2, scored
     assert f"| GridEmpty25 | her | 1 | {bad.final}: success_rate is 1.0" in text  # the bad one
+
+
+def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_path):
+    run = _finished_run(tmp_path)
+    for key, value in (("seed", "abc"), ("seed", 2), ("task", "FetchPush")):
+        write_json(run.config, {**json.loads(run.config.read_text()), key: value})
+        with pytest.raises(RecordError, match=rf"says {key} {value!r}, but the run's folder is "):
+            run.read_json_config()
+        write_json(run.config, {**json.loads(run.config.read_text()), key: getattr(run, key)})
+    run.read_json_config()  # put back: good again
+
+
+def test_records_of_another_format_are_refused_not_read_as_this_one(tmp_path):
+    run = _finished_run(tmp_path)
+    write_json(run.epochs, {**json.loads(run.epochs.read_text()), "format": 99})
+    with pytest.raises(RecordError, match="records of format 99, and this gcrl-bench reads format"):
+        run.read_epochs()
 
 
 # small networks: the smoke budget still trains for seconds with the study's

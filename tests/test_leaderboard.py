@@ -229,18 +229,25 @@ def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monk
 
     tuned = [run("FetchReach", 1), run("GridEmpty25", 1), run("GridEmpty25", 2)]
     assert settings_problems({"agent": "wgcsl", "runs": tuned}) == []  # baw_step is the task's
-    tuned[1]["config"]["lr_actor"] = tuned[2]["config"]["lr_actor"] = 0.01
+    tuned[1]["config"]["actor_lr"] = tuned[2]["config"]["actor_lr"] = 0.01
     assert settings_problems({"agent": "wgcsl", "runs": tuned}) == [
         "1 run (FetchReach seed 1) differ from the agent's defaults on their task in nothing",
         "2 runs (GridEmpty25 seed 1, GridEmpty25 seed 2) differ from the agent's defaults on "
-        "their task in lr_actor=0.01",
+        "their task in actor_lr=0.01",
+    ]
+    document = {"agent": "wgcsl", "runs": [{**tuned[0], "config": dict(tuned[0]["config"])}]}
+    document["runs"][0]["config"]["zzz"] = 1
+    del document["runs"][0]["config"]["tau"]
+    assert settings_problems(document) == [  # a replay would fail, or run a default
+        "runs[0].config: zzz: no setting of wgcsl",
+        "runs[0].config: lacks wgcsl's tau",
     ]
     # the CLI says so before it replays (the smoke track has one task: validate says it there)
     monkeypatch.setattr("gcrl_bench.verify.settings_problems", lambda document: ["as above"])
     assert main(["leaderboard", "verify", str(real)]) == 1
     out = capsys.readouterr().out.splitlines()
     assert out == [
-        f"{real} holds runs of more than one config; not replayed:",
+        f"{real}: its runs are no one config of her; not replayed:",
         "  as above",
         "a submission is one config of its agent: submit each under a name of its own",
     ]
@@ -492,11 +499,31 @@ def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     document["label"] = "her-tuned"
     assert _messages(document) == [
         "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
+        "label: 'her-tuned' is no label of her's runs, which begin 'her'",
         "runs[1].config: differs in relabel_prob from runs[0]'s, on the same task; a "
         "submission's runs are one config's, so submit each config under a name of its own",
         "runs[1].config: differs in relabel_prob from the defaults of the built-in 'her'; under "
         "the name 'her' it runs its defaults, and with other settings it goes under a name of "
         "its own, such as 'her-tuned'",
+    ]
+
+
+def test_runs_of_a_built_in_agent_hold_its_settings_and_label_under_any_name(real):
+    document = json.loads(real.read_text())
+    document["name"] = "mine"
+    assert _messages(document) == []
+    document["agent"] = "wgcsl"  # with her's config: a replay would fail
+    messages = _messages(document)
+    assert "label: 'her' is no label of wgcsl's runs, which begin 'wgcsl'" in messages
+    assert any(m.startswith("runs[0].config: lacks wgcsl's ") for m in messages)
+    document = json.loads(real.read_text())
+    document["name"], document["label"] = "mine", "mher-n3"
+    document["runs"][0]["config"]["zzz"] = 1
+    assert _messages(document) == [
+        "label: 'mher-n3' is no label of her's runs, which begin 'her'",
+        "runs[0].config: zzz: no setting of her",
+        "runs[1].config: differs in zzz from runs[0]'s, on the same task; a submission's runs "
+        "are one config's, so submit each config under a name of its own",
     ]
 
 
@@ -513,7 +540,7 @@ def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
     document = json.loads(real.read_text())
     for run in document["runs"]:
         run["config"]["relabel_prob"] = 0.5
-    document["name"] = document["label"] = "her-p05"
+    document["name"], document["label"] = "her-p05", "her,relabel_prob=0.5"
     assert _messages(document) == []
     assert leaderboard.pending_builtins([document])[0] == "her"  # no submission named her yet
     document["name"] = "mher"
