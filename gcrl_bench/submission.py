@@ -414,7 +414,7 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
                 )
             )
     problems += _counter_problems(at, run, records, track)
-    problems += _success_problems(at, records, track)
+    problems += _success_problems(at, records, track) + _split_problems(at, records, track)
     times = [r.get("wall_time") for r in records]
     if all(_is_number(t) for t in times) and any(
         b <= a for a, b in zip(times, times[1:], strict=False)
@@ -441,6 +441,43 @@ def _success_problems(at: str, records: list[dict], track: Track) -> list[Proble
                     f"{at}.epoch_records[{i}].success_rate",
                     f"{rate!r} is no count of the {episodes} test episodes an epoch of the "
                     f"{track.budget} budget plays (k / {episodes})",
+                )
+            ]
+    return []
+
+
+def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
+    """An epoch's bias over all its test episodes is the mix of its bias over the successful
+    ones and over the failed ones, in the proportion its success rate says; a split is None
+    where no episode falls in it."""
+    episodes = track.resolved_budget().test_episodes
+    for i, record in enumerate(records):
+        bias, rate = record.get("bias"), record.get("success_rate")
+        if not (isinstance(bias, dict) and bias and _is_number(rate)):
+            continue
+        k = round(rate * episodes)
+        for name in ("isb", "isb_abs", "tsb", "tsb_abs"):
+            keys = [name, f"{name}_success", f"{name}_failure"]
+            whole, success, failure = (bias.get(key) for key in keys)
+            if not set(keys) <= bias.keys() or not _is_number(whole):
+                continue  # no split recorded, or the schema says what is wrong
+            parts = [(k, success), (episodes - k, failure)]
+            if any((value is None) != (count == 0) for count, value in parts):
+                problem = f"{name}_success {success!r} and {name}_failure {failure!r}"
+            elif not all(value is None or _is_number(value) for _, value in parts):
+                continue  # the schema says what is wrong
+            else:
+                mixed = sum(count * value for count, value in parts if count) / episodes
+                if math.isclose(whole, mixed, rel_tol=1e-4, abs_tol=1e-6):
+                    continue
+                problem = (
+                    f"{name} {whole!r}, {name}_success {success!r}, {name}_failure {failure!r}"
+                )
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].bias",
+                    f"{problem} do not split {k} successful and {episodes - k} failed test "
+                    f"episodes, as the success rate {rate!r} says",
                 )
             ]
     return []

@@ -629,6 +629,27 @@ def test_success_rates_in_float32_as_the_trainer_writes_them_are_counts(valid):
     ]
 
 
+def test_an_epoch_s_bias_splits_its_successful_and_failed_episodes_as_its_rate_says(valid):
+    i = _index(valid, "FetchSlide", 222)
+    record = valid["runs"][i]["epoch_records"][-2]  # the last one's bias is the run's too
+    k = round(record["success_rate"] * 120)
+    assert 0 < k < 120
+    split = {"isb_success": 1.0, "isb_failure": 3.0, "isb": (k * 1.0 + (120 - k) * 3.0) / 120}
+    record["bias"] = {**record["bias"], **split}
+    assert _messages(valid) == []
+    record["bias"]["isb_failure"] = None  # as if every episode had succeeded: a forged rate
+    assert _messages(valid) == [
+        f"runs[{i}].epoch_records[48].bias: isb_success 1.0 and isb_failure None do not split "
+        f"{k} successful and {120 - k} failed test episodes, as the success rate "
+        f"{record['success_rate']!r} says"
+    ]
+    record["bias"]["isb_failure"] = 2.0
+    assert _messages(valid)[0].startswith(
+        f"runs[{i}].epoch_records[48].bias: isb {split['isb']!r}, isb_success 1.0, isb_failure "
+        "2.0 do not split"
+    )
+
+
 def test_a_submission_is_one_config_on_each_task_with_one_n_and_precision(valid):
     first, other = _index(valid, "SawyerReachXYZ", 111), _index(valid, "SawyerReachXYZ", 333)
     valid["runs"][other]["config"]["relabel_prob"] = 0.5  # a seed's run tuned apart
