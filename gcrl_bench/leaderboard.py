@@ -26,6 +26,7 @@ from gcrl_bench.submission import (
     claimed_builtin,
     grouped,
     read_submission,
+    records_key,
     validate,
 )
 from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
@@ -154,12 +155,37 @@ def load_entries(folder: Path) -> list[Entry]:
         problems += [f"{path}: {p}" for p in found]
         if not found:
             entries.append(Entry(document, verification(folder, path, document)))
+    problems += copy_problems([entry.document for entry in entries])
     if problems:
         raise LeaderboardError(
             f"{len(problems)} problem(s) in {folder / 'submissions'}; fix them (gcrl-bench "
             "leaderboard validate FILE) and build again:\n  " + "\n  ".join(problems)
         )
     return entries
+
+
+def copy_problems(documents: list[dict]) -> list[str]:
+    """Runs of one submission also under another's name (every run makes records of its own):
+    one line per pair of submissions."""
+    first: dict[tuple[str, str], dict] = {}
+    copied: dict[tuple[str, str], list[str]] = {}
+    for document in documents:
+        for run in document["runs"]:
+            key = records_key(run)
+            if key is not None:
+                owner = first.setdefault((document["track"], key), document)
+                if owner is not document:
+                    pair = (_file(owner), _file(document))
+                    copied.setdefault(pair, []).append(f"{run['task']} seed {run['seed']}")
+    return [
+        f"{one} and {other} hold the same records in {len(runs)} run(s) ({', '.join(runs[:3])}"
+        f"{', ...' if len(runs) > 3 else ''}); a run is one submission's: keep them in one"
+        for (one, other), runs in copied.items()
+    ]
+
+
+def _file(document: dict) -> str:
+    return f"submissions/{document['track']}/{document['name']}.json"
 
 
 def verification(folder: Path, path: Path, document: dict) -> Verification | None:

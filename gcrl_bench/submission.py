@@ -618,14 +618,10 @@ def repeat_problems(runs: list) -> list[Problem]:
     first: dict[str, int] = {}
     problems = []
     for i, run in enumerate(runs):
-        records = run.get("epoch_records") if isinstance(run, dict) else None
-        if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
+        key = records_key(run)
+        if key is None:
             continue
-        if not any(r.get("bias") or r.get("train") for r in records):
-            continue  # only success rates and counters, which two seeds can share
-        # wall times aside: they are the one field a copy could change without a trace
-        kept = [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
-        j = first.setdefault(json.dumps(kept, sort_keys=True), i)  # in any order of the keys
+        j = first.setdefault(key, i)
         where = [(r.get("task"), r.get("seed")) for r in (runs[j], run)]
         if j != i and where[0] != where[1]:  # one run twice: coverage says
             task, seed = where[0]
@@ -637,6 +633,20 @@ def repeat_problems(runs: list) -> list[Problem]:
                 )
             )
     return problems
+
+
+def records_key(run: Any) -> str | None:
+    """What one run's epoch records say, in a form a copy of them shares (keys in any order, wall
+    times aside: they are the one field a copy could change without a trace); None where they
+    hold no losses or biases, only success rates and counters, which two runs can share."""
+    records = run.get("epoch_records") if isinstance(run, dict) else None
+    if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
+        return None
+    if not any(r.get("bias") or r.get("train") for r in records):
+        return None
+    return json.dumps(
+        [{k: v for k, v in r.items() if k != "wall_time"} for r in records], sort_keys=True
+    )
 
 
 def config_problems(runs: list) -> list[Problem]:

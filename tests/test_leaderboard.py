@@ -998,6 +998,17 @@ def test_build_refuses_invalid_submissions_and_lists_every_problem(board_folder)
     assert not (board_folder / "README.md").exists()
 
 
+def test_build_refuses_one_submission_s_runs_under_another_name(board_folder):
+    _put(board_folder, synthetic_submission("steady-again", _steady, isb=None))
+    with pytest.raises(leaderboard.LeaderboardError) as error:
+        leaderboard.build(board_folder, reps=10)
+    assert (
+        "submissions/paper/steady-again.json and submissions/paper/steady.json hold the same "
+        "records in 40 run(s) (FetchPickAndPlace seed 111, FetchPickAndPlace seed 222, "
+        "FetchPickAndPlace seed 333, ...); a run is one submission's: keep them in one"
+    ) in str(error.value)
+
+
 def test_build_refuses_a_missing_folder(tmp_path, capsys):
     assert main(["leaderboard", "build", "--dir", str(tmp_path / "nope")]) == 2
     assert "is not a leaderboard folder (it has no submissions/ folder)" in capsys.readouterr().err
