@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 
 from gcrl_bench.envs import TaskSpec, UnknownNameError
@@ -100,9 +101,8 @@ def with_settings(budget: Budget, settings: dict[str, str]) -> Budget:
         if text.lower() in ("none", "null") and key in _OPTIONAL:
             values[key] = None
             continue
-        try:
-            values[key] = int(text)
-        except ValueError:
+        if not re.fullmatch(r"[+-]?[0-9]+", text):  # int() also reads "3_0" and "٣"
             valid = "a whole number" + (" or none" if key in _OPTIONAL else "")
-            raise ValueError(f"--set {key}={text!r}: {key} takes {valid}") from None
+            raise ValueError(f"--set {key}={text!r}: {key} takes {valid}")
+        values[key] = int(text)
     return dataclasses.replace(budget, **values)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import re
 import select
 import signal
 import sys
@@ -130,6 +131,11 @@ def _run(args: argparse.Namespace) -> int:
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
     settings = _settings(args.set)
+    if args.steps is not None and "n_steps" in dict(settings):
+        raise ValueError(
+            f"--steps {args.steps} and --set n_steps={dict(settings)['n_steps']} both set n; "
+            "give one of them"
+        )
     if args.steps is not None:
         from gcrl_bench.plugins import agent_class, is_multi_step
 
@@ -210,7 +216,10 @@ def _run(args: argparse.Namespace) -> int:
     failures = [r for r in results if isinstance(r, BaseException)]
     status = 0 if args.no_report else _write_report(root)
     if failures:
-        print(f"{len(failures)} of {len(specs)} runs failed; rerun the command to retry them")
+        print(
+            f"{len(failures)} of {len(specs)} runs failed, each with its error above; mend what "
+            "it names, then rerun the command to retry them (their finished epochs are kept)"
+        )
         return 1
     return status
 
@@ -371,6 +380,8 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         print("a submission is one config of its agent: submit each under a name of its own")
         return 1
     seeds = None if args.seeds is None else [_seed(text) for text in args.seeds.split(",")]
+    if seeds is not None and len(set(seeds)) < len(seeds):
+        raise ValueError(f"--seeds {args.seeds!r} names a seed twice; give each once")
     tasks = None if args.tasks is None else [t.strip() for t in args.tasks.split(",")]
     if tasks is not None and not all(tasks):
         raise ValueError(f"--tasks {args.tasks!r} names no task; give tasks such as FetchReach")
@@ -441,10 +452,9 @@ def _leaderboard_tracks(args: argparse.Namespace) -> int:
 
 
 def _seed(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise ValueError(f"--seeds {text!r}: give seeds as whole numbers, e.g. 111,222") from None
+    if not re.fullmatch(r"\s*[0-9]+\s*", text):  # int() also reads "1_1" and other digits
+        raise ValueError(f"--seeds {text!r}: give seeds as whole numbers, e.g. 111,222")
+    return int(text)
 
 
 def _add_leaderboard_verbs(verbs) -> None:

@@ -285,12 +285,13 @@ def parse_value(key: str, text: str, kind: type | None, optional: bool = False) 
             raise ValueError(f"--set {key}={text!r}: {key} takes true or false")
         return text.lower() in ("true", "1")
     if kind is int:
-        try:
-            return int(text)
-        except ValueError:
-            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number") from None
+        if not re.fullmatch(r"[+-]?[0-9]+", text):  # int() also reads "3_0" and "٣"
+            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number")
+        return int(text)
     if kind is float:
         try:
+            if not text.isascii() or "_" in text:  # float() also reads "1_0" and "١"
+                raise ValueError
             value = float(text)
         except ValueError:
             raise ValueError(f"--set {key}={text!r}: {key} takes a number") from None

@@ -117,7 +117,7 @@ def parse_seeds(text: str) -> list[int]:
             f"--seeds {text!r}: give a count of study seeds (such as 3) or a comma-separated "
             f"list of seeds (such as 111,222){f', not {bad[0]!r}' if bad else ''}"
         )
-    if len(parts) == 1:
+    if len(parts) == 1 and "," not in text:  # `5,` is a list of one seed
         count = int(parts[0])
         if not 1 <= count <= 50:  # `--seeds 111` is a seed, not 111 runs
             one = f", or one seed with --seed {count}" if count <= MAX_SEED else ""

@@ -162,6 +162,12 @@ BAD_RUNS = {
     "plug-in path form": (["--agent", "strict_agent:"], "is not package.module:Class"),
     "plug-in path colons": (["--agent", "a:b:c"], "'a:b:c' is not package.module:Class"),
     "budget": (["--budget", "huge"], "argument --budget: invalid choice: 'huge'"),
+    "other digits": (["--set", "epochs=\u0663"], "--set epochs='\u0663': epochs takes a whole"),
+    "digit groups": (["--set", "batch_size=1_0"], "--set batch_size='1_0': batch_size takes a"),
+    "n twice": (
+        ["--agent", "mher", "--steps", "3", "--set", "n_steps=4"],
+        "--steps 3 and --set n_steps=4 both set n; give one of them",
+    ),
 }
 
 

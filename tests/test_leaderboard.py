@@ -289,6 +289,7 @@ def test_verify_refuses_empty_filters_and_a_record_folder_with_no_board_before_r
 ):
     for extra, message in [
         (["--seeds", ""], "--seeds '': give seeds as whole numbers"),
+        (["--seeds", "111,111"], "--seeds '111,111' names a seed twice; give each once"),
         (["--tasks", ""], "--tasks '' names no task"),
         (["--record", "--dir", str(tmp_path)], f"--dir {tmp_path} is not a leaderboard folder"),
     ]:

@@ -59,6 +59,7 @@ def test_seeds_are_a_count_of_study_seeds_or_a_list():
     assert parse_seeds("2") == [111, 222]
     assert parse_seeds("5") == [111, 222, 333, 444, 555]
     assert parse_seeds("1,2,7") == [1, 2, 7]
+    assert parse_seeds("5,") == [5]  # a list of one seed, not a count
     with pytest.raises(ValueError, match="one seed with --seed 111"):
         parse_seeds("111")
 
