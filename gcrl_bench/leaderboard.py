@@ -156,6 +156,12 @@ def load_entries(folder: Path) -> list[Entry]:
         if not found:
             entries.append(Entry(document, verification(folder, path, document)))
     problems += copy_problems([entry.document for entry in entries])
+    for record in sorted((folder / "verified").glob("*/*.json")):
+        if not (folder / "submissions" / record.parent.name / record.name).exists():
+            problems.append(
+                f"{record}: verifies no submission (there is no submissions/"
+                f"{record.parent.name}/{record.name}); delete it"
+            )
     if problems:
         raise LeaderboardError(
             f"{len(problems)} problem(s) in {folder / 'submissions'}; fix them (gcrl-bench "
@@ -207,6 +213,9 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
     runs = record["runs"]
     epochs_of = {(r["task"], r["seed"]): len(r["epoch_records"]) for r in document["runs"]}
     problems = _verification_problems(runs, epochs_of)
+    named, this = record.get("submission"), f"{document['track']}/{document['name']}.json"
+    if named is not None and named != this:
+        problems.append(f"submission: {named!r}, not {this!r}")
     if problems:
         raise LeaderboardError(
             f"{record_path} is not a verification of {path}; replay it again (gcrl-bench "

@@ -139,9 +139,14 @@ _UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.04, "sawyer": 0.03, "grid": 0.12}
 
 
 def epochs_done(spec: RunSpec, root: Path) -> int:
-    """How many of the run's epochs are on disk already (a resume starts after them)."""
+    """How many of the run's epochs a resume starts after: those on disk, where a checkpoint (or
+    the run's end) keeps them."""
+    folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    if not (folder.checkpoint.exists() or folder.is_finished()):
+        return 0  # without its checkpoint a run starts again
     try:
-        return len(RunFolder(root, spec.task, spec.label, spec.seed).read_epochs())
+        folder.read_json_config()
+        return len(folder.read_epochs())
     except RecordError:  # the run itself will report it
         return 0
 

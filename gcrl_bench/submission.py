@@ -20,6 +20,7 @@ import json
 import math
 import re
 import struct
+import unicodedata
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -262,7 +263,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
                 )
             )
         return _sorted(problems)
-    problems += created_problems(document.get("created"))
+    problems += created_problems(document.get("created")) + text_problems(document)
     runs = document["runs"]
     for i, run in enumerate(runs):
         if isinstance(run, dict):
@@ -288,6 +289,27 @@ def _is_int(value: Any) -> bool:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def text_problems(document: dict) -> list[Problem]:
+    """The texts the board shows hold no control characters (a terminal's escapes, a bell); a
+    description may hold line breaks and tabs."""
+    texts = {key: document.get(key) for key in ("name", "label", "link", "description")}
+    authors = document.get("authors")
+    if isinstance(authors, list):
+        texts.update({f"authors[{i}]": author for i, author in enumerate(authors)})
+    problems = []
+    for path, text in texts.items():
+        allowed = "\n\t" if path == "description" else ""
+        if isinstance(text, str) and (bad := [c for c in text if _is_control(c, allowed)]):
+            problems.append(
+                Problem(path, f"holds the control character {bad[0]!r}; write plain text")
+            )
+    return problems
+
+
+def _is_control(character: str, allowed: str) -> bool:
+    return unicodedata.category(character) in ("Cc", "Cf") and character not in allowed
 
 
 def created_problems(created: Any) -> list[Problem]:

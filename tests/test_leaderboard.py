@@ -677,6 +677,18 @@ def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
     assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
 
 
+def test_texts_the_board_shows_hold_no_control_characters(valid):
+    valid["description"] = "two lines\nand a\ttab"
+    assert _messages(valid) == []
+    valid["description"] = "red \x1b[31m"
+    valid["authors"] = ["A. Person", "ring\x07", "mirror\u202e"]
+    assert _messages(valid) == [
+        "authors[1]: holds the control character '\\x07'; write plain text",
+        "authors[2]: holds the control character '\\u202e'; write plain text",
+        "description: holds the control character '\\x1b'; write plain text",
+    ]
+
+
 @pytest.mark.parametrize("created", ["yesterday", "2026-13-01T00:00:00+00:00", "2026-12-15T10:00"])
 def test_created_must_be_a_time_with_its_utc_offset(valid, created):
     valid["created"] = created
@@ -1010,6 +1022,16 @@ def test_build_refuses_one_submission_s_runs_under_another_name(board_folder):
     ) in str(error.value)
 
 
+def test_build_refuses_a_verification_of_no_submission(board_folder):
+    write_json(board_folder / "verified" / "paper" / "ghost.json", {"sha256": "0" * 64})
+    with pytest.raises(leaderboard.LeaderboardError) as error:
+        leaderboard.build(board_folder, reps=10)
+    assert (
+        f"{board_folder / 'verified' / 'paper' / 'ghost.json'}: verifies no submission (there is "
+        "no submissions/paper/ghost.json); delete it"
+    ) in str(error.value)
+
+
 def test_build_refuses_a_missing_folder(tmp_path, capsys):
     assert main(["leaderboard", "build", "--dir", str(tmp_path / "nope")]) == 2
     assert "is not a leaderboard folder (it has no submissions/ folder)" in capsys.readouterr().err
@@ -1078,7 +1100,9 @@ def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_
         {"task": ["FetchReach"], "seed": 111, "epochs": 1, "matches": True},
     ]
     record = {"sha256": digest(path), "versions": {"torch": "2.13.0"}, "runs": forged}
-    write_json(board / "verified" / "smoke" / "her.json", record)
+    write_json(
+        board / "verified" / "smoke" / "her.json", {**record, "submission": "quick/her.json"}
+    )
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.load_entries(board)
     assert str(error.value).splitlines()[1:] == [
@@ -1087,6 +1111,7 @@ def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_
         "  runs[3].epochs: 5, but the run has epochs 1 to 2",
         "  runs[3].matches: 'yes', not true or false",
         "  runs[4]: task ['FetchReach'], seed 111 is no task and seed",
+        "  submission: 'quick/her.json', not 'smoke/her.json'",
     ]
     write_json(board / "verified" / "smoke" / "her.json", {**record, "runs": [], "versions": "x"})
     with pytest.raises(leaderboard.LeaderboardError, match="versions 'x' names no package"):

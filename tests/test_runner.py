@@ -16,6 +16,7 @@ from gcrl_bench.cli import main
 from gcrl_bench.locks import run_lock
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
 from gcrl_bench.runner import run_one
+from gcrl_bench.schedule import epochs_done
 from gcrl_bench.specs import RunSpec, parse_seeds
 from gcrl_bench.verify import resume_notes
 
@@ -110,6 +111,17 @@ def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_g
     assert "FloatingPointError: her on FetchReach, seed 3 diverged" in folder.error.read_text()
     resumed = run_one(spec, tmp_path / "run")  # the cause gone, it resumes after epoch 1
     assert resumed["success_curve"] == straight["success_curve"]
+
+
+def test_the_plan_counts_the_epochs_a_resume_starts_after(tmp_path, stop_run_after):
+    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    folder = RunFolder(tmp_path, "GridEmpty25", "her", 3)
+    stop_run_after(spec, tmp_path, epoch=2)
+    assert epochs_done(spec, tmp_path) == 2
+    folder.checkpoint.unlink()  # without it the run starts again
+    assert epochs_done(spec, tmp_path) == 0
+    run_one(spec, tmp_path)
+    assert epochs_done(spec, tmp_path) == 3 == len(folder.read_epochs())
 
 
 def test_a_run_resumed_on_another_setup_keeps_the_earlier_one_with_its_epochs(
