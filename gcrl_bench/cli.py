@@ -266,7 +266,7 @@ def _checkout_board() -> Path | None:
 def _submit(args: argparse.Namespace) -> int:
     from gcrl_bench.records import write_json
     from gcrl_bench.submission import bundle, validate
-    from gcrl_bench.tracks import get_track
+    from gcrl_bench.tracks import LISTED, get_track
 
     track = get_track(args.track)
     authors = _authors(args.authors)
@@ -314,9 +314,15 @@ def _submit(args: argparse.Namespace) -> int:
         )
         return 1
     write_json(out, document)
+    listed = track.name in LISTED
     print(
         f"submission: {out} ({len(document['runs'])} runs of {document['label']}), valid; "
-        "rebuild the board (gcrl-bench leaderboard build) and open a pull request with both"
+        + (
+            "rebuild the board (gcrl-bench leaderboard build) and open a pull request with both"
+            if listed
+            else f"track {track.name} is for trying the tools: the public board takes "
+            f"{' and '.join(LISTED)}"
+        )
     )
     return 0
 
@@ -344,6 +350,8 @@ def _leaderboard_validate(args: argparse.Namespace) -> int:
 def _leaderboard_build(args: argparse.Namespace) -> int:
     from gcrl_bench.leaderboard import build
 
+    if not args.dir.strip():
+        raise ValueError("--dir is empty; give the leaderboard folder (leaderboard/)")
     for path in build(Path(args.dir), reps=args.reps):
         print(f"wrote {path}")
     return 0

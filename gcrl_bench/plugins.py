@@ -226,6 +226,10 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
     if steps is not None and is_multi_step(agent):
         values["n_steps"] = steps
     for key, text in overrides.items():
+        if key == "n_steps" and key not in fields:  # not a misspelling of another setting
+            raise ValueError(
+                f"agent {agent.name!r} takes no n; n_steps is a setting of the multi-step agents"
+            )
         if key not in fields:
             from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
 

@@ -66,6 +66,10 @@ def labels(results: Path) -> dict[str, int]:
 
 def choose_label(results: Path, label: str | None) -> str:
     """The label to bundle: the one given, or the only one the folder holds."""
+    if not results.is_dir():
+        raise SubmissionError(
+            f"{results} is no folder; give the --out folder of a finished gcrl-bench run"
+        )
     found = labels(results)
     listing = ", ".join(f"{name} ({count} runs)" for name, count in found.items())
     if not found:
@@ -586,6 +590,10 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
     wanted = ", ".join(map(str, track.seeds))
     seen: dict[tuple[str, int], int] = {}
     seeds: dict[str, set[int]] = {task: set() for task in tasks}
+    for i, run in enumerate(runs):  # the schema's "integer" takes 111.0, which no seeder does
+        seed = run.get("seed") if isinstance(run, dict) else None
+        if isinstance(seed, float) and seed.is_integer():
+            problems.append(Problem(f"runs[{i}].seed", f"{seed!r}: write it as {int(seed)}"))
     for i, task, seed in _runs_by_key(runs):
         if task not in seeds:
             problems.append(

@@ -164,6 +164,10 @@ BAD_RUNS = {
     "budget": (["--budget", "huge"], "argument --budget: invalid choice: 'huge'"),
     "other digits": (["--set", "epochs=\u0663"], "--set epochs='\u0663': epochs takes a whole"),
     "digit groups": (["--set", "batch_size=1_0"], "--set batch_size='1_0': batch_size takes a"),
+    "n of a one-step agent": (
+        ["--agent", "wgcsl", "--set", "n_steps=3"],
+        "agent 'wgcsl' takes no n; n_steps is a setting of the multi-step agents",
+    ),
     "n twice": (
         ["--agent", "mher", "--steps", "3", "--set", "n_steps=4"],
         "--steps 3 and --set n_steps=4 both set n; give one of them",

@@ -743,6 +743,8 @@ def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
     ]
     assert "runs[0].success_curve[7]: 'high' is not of type 'number'" in messages
     assert f"runs[{seed_run}].seed: '333' is not of type 'integer'" in messages
+    valid["runs"][seed_run]["seed"] = 333.0  # the schema's "integer" takes it
+    assert f"runs[{seed_run}].seed: 333.0: write it as 333" in _messages(valid)
 
 
 def test_a_plugin_run_s_agent_code_is_checked_field_by_field(valid):
@@ -872,6 +874,22 @@ def test_submit_of_no_run_the_track_takes_says_so_first(smoke_results, tmp_path,
     assert err.count("\n") == 1 and "holds no run of her that track paper takes (its tasks " in err
     assert "left out: FetchReach seed 111 (not a task of track paper), FetchReach seed 222" in err
     assert not (tmp_path / "her.json").exists()
+
+
+def test_submit_of_a_missing_folder_says_it_is_missing_and_smoke_is_not_for_the_board(
+    smoke_results, tmp_path, capsys
+):
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "d"]
+    argv = ["submit", str(tmp_path / "nope"), "--name", "her", "--track", "smoke", *meta]
+    assert main([*argv, "--out", str(tmp_path / "her.json")]) == 2
+    assert f"{tmp_path / 'nope'} is no folder; give the --out folder" in capsys.readouterr().err
+    argv[1] = str(smoke_results)
+    assert main([*argv, "--out", str(tmp_path / "her.json")]) == 0
+    assert (
+        capsys.readouterr()
+        .out.rstrip()
+        .endswith("track smoke is for trying the tools: the public board takes paper and quick")
+    )
 
 
 def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_path, capsys):
