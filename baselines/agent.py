@@ -22,6 +22,8 @@ class AgentConfig:
     fields it declares in `__post_init__` (calling its parent's first), with `check_range`."""
 
     random_episodes: int = 100  # Table 1: random init episodes before learning
+    # settings that act on continuous actions only: on a discrete task they keep their defaults
+    CONTINUOUS_ONLY: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         check_range(self, "random_episodes", 0, integer=True)
@@ -53,6 +55,7 @@ class LearnerConfig(AgentConfig):
     norm_eps: float = 1e-4
     norm_clip: float = 5.0
     obs_clip: float = 200.0
+    CONTINUOUS_ONLY: ClassVar[tuple[str, ...]] = ("noise_eps",)
 
     def __post_init__(self) -> None:
         super().__post_init__()

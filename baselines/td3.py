@@ -32,6 +32,7 @@ class TD3Config(LearnerConfig):
     target_noise: float = 0.0  # TD3 target policy smoothing, off as in the study
     target_noise_clip: float = 0.5
     n_steps: int = 1  # window length the sampler draws; multi-step agents raise it
+    CONTINUOUS_ONLY = (*LearnerConfig.CONTINUOUS_ONLY, "target_noise", "target_noise_clip")
 
     def __post_init__(self) -> None:
         super().__post_init__()

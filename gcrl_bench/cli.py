@@ -170,6 +170,12 @@ def _run(args: argparse.Namespace) -> int:
     ]
     for spec in specs:
         resolved_config(spec)  # every bad setting fails before anything is written
+    unused = {(s.task, key) for s in specs for key in s.unused_settings()}
+    for task, key in sorted(unused):
+        print(
+            f"note: --set {key} acts on continuous actions, and {task}'s are discrete: it keeps "
+            "its default there"
+        )
     out = _check_out(args.out)
     try:
         root = open_results(out)

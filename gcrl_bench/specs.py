@@ -67,8 +67,12 @@ class RunSpec:
                 f"agent {self.agent!r} defines no behaviour_state, so no copy of it can collect "
                 "in another process: run it without --overlap"
             )
-        config = build_config(agent, self.steps, agent_settings)
         task = task_spec(self.task)
+        if task.discrete:  # so that a setting which does nothing here names no second run
+            agent_settings = {
+                k: v for k, v in agent_settings.items() if k not in agent.Config.CONTINUOUS_ONLY
+            }
+        config = build_config(agent, self.steps, agent_settings)
         n_steps = getattr(config, "n_steps", 1)
         if n_steps > task.horizon:  # every window would be cut at the episode's end
             raise ValueError(
@@ -84,6 +88,12 @@ class RunSpec:
             )
         config = config.for_task(task)  # task-dependent defaults, as recorded
         return budget, config
+
+    def unused_settings(self) -> list[str]:
+        """The --set keys that act on continuous actions only, where the task's are discrete."""
+        if not task_spec(self.task).discrete:
+            return []
+        return [k for k, _ in self.settings if k in agent_class(self.agent).Config.CONTINUOUS_ONLY]
 
     def describe(self) -> str:
         return f"{self.label} on {self.task}, seed {self.seed}"

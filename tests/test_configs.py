@@ -154,3 +154,21 @@ def test_a_setting_given_at_the_tasks_own_value_is_the_default_run(value):
 def test_configs_without_task_settings_resolve_unchanged():
     spec = RunSpec("br-mher", "FetchPush", seed=1, budget="smoke")
     assert spec.resolve()[1] == AGENTS["br-mher"].Config()
+
+
+def test_a_continuous_only_setting_keeps_its_default_on_a_discrete_task():
+    """Gaussian noise acts on continuous actions only: on the grid it would change the label
+    and the folder, not the run."""
+    settings = (("noise_eps", "0.5"), ("pi_noise", "0.3"), ("lam", "0.5"))
+    grid, fetch = (
+        RunSpec("is-mher", task, 1, settings=settings) for task in ("GridEmpty25", "FetchReach")
+    )
+    assert grid.unused_settings() == ["noise_eps", "pi_noise"] and fetch.unused_settings() == []
+    assert grid.label == "is-mher-n3,lam=0.5"
+    assert fetch.label == "is-mher-n3,lam=0.5,noise_eps=0.5,pi_noise=0.3"
+    defaults = resolved_config(RunSpec("is-mher", "GridEmpty25", 1))["config"]
+    config = resolved_config(grid)["config"]
+    assert (config["noise_eps"], config["pi_noise"]) == (
+        defaults["noise_eps"],
+        defaults["pi_noise"],
+    )

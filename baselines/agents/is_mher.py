@@ -54,6 +54,7 @@ class ISMHERConfig(TD3Config):
     lam: float = 0.7  # lambda of the traces c_i (Eq. A9, Sect. C.2)
     pi_noise: float = 0.2  # std of pi's Gaussian noise around pi'(s, g) (Sect. C.2)
     pi_noise_clip: float = 0.5  # pi's noise is clipped to +-this (Sect. C.2)
+    CONTINUOUS_ONLY = (*TD3Config.CONTINUOUS_ONLY, "pi_noise", "pi_noise_clip")
 
     def __post_init__(self) -> None:
         super().__post_init__()
