@@ -42,6 +42,12 @@ class EpisodeBuffer:
         self.next_index = 0  # where the next episode goes
         self.episodes_seen = 0
 
+    @staticmethod
+    def nbytes(horizon: int, obs_dim: int, goal_dim: int, action_dim: int, capacity: int) -> int:
+        """The memory the arrays of a buffer of these sizes take, once filled."""
+        per_episode = (horizon + 1) * (obs_dim + goal_dim) + goal_dim + horizon * (action_dim + 1)
+        return 4 * per_episode * (capacity // horizon)  # float32
+
     @property
     def transitions(self) -> int:
         return self.size * self.horizon

@@ -176,6 +176,10 @@ def _run(args: argparse.Namespace) -> int:
             f"note: --set {key} acts on continuous actions, and {task}'s are discrete: it keeps "
             "its default there"
         )
+    at_once = min(args.jobs, len(specs))
+    on_this_machine = args.backend == "local" or not args.address
+    if on_this_machine and (problem := _memory_problem(specs, at_once)):
+        raise ValueError(problem)  # before the results folder is made
     out = _check_out(args.out)
     try:
         root = open_results(out)
@@ -187,11 +191,9 @@ def _run(args: argparse.Namespace) -> int:
             "\n  ".join([f"{count(len(conflicts), 'run')} cannot resume:", *conflicts[:10]])
             + ("\n  ..." if len(conflicts) > 10 else "")
         )
-    at_once = min(args.jobs, len(specs))
     threads = torch_threads_per_run(at_once, args.backend, args.cpus_per_run, args.overlap)
     collector = " and a collector process" if args.overlap else ""
     asked = at_once * (threads + args.overlap)
-    on_this_machine = args.backend == "local" or not args.address
     if on_this_machine and asked > (cores := os.cpu_count() or 1):
         one = at_once == 1
         effect = (
@@ -228,6 +230,28 @@ def _run(args: argparse.Namespace) -> int:
         )
         return 1
     return status
+
+
+def _memory_problem(specs: list, at_once: int) -> str | None:
+    """Replay buffers that cannot fit in this machine's memory, `at_once` runs at a time (a run
+    would fail, or be killed, when its buffer filled, hours in)."""
+    from gcrl_bench.schedule import replay_bytes
+
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not on this system
+        return None
+    largest = max(specs, key=replay_bytes)
+    need = replay_bytes(largest) * at_once
+    if need <= memory:
+        return None
+    buffer_size = largest.resolve()[1].buffer_size
+    return (
+        f"{'the replay buffer' if at_once == 1 else f'{at_once} replay buffers at once'} of "
+        f"{largest.describe()} (buffer_size = {buffer_size:,} transitions) would take "
+        f"{need / 2**30:,.1f} GiB, and this machine has {memory / 2**30:,.1f} GiB; give a smaller "
+        "--set buffer_size" + (" or fewer --jobs" if at_once > 1 else "")
+    )
 
 
 def _write_report(root: Path) -> int:

@@ -138,6 +138,18 @@ _STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 700, "grid": 6000}
 _UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.04, "sawyer": 0.03, "grid": 0.12}
 
 
+def replay_bytes(spec: RunSpec) -> int:
+    """The memory the run's replay buffer takes once full (0 for an agent without one)."""
+    from gcrl_bench.baselines.buffer import EpisodeBuffer
+
+    capacity = getattr(spec.resolve()[1], "buffer_size", None)
+    if not isinstance(capacity, int):
+        return 0
+    task = task_spec(spec.task)
+    dims = (task.horizon, task.obs_dim, task.goal_dim, task.action_dim)
+    return EpisodeBuffer.nbytes(*dims, capacity)
+
+
 def epochs_done(spec: RunSpec, root: Path) -> int:
     """How many of the run's epochs a resume starts after: those on disk, where a checkpoint (or
     the run's end) keeps them."""

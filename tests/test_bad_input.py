@@ -168,6 +168,10 @@ BAD_RUNS = {
         ["--agent", "wgcsl", "--set", "n_steps=3"],
         "agent 'wgcsl' takes no n; n_steps is a setting of the multi-step agents",
     ),
+    "replay beyond memory": (
+        ["--set", "buffer_size=1000000000000"],
+        "(buffer_size = 1,000,000,000,000 transitions) would take",
+    ),
     "n twice": (
         ["--agent", "mher", "--steps", "3", "--set", "n_steps=4"],
         "--steps 3 and --set n_steps=4 both set n; give one of them",

@@ -102,3 +102,12 @@ def test_a_buffer_that_holds_no_whole_episode_is_refused():
     # before: capacity 10 gave a buffer of one episode, 50 transitions, without a word
     with pytest.raises(ValueError, match="10 transitions holds no whole episode of 50 steps"):
         EpisodeBuffer(50, obs_dim=2, goal_dim=2, action_dim=1, capacity=10)
+
+
+def test_a_buffer_s_memory_is_what_its_arrays_take():
+    """The plan refuses a buffer_size that cannot fit in memory from this count."""
+    buffer = EpisodeBuffer(horizon=5, obs_dim=3, goal_dim=2, action_dim=4, capacity=23)
+    arrays = (buffer.obs, buffer.achieved_goals, buffer.goal, buffer.actions, buffer.log_mu)
+    assert (
+        EpisodeBuffer.nbytes(5, 3, 2, 4, 23) == sum(a.nbytes for a in arrays) == 4 * 4 * 57
+    )  # 4 episodes of 57 floats
