@@ -295,11 +295,12 @@ class RunFolder:
             "env_steps": last.get("env_steps"),
             "updates": last.get("updates"),
             "success_curve": [e.get("success_rate") for e in epochs],
+            "bias": last.get("bias"),
         }
         for key, value in expected.items():
-            if final[key] != value:
+            if final.get(key) != value:
                 raise RecordError(
-                    f"{self.final}: {key} is {final[key]!r}, but epochs.json gives {value!r}; "
+                    f"{self.final}: {key} is {final.get(key)!r}, but epochs.json gives {value!r}; "
                     f"one of the two was changed; {RERUN}"
                 )
         return final

@@ -367,6 +367,7 @@ def _finished_run(root: Path) -> RunFolder:
         ("env_steps", 2000, "env_steps is 2000, but epochs.json gives 200"),
         ("updates", 9, "updates is 9, but epochs.json gives 8"),
         ("epochs", 3, "epochs says 3, epochs.json holds 2"),
+        ("bias", None, "bias is None, but epochs.json gives {}"),  # ISB over fewer seeds shown
     ],
 )
 def test_a_final_record_disagreeing_with_the_epochs_is_corruption(tmp_path, key, value, expected):
