@@ -119,6 +119,14 @@ def load_results(root: Path) -> Results:
 
 
 def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
+    from gcrl_bench.envs import TASKS
+
+    names = [spec.name for spec in TASKS]
+    if task not in names:  # a renamed folder, or another version's task
+        raise RecordError(
+            f"{folder.path}: {task!r} is no task of this gcrl-bench (its tasks: "
+            f"{', '.join(names)}); report it with the version that made it, or delete it"
+        )
     config = folder.read_json_config()
     budget = config["budget"]
     if not (isinstance(budget, dict) and isinstance(budget.get("name"), str)):

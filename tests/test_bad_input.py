@@ -412,6 +412,16 @@ def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_pa
     run.read_json_config()  # put back: good again
 
 
+def test_a_run_of_no_known_task_is_a_bad_record_in_the_report(tmp_path):
+    run = _finished_run(tmp_path)
+    renamed = RunFolder(tmp_path, "GridEmpty25X", "her", 1)
+    renamed.path.parent.parent.mkdir(parents=True)
+    run.path.parent.parent.rename(renamed.path.parent.parent)
+    write_json(renamed.config, {**json.loads(renamed.config.read_text()), "task": "GridEmpty25X"})
+    (bad,) = report.load_results(tmp_path).bad
+    assert bad.problem.startswith(f"{renamed.path}: 'GridEmpty25X' is no task of this gcrl-bench")
+
+
 def test_records_of_another_format_are_refused_not_read_as_this_one(tmp_path):
     run = _finished_run(tmp_path)
     write_json(run.epochs, {**json.loads(run.epochs.read_text()), "format": 99})
