@@ -159,7 +159,7 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
 def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path, capsys):
     document = json.loads(real.read_text())
     record = document["runs"][1]["epoch_records"][0]
-    record["bias"]["isb"] += 0.5  # every summary field still agrees: only a replay can tell
+    record["train"]["critic_loss"] *= 1.01  # nothing else says what it was: only a replay can tell
     write_json(real, document)
     assert submission.validate(document) == []
     board = tmp_path / "board"
@@ -168,7 +168,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     assert main([*argv, "--dir", str(board)]) == 1
     out = capsys.readouterr().out
     assert "FetchReach seed 222, 1 epoch(s): MISMATCH (1 values)" in out
-    assert "epoch 1 bias.isb: submitted" in out and "0 of 1 runs match" in out
+    assert "epoch 1 train.critic_loss: submitted" in out and "0 of 1 runs match" in out
     assert not (board / "verified").exists()
 
 
