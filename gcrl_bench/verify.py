@@ -213,11 +213,7 @@ def resume_notes(runs: Sequence[dict]) -> list[str]:
 def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
     """The runs made by gcrl-bench code of another commit than this replay's, or from a checkout
     with changes: where the code changed in between, a mismatch need not mean a forgery."""
-    others: dict[str, list[dict]] = {}
-    for run in runs:
-        code = run.get("code")
-        if code and (code != here or code["modified"]):
-            others.setdefault(_describe_code(code), []).append(run)
+    others = _grouped(runs, "code", lambda c: c != here or c["modified"], _describe_code)
     this = _describe_code(here) if here else "a release without a commit"
     return [
         f"{_count(group)} ran gcrl-bench {where}, this replay runs {this}: where the code "
@@ -229,19 +225,28 @@ def code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
 def agent_code_notes(runs: Sequence[dict], here: dict[str, Any] | None) -> list[str]:
     """The runs of a plug-in agent whose class or defining file differ from those this replay
     loads: where the agent's code changed in between, a mismatch need not mean a forgery."""
-    others: dict[str, list[dict]] = {}
-    for run in runs:
-        code = run.get("agent_code")
-        if code and (
-            here is None or (code["agent"], code["sha256"]) != (here["agent"], here["sha256"])
-        ):
-            others.setdefault(_describe_agent_code(code), []).append(run)
+
+    def differs(code: dict) -> bool:
+        return here is None or (code["agent"], code["sha256"]) != (here["agent"], here["sha256"])
+
+    others = _grouped(runs, "agent_code", differs, _describe_agent_code)
     this = _describe_agent_code(here) if here else "a built-in agent"
     return [
         f"{_count(group)} ran {where}, this replay loads {this}: where the agent's code "
         "changed in between they can mismatch however honest"
         for where, group in others.items()
     ]
+
+
+def _grouped(
+    runs: Sequence[dict], field: str, differs: Callable[[dict], bool], describe: Callable
+) -> dict[str, list[dict]]:
+    """The runs whose recorded `field` differs from this replay's, by its description."""
+    groups: dict[str, list[dict]] = {}
+    for run in runs:
+        if (value := run.get(field)) and differs(value):
+            groups.setdefault(describe(value), []).append(run)
+    return groups
 
 
 def _describe_agent_code(code: dict[str, Any]) -> str:
