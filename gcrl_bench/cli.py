@@ -92,12 +92,28 @@ def _check_out(text: str) -> Path:
                 f"--out {text}: a folder holding other files ({', '.join(others[:3])}), not a "
                 "results folder; give a new or empty folder, or the --out of an earlier run"
             )
+        if not (out / MARKER).exists() and (foreign := _foreign_runs(out / "runs")):
+            raise ValueError(
+                f"--out {text}: its runs/ holds {', '.join(foreign[:3])}, which are no tasks' "
+                "runs (runs/TASK/AGENT/seedN), so it is no results folder; give a new or empty "
+                "folder, or the --out of an earlier run"
+            )
         place = out
     else:
         place = _nearest_folder(out)
     if not os.access(place, os.W_OK | os.X_OK):
         raise ValueError(f"--out {text}: {place} is not writable; give a folder you can write to")
     return out
+
+
+def _foreign_runs(runs: Path) -> list[str]:
+    """What runs/ holds other than task folders (another tool's runs/, a TensorBoard log's)."""
+    from gcrl_bench.envs import TASKS
+
+    if not runs.is_dir():
+        return []
+    tasks = {spec.name for spec in TASKS}
+    return sorted(p.name for p in runs.iterdir() if not (p.is_dir() and p.name in tasks))
 
 
 def _nearest_folder(out: Path) -> Path:

@@ -213,8 +213,10 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
     (place / "a_file").write_text("keep me\n")
     (place / "notes").mkdir()
     (place / "notes" / "paper.tex").write_text("\\section{}\n")
+    (place / "logs" / "runs" / "Dec21_host").mkdir(parents=True)  # a TensorBoard SummaryWriter's
     before = _snapshot(place)
     cases = {
+        "logs": "its runs/ holds Dec21_host, which are no tasks' runs (runs/TASK/AGENT/seedN)",
         "a_file": "--out a_file: a file, not a folder",
         "a_file/results": "is a file, so no folder can be made there",
         "notes": "a folder holding other files (paper.tex), not a results folder",
