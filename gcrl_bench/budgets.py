@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import re
 from dataclasses import dataclass
 
 from gcrl_bench.envs import TaskSpec, UnknownNameError
@@ -96,13 +95,10 @@ def get_budget(name: str) -> Budget:
 
 def with_settings(budget: Budget, settings: dict[str, str]) -> Budget:
     """The budget with `--set` fields applied (typed text, checked by Budget itself)."""
-    values: dict[str, int | None] = {}
-    for key, text in settings.items():
-        if text.lower() in ("none", "null") and key in _OPTIONAL:
-            values[key] = None
-            continue
-        if not re.fullmatch(r"[+-]?[0-9]+", text):  # int() also reads "3_0" and "٣"
-            valid = "a whole number" + (" or none" if key in _OPTIONAL else "")
-            raise ValueError(f"--set {key}={text!r}: {key} takes {valid}")
-        values[key] = int(text)
+    from gcrl_bench.plugins import parse_value  # the agents' settings read the same way
+
+    values = {
+        key: parse_value(key, text, int, optional=key in _OPTIONAL)
+        for key, text in settings.items()
+    }
     return dataclasses.replace(budget, **values)

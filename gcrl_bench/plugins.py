@@ -288,9 +288,10 @@ def parse_value(key: str, text: str, kind: type | None, optional: bool = False) 
         if text.lower() not in ("true", "false", "1", "0"):
             raise ValueError(f"--set {key}={text!r}: {key} takes true or false")
         return text.lower() in ("true", "1")
+    or_none = " or none" if optional else ""
     if kind is int:
         if not re.fullmatch(r"[+-]?[0-9]+", text):  # int() also reads "3_0" and "٣"
-            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number")
+            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number{or_none}")
         return int(text)
     if kind is float:
         try:
@@ -298,7 +299,7 @@ def parse_value(key: str, text: str, kind: type | None, optional: bool = False) 
                 raise ValueError
             value = float(text)
         except ValueError:
-            raise ValueError(f"--set {key}={text!r}: {key} takes a number") from None
+            raise ValueError(f"--set {key}={text!r}: {key} takes a number{or_none}") from None
     else:
         try:
             value = json.loads(text)

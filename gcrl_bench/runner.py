@@ -214,8 +214,11 @@ def _check_still_there(folder: RunFolder, wanted: dict, spec: RunSpec, marker: P
 def _check_finite(record: dict, spec: RunSpec) -> None:
     """Stops a run whose epoch record holds NaN or an infinity (JSON has neither), before its
     checkpoint, so the run's files stay those of its last good epoch."""
-    numbers = {path: v for path, v in flatten(record).items() if isinstance(v, float)}
-    bad = [f"{path} = {v}" for path, v in numbers.items() if not math.isfinite(v)]
+    bad = [
+        f"{path} = {v}"
+        for path, v in flatten(record).items()
+        if isinstance(v, float) and not math.isfinite(v)
+    ]
     if bad:
         raise FloatingPointError(
             f"{spec.describe()} diverged at epoch {record.get('epoch')}: {', '.join(bad)}; its "

@@ -60,19 +60,18 @@ class RunSpec:
         budget = with_settings(
             get_budget(self.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
         )
-        agent_settings = {k: v for k, v in settings.items() if k not in BUDGET_FIELDS}
         agent = agent_class(self.agent)
         if self.overlap and agent.behaviour_state is Agent.behaviour_state:  # returns None
             raise ValueError(
                 f"agent {self.agent!r} defines no behaviour_state, so no copy of it can collect "
                 "in another process: run it without --overlap"
             )
-        task = task_spec(self.task)
-        if task.discrete:  # so that a setting which does nothing here names no second run
-            agent_settings = {
-                k: v for k, v in agent_settings.items() if k not in agent.Config.CONTINUOUS_ONLY
-            }
+        unused = self.unused_settings()  # dropped, so that they name no second run
+        agent_settings = {
+            k: v for k, v in settings.items() if k not in BUDGET_FIELDS and k not in unused
+        }
         config = build_config(agent, self.steps, agent_settings)
+        task = task_spec(self.task)
         n_steps = getattr(config, "n_steps", 1)
         if n_steps > task.horizon:  # every window would be cut at the episode's end
             raise ValueError(

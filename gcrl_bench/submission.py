@@ -683,11 +683,14 @@ def config_problems(runs: list) -> list[Problem]:
     """A submission is one agent with one config: its runs on a task share their config (the
     defaults of some fields depend on the task), and all its runs their n and precision."""
     problems = []
-    first_on: dict[Any, int] = {}
-    first = None
-    for i, run in enumerate(runs):
-        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
-            continue  # the schema says what is wrong
+    first_on: dict[str, int] = {}
+    checked = [  # the schema says what is wrong with the others
+        (i, run)
+        for i, run in enumerate(runs)
+        if isinstance(run, dict) and isinstance(run.get("config"), dict)
+    ]
+    first = checked[0][0] if checked else None
+    for i, run in checked:
         j = first_on.setdefault(json.dumps(run.get("task")), i)
         if changed := _changed(runs[j]["config"], run["config"]):
             problems.append(
@@ -698,7 +701,6 @@ def config_problems(runs: list) -> list[Problem]:
                     "its own",
                 )
             )
-        first = i if first is None else first
         for key, missing in (("n_steps", None), ("precision", "fp32")):
             value, shared = run.get(key, missing), runs[first].get(key, missing)
             if value != shared:

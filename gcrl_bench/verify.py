@@ -84,7 +84,7 @@ def settings_problems(document: dict) -> list[str]:
     for run in document["runs"]:
         default = build_config(agent, run.get("n_steps"), {}).for_task(task_spec(run["task"]))
         defaults = _as_json(dataclasses.asdict(default))
-        changed = {k: v for k, v in run["config"].items() if k not in defaults or defaults[k] != v}
+        changed = {k: v for k, v in run["config"].items() if defaults[k] != v}  # keys: above
         ways.setdefault(json.dumps(changed, sort_keys=True), []).append(
             f"{run['task']} seed {run['seed']}"
         )
@@ -126,7 +126,7 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
         torch.set_num_threads(threads)
     ignored = IGNORED
     if "code" not in run:  # made before TD3's actor loss was the mean of its own steps
-        factor = actor_loss_before_code(run)
+        factor = actor_loss_before_code(config, budget.batches_per_cycle)
         if factor is None:
             ignored = (*IGNORED, "actor_loss")
         else:
@@ -142,19 +142,14 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
     return Replay(run["task"], run["seed"], epochs, tuple(differences))
 
 
-def actor_loss_before_code(run: dict) -> float | None:
+def actor_loss_before_code(config: Any, batches_per_cycle: int) -> float | None:
     """Runs made before gcrl-bench recorded its code commit averaged each statistic over all of
     a cycle's steps, so TD3's actor loss, from every actor_delay-th step only, holds 1 /
     actor_delay of its mean. The factor that makes a replay's actor loss that, where it is
     exact (actor_delay a power of two dividing the cycle's steps); None elsewhere."""
-    delay = run["config"].get("actor_delay", 1)
-    batches = run["budget"].get("batches_per_cycle")
-    exact = _is_int(delay) and delay > 0 and delay & (delay - 1) == 0
-    return 1 / delay if exact and _is_int(batches) and batches % delay == 0 else None
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+    delay = getattr(config, "actor_delay", 1)  # checked by the config: a whole number >= 1
+    exact = delay & (delay - 1) == 0 and batches_per_cycle % delay == 0
+    return 1 / delay if exact else None
 
 
 def _as_json(value: Any) -> Any:

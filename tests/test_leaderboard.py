@@ -156,6 +156,13 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
     ]
 
 
+def _record_seed_222(path: Path, board: Path) -> int:
+    """`leaderboard verify --record` of seed 222's first epoch, into a new board folder."""
+    (board / "submissions").mkdir(parents=True)
+    argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--seeds", "222", "--record"]
+    return main([*argv, "--dir", str(board)])
+
+
 def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path, capsys):
     document = json.loads(real.read_text())
     record = document["runs"][1]["epoch_records"][0]
@@ -163,9 +170,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     write_json(real, document)
     assert submission.validate(document) == []
     board = tmp_path / "board"
-    (board / "submissions").mkdir(parents=True)
-    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222", "--record"]
-    assert main([*argv, "--dir", str(board)]) == 1
+    assert _record_seed_222(real, board) == 1
     out = capsys.readouterr().out
     assert "FetchReach seed 222, 1 epoch(s): MISMATCH (1 values)" in out
     assert "epoch 1 train.critic_loss: submitted" in out and "0 of 1 runs match" in out
@@ -200,9 +205,7 @@ def test_a_file_changed_while_it_is_replayed_is_not_recorded(real, tmp_path, cap
 
     monkeypatch.setattr(verify_module, "verify", verify_then_edit)
     board = tmp_path / "board"
-    (board / "submissions").mkdir(parents=True)
-    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222", "--record"]
-    assert main([*argv, "--dir", str(board)]) == 1
+    assert _record_seed_222(real, board) == 1
     out = capsys.readouterr().out
     assert "1 of 1 runs match" in out
     assert f"{real} changed while it was replayed; not recorded: verify it again" in out
