@@ -97,13 +97,14 @@ def load_results(root: Path) -> Results:
     finished ones whose records are corrupt."""
     root = Path(root)
     has_marker = check_format(root, "report it with the gcrl-bench version that wrote it")
-    if not has_marker and not (root / "runs").is_dir():
+    folders = run_folders(root)
+    if not has_marker and not folders:  # such as another tool's runs/
         raise RecordError(
-            f"{root} is not a results folder (no gcrl-bench.json, no runs/); "
+            f"{root} is not a results folder (no gcrl-bench.json, and no runs/TASK/AGENT/seedN); "
             "give the --out folder of a gcrl-bench run"
         )
     runs, unfinished, bad = [], [], []
-    for task, label, seed in run_folders(root):
+    for task, label, seed in folders:
         folder = RunFolder(root, task, label, seed)
         if not folder.is_finished():
             unfinished.append(Unfinished(task, label, seed, _progress(folder), folder.read_error()))

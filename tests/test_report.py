@@ -373,3 +373,10 @@ def test_a_marker_of_another_format_names_it_as_written(tmp_path):
 def test_not_a_results_folder(tmp_path):
     with pytest.raises(RecordError, match="not a results folder"):
         write_report(tmp_path / "nothing")
+
+
+def test_another_tools_runs_folder_is_not_reported_on(tmp_path):
+    (tmp_path / "runs" / "Dec21_host").mkdir(parents=True)  # a TensorBoard SummaryWriter's
+    with pytest.raises(RecordError, match="not a results folder"):
+        write_report(tmp_path)
+    assert not (tmp_path / "report.md").exists()
