@@ -105,6 +105,11 @@ def _label_text(key: str, value: Any) -> str:
             f"--set {key}={text!r}: the value names the run's folder, so it cannot hold a slash, "
             "a backslash or a control character"
         )
+    if isinstance(value, str) and any(c in text for c in ",="):  # `a=x,b=y` would read as two
+        raise ValueError(
+            f"--set {key}={text!r}: a text value names the run in its label, where a comma or "
+            "an equals sign would read as another setting; give it without them"
+        )
     return text
 
 

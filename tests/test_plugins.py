@@ -113,6 +113,29 @@ def test_an_agent_whose_config_is_no_agent_config_is_refused(plugin_path):
         agent_class("noconfig:NoConfig")
 
 
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        ("uniform,lam=0.5", "a comma or an equals sign would read as another setting"),
+        ("a/b", "cannot hold a slash"),
+    ],
+)
+def test_a_text_setting_that_would_garble_the_runs_label_is_refused(
+    plugin_path, tmp_path, capsys, value, expected
+):
+    (plugin_path / "named.py").write_text(
+        "from dataclasses import dataclass\n\n"
+        "from random_agent import RandomAgent, RandomConfig\n\n\n"
+        "@dataclass\nclass NamedConfig(RandomConfig):\n    draw: str = 'uniform'\n\n\n"
+        "class Named(RandomAgent):\n    Config = NamedConfig\n"
+    )
+    out = tmp_path / "r"
+    argv = ["run", "--agent", "named:Named", "--task", "FetchReach", "--budget", "smoke"]
+    assert main([*argv, "--set", f"draw={value}", "--out", str(out)]) == 2
+    assert expected in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_an_agent_class_left_abstract_is_refused_before_any_run(tmp_path, capsys):
     # before: the plan went ahead and every run failed alike, "Can't instantiate abstract class"
     out = tmp_path / "r"
