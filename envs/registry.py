@@ -181,6 +181,7 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
         isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
     ):
         raise ValueError(f"{spec.name}: seed {seed!r} is not a whole number of at least 0")
+    seed = None if seed is None else int(seed)  # Gymnasium takes Python ints only, not np.int64
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
 
 

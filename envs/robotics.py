@@ -33,6 +33,7 @@ def make_robotics_env(env_id: str, **kwargs) -> gym.Env:
     GoalTask enforces the horizon itself, so the TimeLimit, order and checker wrappers of
     `gym.make` would only add a Python call per step.
     """
+    _check_options(env_id, kwargs)
     env = stock_robotics_env(env_id, **kwargs)
     render_mode, modes = kwargs.get("render_mode"), env.metadata["render_modes"]
     if render_mode not in (None, *modes):  # gymnasium-robotics would fail only at render()
@@ -40,6 +41,24 @@ def make_robotics_env(env_id: str, **kwargs) -> gym.Env:
         raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
     env._utils = _IndexedRobotJoints(env._utils, env.model, env._model_names.joint_names)
     return env
+
+
+RENDER_OPTIONS = ("render_mode", "width", "height", "default_camera_config")
+
+
+def _check_options(env_id: str, options: dict) -> None:
+    """Only the rendering may be chosen: the task's rewards and success are 0/-1 sparse and the
+    rest of its dynamics fixed (other keys would make another task under the same name)."""
+    if options.get("reward_type", "sparse") != "sparse":
+        raise ValueError(
+            f"{env_id}: reward_type={options['reward_type']!r}, but every gcrl-bench task rewards "
+            "0 on success and -1 otherwise (reward_type='sparse')"
+        )
+    if unknown := sorted(set(options) - {*RENDER_OPTIONS, "reward_type"}):
+        raise ValueError(
+            f"{env_id}: {', '.join(unknown)} would change the task; it takes "
+            f"{', '.join(RENDER_OPTIONS)} only"
+        )
 
 
 def stock_robotics_env(env_id: str, **kwargs) -> gym.Env:

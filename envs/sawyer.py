@@ -89,7 +89,7 @@ class _SawyerMocapEnv(gym.Env):
         self.model.eq_data[0] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 5.0]
         self.frame_skip = round(STEP_SECONDS / self.model.opt.timestep)
         self.hand_low, self.hand_high = hand_low, hand_high
-        self._hand = self.data.body("hand").xpos  # a live view into data.xpos
+        self._hand_body = self.model.body("hand").id
         self.render_mode, self.width, self.height, self.camera = render_mode, width, height, camera
         self._renderer: mujoco.Renderer | None = None
 
@@ -112,6 +112,12 @@ class _SawyerMocapEnv(gym.Env):
         self.data.mocap_pos[0] = mocap_pos
         self.data.mocap_quat[0] = _MOCAP_QUAT
         mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def _hand(self) -> np.ndarray:
+        """The hand's position, read from data each time (a view kept once would go stale in a
+        copy of the env, whose data is another array)."""
+        return self.data.xpos[self._hand_body]
 
     def _move_hand(self, delta: np.ndarray) -> None:
         """One env step: mocap target += delta inside the hand's box, then 0.1 s of physics."""

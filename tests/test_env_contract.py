@@ -237,6 +237,51 @@ def test_make_refuses_another_value_of_the_task_s_own_settings_and_a_bad_seed():
             envs.make("GridEmpty25", seed=seed)
 
 
+def test_a_numpy_integer_seed_is_taken_as_a_seed():
+    a = envs.make("GridEmpty25", seed=np.int64(3)).reset()[0]
+    b = envs.make("GridEmpty25", seed=3).reset()[0]
+    np.testing.assert_array_equal(a["desired_goal"], b["desired_goal"])
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"reward_type": "dense"}, "reward_type='dense', but every gcrl-bench task rewards 0"),
+        ({"distance_threshold": 0.5}, "distance_threshold would change the task; it takes"),
+    ],
+)
+@pytest.mark.parametrize("name", ["FetchReach", "HandReach"])
+def test_a_robotics_task_takes_rendering_options_only(name, options, message):
+    # before: reward_type="dense" was built, and its is_success no longer agreed with the reward
+    with pytest.raises(ValueError, match=message):
+        envs.make(name, **options)
+    with pytest.raises(ValueError, match=message):
+        gym.make(envs.task_spec(name).gym_id, **options)
+
+
+@pytest.mark.parametrize(
+    "name", [t for t in ALL_TASKS if envs.task_spec(t).family in ("sawyer", "grid")]
+)
+def test_a_copy_made_mid_episode_goes_on_as_the_original(name):
+    import copy
+    import pickle
+
+    env = envs.make(name)
+    rng = np.random.default_rng(0)
+    env.reset(seed=5)
+    for _ in range(3):
+        env.step(_random_action(env, rng))
+    copies = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    actions = [_random_action(env, rng) for _ in range(10)]
+    expected = [env.step(action) for action in actions]
+    for twin in copies:  # a Sawyer copy's hand used to stay where it was when copied
+        for action, (obs, reward, *_, info) in zip(actions, expected, strict=True):
+            twin_obs, twin_reward, *_, twin_info = twin.step(action)
+            for key in obs:
+                np.testing.assert_array_equal(twin_obs[key], obs[key])
+            assert (twin_reward, twin_info["is_success"]) == (reward, info["is_success"])
+
+
 def test_an_unregistered_task_has_no_spec():
     assert envs.make(envs.grid_task(9)).spec is None
     variant = dataclasses.replace(envs.task_spec("GridEmpty25"), description="a variant")
