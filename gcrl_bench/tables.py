@@ -56,6 +56,15 @@ def md_link(text: str, url: str) -> str:
     return f"[{md_text(text)}]({quote(url, safe=_URL_SAFE)})"
 
 
+TIE_DECIMALS = 6  # float32 success rates leave the same IQM unequal in its 8th decimal
+
+
 def ranked(names: Sequence[str], points: dict[str, Sequence[float]]) -> list[str]:
-    """Names by IQM, then mean (the first two aggregates), best first; ties by name."""
-    return sorted(names, key=lambda n: (-points[n][0], -points[n][1], n))
+    """Names by IQM, then mean (the first two aggregates), best first; values equal to
+    TIE_DECIMALS decimals tie, and the name breaks a tie of both."""
+
+    def key(name: str) -> tuple[float, float, str]:
+        iqm, mean = (round(float(x), TIE_DECIMALS) for x in points[name][:2])
+        return -iqm, -mean, name
+
+    return sorted(names, key=key)

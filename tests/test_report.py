@@ -16,6 +16,8 @@ from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.cli import main
 from gcrl_bench.records import FORMAT, RecordError, RunFolder, write_json
 from gcrl_bench.report import final_success, load_results, write_report
+from gcrl_bench.scoring import aggregate_scores
+from gcrl_bench.tables import ranked
 
 REPS = 200  # bootstrap resamples: enough to compare numbers, fast
 AGENTS = ("her", "mher-n3", "br-mher-n3")
@@ -156,6 +158,19 @@ def test_ranked_by_iqm(suite):
     assert (
         text.index("| 1 | br-mher-n3 |") < text.index("| 2 | mher-n3 |") < text.index("| 3 | her |")
     )
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_an_iqm_tie_is_broken_by_the_mean_whatever_the_rounding(dtype):
+    # 4 runs x 1 task, IQM the mean of the middle two: 0.15 for both; means 0.325 and 0.15.
+    # As float32 k/120 the two IQMs came out 0.15000000224 and 0.15000000596, and Q ranked first.
+    p = np.array([[0], [12], [24], [120]]) / 120
+    q = np.array([[0], [0], [36], [36]]) / 120
+    points = {
+        name: aggregate_scores(x.astype(dtype).astype(float)) for name, x in (("Q", q), ("P", p))
+    }
+    assert ranked(["Q", "P"], points) == ["P", "Q"]
+    assert ranked(["b", "a"], {"b": points["P"], "a": points["P"]}) == ["a", "b"]
 
 
 def test_per_task_mean_and_t_interval_by_hand(suite):
