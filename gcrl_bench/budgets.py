@@ -71,7 +71,7 @@ BUDGETS = {
         batches_per_cycle=40,
         test_episodes=30,
     ),
-    # seconds: exercises every code path, learns nothing
+    # seconds: every step of a serial run but a resume, learns nothing
     "smoke": Budget(
         "smoke",
         epochs=2,

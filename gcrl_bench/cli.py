@@ -600,7 +600,8 @@ def _budget_help() -> str:
         "",
         "cycles 'task': the task's own, 50 on Fetch and Hand, 10 on Sawyer and grid. paper is the",
         "study's protocol (Table 1); quick learns FetchReach and SawyerReachXYZ in minutes; smoke",
-        "(at most 2 random episodes) exercises every code path in seconds and learns nothing.",
+        "(at most 2 random episodes) runs every step of a serial run but a resume in seconds, "
+        "and learns nothing.",
     ]
     return "\n".join(lines)
 
@@ -634,7 +635,7 @@ def _add_backend_options(run) -> None:
         "--address",
         metavar="ADDR",
         help="with --backend ray: join this cluster (host:port or 'auto'); without it a Ray "
-        "instance of --jobs x --cpus-per-run CPUs starts here",
+        "instance of --jobs x --cpus-per-run CPUs (one more per job with --overlap) starts here",
     )
     run.add_argument(
         "--cpus-per-run",
