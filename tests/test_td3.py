@@ -175,3 +175,18 @@ def test_gumbel_actor_logits_are_bounded_so_its_policy_never_saturates():
     sample = agent.actor(x, hard_sample=True)
     (sample * torch.arange(5.0)).sum().backward()
     assert agent.actor.body[0].weight.grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
+def test_q_value_is_the_smaller_critic_at_the_action_the_test_episodes_take(task):
+    spec = task_spec(task)
+    agent = HER(spec, HER.Config(), seed=0)
+    rng = np.random.default_rng(1)
+    obs = rng.uniform(1, 25, size=(256, spec.obs_dim)).astype(np.float32)
+    goal = rng.uniform(1, 25, size=(256, spec.goal_dim)).astype(np.float32)
+    greedy, _ = agent.act(obs, goal, "greedy")  # [256, action_dim], one-hot on the grid
+    with torch.no_grad():
+        x = agent.inputs(torch.as_tensor(obs), torch.as_tensor(goal))
+        q1, q2 = agent.critic(x, torch.as_tensor(greedy))
+    assert (q1 < q2).any() and (q2 < q1).any()  # so min is told from either head
+    np.testing.assert_allclose(agent.q_value(obs, goal), torch.minimum(q1, q2).numpy(), rtol=1e-6)
