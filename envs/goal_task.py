@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import EnvSpec
+from gymnasium.utils import EzPickle
 
 from gcrl_bench.envs.spec import TaskSpec
 
@@ -45,6 +46,13 @@ class GoalTask(gym.Wrapper):
         self._pending_seed = seed
         if seed is not None:
             self.action_space.seed(seed)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """A copy (deepcopy, pickle). An env that pickles by its constructor arguments, as
+        gymnasium-robotics' do, comes back new, so the copy must be reset before it steps."""
+        self.__dict__.update(state)
+        if isinstance(self._goal_env, EzPickle):
+            self._was_reset, self._elapsed = False, 0
 
     # -- episode -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):

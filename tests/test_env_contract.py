@@ -282,6 +282,21 @@ def test_a_copy_made_mid_episode_goes_on_as_the_original(name):
             assert (twin_reward, twin_info["is_success"]) == (reward, info["is_success"])
 
 
+@pytest.mark.parametrize("name", ["FetchReach", "HandReach"])
+def test_a_copy_of_a_robotics_env_is_a_new_env_that_asks_for_a_reset(name):
+    import copy
+
+    env = envs.make(name)
+    env.reset(seed=5)
+    twin = copy.deepcopy(env)  # gymnasium-robotics rebuilds it from its constructor arguments
+    action = np.zeros(env.task.action_dim, np.float32)
+    with pytest.raises(RuntimeError, match="call reset"):  # was upstream's bare AssertionError
+        twin.step(action)
+    obs, _ = twin.reset(seed=5)
+    np.testing.assert_array_equal(obs["desired_goal"], env.reset(seed=5)[0]["desired_goal"])
+    twin.step(action)
+
+
 def test_an_unregistered_task_has_no_spec():
     assert envs.make(envs.grid_task(9)).spec is None
     variant = dataclasses.replace(envs.task_spec("GridEmpty25"), description="a variant")
