@@ -290,6 +290,22 @@ def _report(args: argparse.Namespace) -> int:
     return _write_report(Path(args.results))
 
 
+def _check(args: argparse.Namespace) -> int:
+    from gcrl_bench.check import check_agent
+    from gcrl_bench.envs import resolve_tasks
+    from gcrl_bench.plugins import agent_class
+    from gcrl_bench.specs import check_seed
+
+    agent_class(args.agent)  # an unknown or broken agent fails here, in one line
+    tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
+    failed = 0
+    for finding in check_agent(args.agent, tuple(tasks), check_seed(args.seed)):
+        print(f"check {args.agent} on {finding}", flush=True)
+        failed += finding.problem is not None
+    print("all checks passed" if not failed else f"{failed} check(s) failed")
+    return 1 if failed else 0
+
+
 def _authors(values: list[str]) -> list[str]:
     return [name.strip() for value in values for name in value.split(",") if name.strip()]
 
@@ -749,6 +765,24 @@ def build_parser() -> argparse.ArgumentParser:
     report = verbs.add_parser("report", help="tables and plots from a results folder")
     report.add_argument("results", help="a results folder written by gcrl-bench run")
     report.set_defaults(handler=_report, parser=report)
+    check = verbs.add_parser(
+        "check",
+        help="check in seconds that an agent's runs repeat under their seed and resume exactly",
+        description="Train smoke runs of an agent in a temporary folder: twice under one seed,\n"
+        "which must give the same epoch records, and once stopped after its first epoch and\n"
+        "resumed from its checkpoint, which must give them too. Exit 1 if a check fails.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    check.add_argument("agent", help="a built-in or plug-in agent's name, or module:Class")
+    check.add_argument(
+        "--task",
+        default="FetchReach,GridEmpty25",
+        help="a task, a suite or a comma list (default: %(default)s, continuous and discrete)",
+    )
+    check.add_argument(
+        "--seed", type=int, default=111, help="the runs' seed (default: %(default)s)"
+    )
+    check.set_defaults(handler=_check, parser=check)
     _add_leaderboard_verbs(verbs)
     return parser
 

@@ -211,3 +211,51 @@ def test_the_example_agent_runs_through_module_class_from_its_folder(tmp_path, m
     final = folder.read_final()
     assert final["bias"] == {}  # no Q function, so no ISB/TSB
     assert 0.0 <= final["success_rate"] <= 1.0
+
+
+_CHECKED = """
+import numpy as np
+from random_agent import RandomAgent
+
+
+class NoRestore(RandomAgent):
+    def load_state_dict(self, state):
+        raise RuntimeError("restore not written yet")
+
+
+class Unseeded(RandomAgent):
+    def train(self, batches):
+        return {"noise": float(np.random.default_rng().random())}
+
+
+class LosesItsStep(RandomAgent):  # a counter the checkpoint forgets
+    steps = 0
+
+    def train(self, batches):
+        self.steps += 1
+        return {"steps": float(self.steps)}
+"""
+
+
+@pytest.mark.parametrize(
+    ("agent", "expected"),
+    [
+        ("random_agent:RandomAgent", ["repeats under its seed: ok", "to the same records: ok"]),
+        ("checked:NoRestore", ["to the same records: failed: RuntimeError: restore not written"]),
+        ("checked:Unseeded", ["repeats under its seed: differs at epoch 1, train.noise: "]),
+        (
+            "checked:LosesItsStep",
+            # epoch 2's mean over its two cycles: steps 3 and 4 straight, 1 and 2 resumed
+            ["to the same records: differs at epoch 2, train.steps: 3.5 then 1.5"],
+        ),
+    ],
+)
+def test_check_tells_an_agent_that_repeats_and_resumes_from_one_that_does_not(
+    plugin_path, capsys, agent, expected
+):
+    (plugin_path / "checked.py").write_text(_CHECKED)
+    code = main(["check", agent, "--task", "GridEmpty25"])
+    out = capsys.readouterr().out
+    for line in expected:
+        assert line in out, out
+    assert code == (0 if agent.startswith("random_agent") else 1)

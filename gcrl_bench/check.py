@@ -1,0 +1,90 @@
+"""`gcrl-bench check AGENT`: whether an agent keeps the two promises its records rest on, in
+seconds, before hours go into its runs:
+
+- a run repeats itself under its seed, so `leaderboard verify` can replay it;
+- a run stopped after its first epoch resumes to the records of one that was not stopped (the
+  only path that calls `load_state_dict` and `load_buffer_state`).
+
+Each check trains smoke runs in a temporary folder, through the runner a real run takes. The
+resume starts a new agent from the checkpoint on disk, in this process rather than a new one.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from gcrl_bench.records import RunFolder, differing_fields
+from gcrl_bench.runner import run_one
+from gcrl_bench.specs import RunSpec
+
+CHECK_TASKS = ("FetchReach", "GridEmpty25")  # continuous actions, and discrete ones
+IGNORED = ("wall_time",)  # the one field of an epoch record that is the machine's
+
+
+@dataclass(frozen=True)
+class Finding:
+    task: str
+    check: str
+    problem: str | None  # None: the check passed
+
+    def __str__(self) -> str:
+        return f"{self.task}: {self.check}: {'ok' if self.problem is None else self.problem}"
+
+
+class _StopAfterFirstEpoch(Exception):
+    """Raised from the runner's progress events, as a kill would stop it."""
+
+
+def check_agent(agent: str, tasks: tuple[str, ...], seed: int) -> Iterator[Finding]:
+    """The findings of both checks on each task, as each is made."""
+    for task in tasks:
+        spec = RunSpec(agent, task, seed, "smoke")
+        with tempfile.TemporaryDirectory(prefix="gcrl-bench-check-") as tmp:
+            root = Path(tmp)
+            first = _records(spec, root / "first")
+            if isinstance(first, str):
+                yield Finding(task, "a smoke run", first)
+                continue
+            yield Finding(
+                task, "repeats under its seed", _compare(first, _records(spec, root / "again"))
+            )
+            resumed = _records(spec, root / "resumed", stop_after_first_epoch=True)
+            yield Finding(
+                task, "resumes after epoch 1 to the same records", _compare(first, resumed)
+            )
+
+
+def _records(spec: RunSpec, root: Path, stop_after_first_epoch: bool = False) -> list[dict] | str:
+    """The run's epoch records, or what stopped it."""
+    if stop_after_first_epoch:
+        try:
+            run_one(spec, root, _stop_after_first_epoch)
+        except _StopAfterFirstEpoch:
+            pass
+        except Exception as error:
+            return f"failed in its first epoch: {type(error).__name__}: {error}"
+    try:
+        run_one(spec, root)
+    except Exception as error:
+        return f"failed: {type(error).__name__}: {error}"
+    return RunFolder(root, spec.task, spec.label, spec.seed).read_epochs()
+
+
+def _stop_after_first_epoch(event: dict) -> None:
+    if event["kind"] == "epoch" and event["record"]["epoch"] == 1:
+        raise _StopAfterFirstEpoch
+
+
+def _compare(expected: list[dict], got: list[dict] | str) -> str | None:
+    """None where the records agree, else the first difference."""
+    if isinstance(got, str):
+        return got
+    for epoch, (a, b) in enumerate(zip(expected, got, strict=True), 1):
+        if found := differing_fields(a, b, IGNORED):
+            field, x, y = found[0]
+            more = f" (and {len(found) - 1} more fields)" if len(found) > 1 else ""
+            return f"differs at epoch {epoch}, {field}: {x!r} then {y!r}{more}"
+    return None
