@@ -1,5 +1,5 @@
 """`gcrl-bench check AGENT`: whether an agent keeps the two promises its records rest on, in
-seconds, before hours go into its runs:
+about a minute, before hours go into its runs:
 
 - a run repeats itself under its seed, so `leaderboard verify` can replay it;
 - a run stopped after its first epoch resumes to the records of one that was not stopped (the
@@ -19,9 +19,7 @@ from pathlib import Path
 from gcrl_bench.records import RunFolder, differing_fields
 from gcrl_bench.runner import run_one
 from gcrl_bench.specs import RunSpec
-
-CHECK_TASKS = ("FetchReach", "GridEmpty25")  # continuous actions, and discrete ones
-IGNORED = ("wall_time",)  # the one field of an epoch record that is the machine's
+from gcrl_bench.verify import IGNORED
 
 
 @dataclass(frozen=True)

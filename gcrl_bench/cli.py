@@ -767,7 +767,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(handler=_report, parser=report)
     check = verbs.add_parser(
         "check",
-        help="check in seconds that an agent's runs repeat under their seed and resume exactly",
+        help="check in a minute that an agent's runs repeat under their seed and resume exactly",
         description="Train smoke runs of an agent in a temporary folder: twice under one seed,\n"
         "which must give the same epoch records, and once stopped after its first epoch and\n"
         "resumed from its checkpoint, which must give them too. Exit 1 if a check fails.",
