@@ -91,8 +91,7 @@ class GoalTD3(ReplayLearner):
         return action
 
     def bootstrap_value(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """Q'(s) = min(Q1', Q2')(s, pi'(s, g), g) for obs [..., obs_dim] and goal [B, goal_dim]."""
-        goal = goal.view(goal.shape[0], *([1] * (obs.dim() - 2)), goal.shape[-1])
+        """Q'(s) = min(Q1', Q2')(s, pi'(s, g), g) for obs [B, ..., obs_dim], goal [B, goal_dim]."""
         x = self.inputs(obs, goal)
         return self.critic_target.min_q(x, self.target_action(obs, goal))
 

@@ -190,3 +190,13 @@ def test_q_value_is_the_smaller_critic_at_the_action_the_test_episodes_take(task
         q1, q2 = agent.critic(x, torch.as_tensor(greedy))
     assert (q1 < q2).any() and (q2 < q1).any()  # so min is told from either head
     np.testing.assert_allclose(agent.q_value(obs, goal), torch.minimum(q1, q2).numpy(), rtol=1e-6)
+
+
+@pytest.mark.parametrize("window", [2, 3])  # window == batch: a mix-up would pass unnoticed
+def test_inputs_give_every_step_of_a_window_its_samples_own_goal(agent, window):
+    obs = torch.zeros(3, window, 10)  # [B, n, obs_dim]
+    goal = torch.arange(9, dtype=torch.float32).view(3, 3)  # [B, goal_dim], sample b's goal
+    x = agent.inputs(obs, goal)  # [B, n, obs_dim + goal_dim]
+    for b in range(3):
+        for i in range(window):
+            torch.testing.assert_close(x[b, i, 10:], agent.goal_norm(goal[b]))

@@ -114,13 +114,13 @@ class ISMHER(GoalTD3):
         self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
         """Q'(s, a) = min(Q1', Q2')(s, a, g) for obs [B, k, obs_dim], action [B, k, action_dim]."""
-        return self.critic_target.min_q(self.inputs(obs, goal[:, None]), action)
+        return self.critic_target.min_q(self.inputs(obs, goal), action)
 
     def target_log_prob(
         self, obs: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
         """log pi(a | s, g) of the stochastic target policy of the module docstring, [B, k]."""
-        x = self.inputs(obs, goal[:, None])
+        x = self.inputs(obs, goal)
         if self.spec.discrete:  # actions are stored one-hot
             return (torch.log_softmax(self.actor_target.logits(x), -1) * action).sum(-1)
         pi = self.actor_target(x)
