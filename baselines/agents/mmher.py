@@ -103,7 +103,7 @@ class MMHERConfig(TD3Config):
     model_lr: float = 1e-3  # Table 2, Adam
     model_batch_size: int = 512  # Table 2
     model_warmup: int = 500  # Table 2: model updates once the random episodes are stored
-    model_updates_per_batch: int = 1  # model updates with each agent update (the original code's 1)
+    model_updates_per_batch: int = 1  # model updates per agent update (the public code's: 2)
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -160,7 +160,8 @@ class WGCSLConfig(LearnerConfig):
 
 def baw_step_for(spec: TaskSpec) -> float:
     """The WGCSL code's baw_delta for the task: 0.01 per batch on the hard Fetch tasks (all but
-    FetchReach) and the Hand tasks, 0.15 on FetchReach, Sawyer and the grid."""
+    FetchReach) and HandReach, 0.15 on FetchReach, Sawyer and the grid; that code lists no
+    HandManipulateBlockRotateXYZ, which gets HandReach's."""
     slow = spec.family == "hand" or (spec.family == "fetch" and spec.name != "FetchReach")
     return 0.01 if slow else 0.15
 
