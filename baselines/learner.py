@@ -7,6 +7,7 @@ holds everything around their update rules, so each of them is only its networks
 from __future__ import annotations
 
 import copy
+from abc import abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -71,9 +72,9 @@ class ReplayLearner(Agent):
         self.actor_optim = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_optim = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
 
+    @abstractmethod
     def train_step(self) -> dict[str, float]:
         """One gradient step on freshly sampled batches; returns its losses."""
-        raise NotImplementedError
 
     # -- inputs and replay ---------------------------------------------------------------------
     def inputs(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

@@ -7,6 +7,7 @@ actor update, is common.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
@@ -63,9 +64,9 @@ class GoalTD3(ReplayLearner):
         self.critic_updates = 0
 
     # -- the pluggable pieces ----------------------------------------------------------------------
+    @abstractmethod
     def target(self, batch: Batch) -> torch.Tensor:
         """The critic target y for each transition of the batch, [B]."""
-        raise NotImplementedError
 
     @torch.no_grad()
     def clipped_target(self, batch: Batch) -> torch.Tensor:

@@ -30,6 +30,7 @@ import numpy as np
 from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.normalizer import RunningNormalizer
+from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import task_spec
@@ -97,6 +98,7 @@ class HERStudyGoalStats(HER):
 
 
 def learn(task: str, epochs: int, seed: int, record: str) -> None:
+    set_torch_threads(1)  # as the suite's runs in benchmarks/results
     spec = task_spec(task)
     agent = HERStudyGoalStats(spec, HER.Config(), seed=seed)
     budget = dataclasses.replace(get_budget("paper"), epochs=epochs)

@@ -259,3 +259,21 @@ def test_check_tells_an_agent_that_repeats_and_resumes_from_one_that_does_not(
     for line in expected:
         assert line in out, out
     assert code == (0 if agent.startswith("random_agent") else 1)
+
+
+def test_the_guides_shared_learner_example_gives_mhers_records(plugin_path):
+    from gcrl_bench.baselines.agents.mher import MHER
+    from gcrl_bench.budgets import get_budget
+    from gcrl_bench.envs import task_spec
+    from gcrl_bench.trainer import Trainer
+
+    guide = (EXAMPLE.parents[1] / "docs" / "writing-an-agent.md").read_text()
+    section = guide[guide.index("### On the shared learner") :]
+    code = section[section.index("```python\n") + 10 : section.index("```\n", 10)]
+    (plugin_path / "guide_agent.py").write_text(code)
+    records = []
+    for cls in (agent_class("guide_agent:MyAgent"), MHER):
+        agent = cls(task_spec("FetchReach"), cls.Config(), seed=3)
+        with Trainer(agent, get_budget("smoke"), seed=3) as trainer:
+            records.append([trainer.run_epoch().to_dict() | {"wall_time": 0} for _ in range(2)])
+    assert records[0] == records[1]
