@@ -16,7 +16,7 @@ import re
 
 from gcrl_bench.leaderboard import Board, Row, TrackBoard, pending_note, track_note
 from gcrl_bench.scoring import METRICS
-from gcrl_bench.tables import fmt
+from gcrl_bench.tables import TIE_DECIMALS, fmt
 
 LOWER_IS_BETTER = {"Optimality Gap"}
 
@@ -122,8 +122,11 @@ def _row(row: Row, tasks: tuple[str, ...]) -> str:
     link = f'<a href="{html.escape(row.link)}">{html.escape(row.name)}</a>'
     about = f"{row.description} (label {row.label}, --agent {row.agent})"
     cells = [_cell(str(row.rank), str(row.rank)), _cell(row.name, link, text=True, title=about)]
-    cells += [
-        _cell(_raw(row.aggregates[m].value), html.escape(str(row.aggregates[m]))) for m in METRICS
+    cells += [  # equal to TIE_DECIMALS, the page's sort leaves a tie in rank order
+        _cell(
+            _raw(round(row.aggregates[m].value, TIE_DECIMALS)), html.escape(str(row.aggregates[m]))
+        )
+        for m in METRICS
     ]
     cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
     cells += [_cell(_raw(row.tasks[t].value), html.escape(str(row.tasks[t]))) for t in tasks]

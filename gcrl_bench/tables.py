@@ -3,6 +3,7 @@ escaping rule for text that users wrote."""
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Sequence
@@ -56,15 +57,18 @@ def md_link(text: str, url: str) -> str:
     return f"[{md_text(text)}]({quote(url, safe=_URL_SAFE)})"
 
 
-TIE_DECIMALS = 6  # float32 success rates leave the same IQM unequal in its 8th decimal
+TIE = 1e-6  # float32 success rates leave the same IQM unequal in its 8th decimal
+TIE_DECIMALS = 6  # the same, for a page's sort on written values
 
 
 def ranked(names: Sequence[str], points: dict[str, Sequence[float]]) -> list[str]:
-    """Names by IQM, then mean (the first two aggregates), best first; values equal to
-    TIE_DECIMALS decimals tie, and the name breaks a tie of both."""
+    """Names by IQM, then mean (the first two aggregates), best first; values within TIE of
+    each other tie, and the name breaks a tie of both."""
 
-    def key(name: str) -> tuple[float, float, str]:
-        iqm, mean = (round(float(x), TIE_DECIMALS) for x in points[name][:2])
-        return -iqm, -mean, name
+    def order(a: str, b: str) -> int:
+        for x, y in zip(points[a][:2], points[b][:2], strict=True):
+            if abs(x - y) > TIE:
+                return -1 if x > y else 1
+        return -1 if a < b else int(a > b)
 
-    return sorted(names, key=key)
+    return sorted(names, key=functools.cmp_to_key(order))

@@ -171,6 +171,11 @@ def test_an_iqm_tie_is_broken_by_the_mean_whatever_the_rounding(dtype):
     }
     assert ranked(["Q", "P"], points) == ["P", "Q"]
     assert ranked(["b", "a"], {"b": points["P"], "a": points["P"]}) == ["a", "b"]
+    # a tie across a rounding boundary is a tie too
+    assert ranked(["A", "B"], {"A": [0.1234565000001, 0.5], "B": [0.1234564999999, 0.9]}) == [
+        "B",
+        "A",
+    ]
 
 
 def test_per_task_mean_and_t_interval_by_hand(suite):
