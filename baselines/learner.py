@@ -81,7 +81,7 @@ class ReplayLearner(Agent):
         """Normalized [obs, goal] for obs [B, ..., obs_dim]: a goal [B, goal_dim] is each
         sample's own, repeated over obs' other dims (a window's steps); a goal of obs' dims
         is taken as it is."""
-        if goal.dim() < obs.dim():  # [B, goal_dim] -> [B, 1, ..., goal_dim]
+        if 2 <= goal.dim() < obs.dim():  # [B, goal_dim] -> [B, 1, ..., goal_dim]
             goal = goal.view(goal.shape[0], *[1] * (obs.dim() - goal.dim()), goal.shape[-1])
         goal = goal.expand(*obs.shape[:-1], goal.shape[-1])
         return torch.cat([self.obs_norm(obs), self.goal_norm(goal)], dim=-1)

@@ -80,6 +80,8 @@ def _compare(expected: list[dict], got: list[dict] | str) -> str | None:
     """None where the records agree, else the first difference."""
     if isinstance(got, str):
         return got
+    if len(got) != len(expected):
+        return f"{len(got)} epochs recorded, against {len(expected)}"
     for epoch, (a, b) in enumerate(zip(expected, got, strict=True), 1):
         if found := differing_fields(a, b, IGNORED):
             field, x, y = found[0]

@@ -134,16 +134,18 @@ def _train(
         {"kind": "start", "run": spec.describe(), "epochs": budget.epochs, "done": trainer.epoch}
     )
     tensorboard = TensorBoardLog(folder.path / "tensorboard")
-    while not trainer.done:
-        record = trainer.run_epoch().to_dict()
-        _check_finite(record, spec)
-        records.append(record)
-        _check_still_there(folder, wanted, spec, marker)
-        folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
-        folder.write_epochs(records)
-        tensorboard.write(record)
-        report({"kind": "epoch", "run": spec.describe(), "record": record})
-    tensorboard.close()
+    try:  # a stopped run closes its log too (its writer is a thread with a file open)
+        while not trainer.done:
+            record = trainer.run_epoch().to_dict()
+            _check_finite(record, spec)
+            records.append(record)
+            _check_still_there(folder, wanted, spec, marker)
+            folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
+            folder.write_epochs(records)
+            tensorboard.write(record)
+            report({"kind": "epoch", "run": spec.describe(), "record": record})
+    finally:
+        tensorboard.close()
     final = {
         "success_rate": records[-1]["success_rate"],
         "bias": records[-1]["bias"],

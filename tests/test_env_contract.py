@@ -257,6 +257,8 @@ def test_a_robotics_task_takes_rendering_options_only(name, options, message):
         envs.make(name, **options)
     with pytest.raises(ValueError, match=message):
         gym.make(envs.task_spec(name).gym_id, **options)
+    rendered = envs.make(name, width=64, height=48, default_camera_config={}, reward_type="sparse")
+    assert (rendered.unwrapped.width, rendered.unwrapped.height) == (64, 48)
 
 
 @pytest.mark.parametrize(
@@ -285,16 +287,18 @@ def test_a_copy_made_mid_episode_goes_on_as_the_original(name):
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach"])
 def test_a_copy_of_a_robotics_env_is_a_new_env_that_asks_for_a_reset(name):
     import copy
+    import pickle
 
     env = envs.make(name)
     env.reset(seed=5)
-    twin = copy.deepcopy(env)  # gymnasium-robotics rebuilds it from its constructor arguments
     action = np.zeros(env.task.action_dim, np.float32)
-    with pytest.raises(RuntimeError, match="call reset"):  # was upstream's bare AssertionError
+    # gymnasium-robotics rebuilds its envs from their constructor arguments
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        with pytest.raises(RuntimeError, match="call reset"):  # was upstream's AssertionError
+            twin.step(action)
+        obs, _ = twin.reset(seed=5)
+        np.testing.assert_array_equal(obs["desired_goal"], env.reset(seed=5)[0]["desired_goal"])
         twin.step(action)
-    obs, _ = twin.reset(seed=5)
-    np.testing.assert_array_equal(obs["desired_goal"], env.reset(seed=5)[0]["desired_goal"])
-    twin.step(action)
 
 
 def test_an_unregistered_task_has_no_spec():
