@@ -128,7 +128,7 @@ def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.envs import resolve_tasks
     from gcrl_bench.plugins import resolve_agents
     from gcrl_bench.progress import ProgressDisplay, count, format_duration
-    from gcrl_bench.records import open_results
+    from gcrl_bench.records import loaded_code, open_results
     from gcrl_bench.runner import config_conflict
     from gcrl_bench.schedule import epochs_done, estimate_seconds, run_many, torch_threads_per_run
     from gcrl_bench.specs import RunSpec, check_seed, parse_seeds, resolved_config
@@ -143,6 +143,7 @@ def _run(args: argparse.Namespace) -> int:
         require_ray()
         if args.address:
             check_reachable(args.address)
+    loaded_code()  # the commit the runs record: this checkout's now, as this process imports it
     agents = _names("--agent", resolve_agents(args.agent), "an agent, all, a,b,c or module:Class")
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     seeds = [check_seed(args.seed)] if args.seed is not None else parse_seeds(args.seeds)
@@ -422,7 +423,7 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
     from gcrl_bench.plugins import agent_class, agent_source
-    from gcrl_bench.records import source_commit, versions, write_json
+    from gcrl_bench.records import loaded_code, versions, write_json
     from gcrl_bench.submission import SubmissionError, load_submission, validate
     from gcrl_bench.verify import (
         agent_code_notes,
@@ -475,7 +476,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
     )
     notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
-    notes += code_notes(chosen, source_commit())
+    notes += code_notes(chosen, loaded_code())
     notes += agent_code_notes(chosen, agent_source(agent_class(document["agent"])))
     for note in notes + resume_notes(chosen):
         print(f"note: {note}")

@@ -80,6 +80,7 @@ def _start_local_worker(queue, threads: int) -> None:
     """A pool worker: leaves Ctrl-C to the driver, and ends with it."""
     global _worker_queue
     from gcrl_bench.baselines.threads import set_torch_threads
+    from gcrl_bench.records import loaded_code
 
     # Ctrl-C reaches the whole process group; the driver ends the workers, and a worker's own
     # KeyboardInterrupt would only print a traceback
@@ -87,6 +88,7 @@ def _start_local_worker(queue, threads: int) -> None:
     _exit_with_parent()
     _worker_queue = queue
     set_torch_threads(threads)
+    loaded_code()  # pinned as the worker imports the code (inherited where it forks)
 
 
 def _run_local(spec: RunSpec, root: Path) -> dict:
@@ -203,9 +205,11 @@ def _run_ray(spec: RunSpec, root: Path, threads: int, mailbox) -> dict:
     import ray
 
     from gcrl_bench.baselines.threads import set_torch_threads
+    from gcrl_bench.records import loaded_code
 
     check_results_writable(root)
     set_torch_threads(threads)
+    loaded_code()  # a worker serves the whole command: the code as it first imported it
     sent = []
 
     def send(event: Event) -> None:

@@ -14,6 +14,7 @@ RESULTS/runs/<task>/<agent>/seed<seed>/
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import os
@@ -83,6 +84,13 @@ def source_commit(checkout: Path = CHECKOUT) -> dict[str, Any] | None:
         return None
     commit = (direct_url.get("vcs_info") or {}).get("commit_id")
     return {"commit": commit, "modified": None} if isinstance(commit, str) else None
+
+
+@functools.cache
+def loaded_code() -> dict[str, Any] | None:
+    """`source_commit()` as it was when this process first asked, early in a command: the code a
+    process runs is what it imported, though its checkout may move on while its runs train."""
+    return source_commit()
 
 
 def describe_cpu(cpu: dict[str, str]) -> str:

@@ -16,7 +16,7 @@ from gcrl_bench.records import (
     RunFolder,
     differing_fields,
     flatten,
-    source_commit,
+    loaded_code,
     versions,
     write_atomic,
     write_json,
@@ -78,7 +78,7 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         return final
     setup = {
         "versions": versions(),
-        "code": source_commit(),
+        "code": loaded_code(),
         "torch_threads": torch_threads(),
         "cpu": cpu(),
     }

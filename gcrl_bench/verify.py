@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import describe_cpu, differing_fields, source_commit, versions
+from gcrl_bench.records import describe_cpu, differing_fields, loaded_code, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
 
@@ -285,7 +285,7 @@ def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) 
         "sha256": sha256,
         "verified": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "versions": versions(),
-        "code": source_commit(),
+        "code": loaded_code(),
         **({"agent_code": plugin} if plugin else {}),
         "cpu": cpu(),
         "runs": [

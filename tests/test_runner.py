@@ -134,7 +134,7 @@ def test_a_run_resumed_on_another_setup_keeps_the_earlier_one_with_its_epochs(
     stop_run_after(spec, tmp_path, epoch=2)  # the same setup: nothing to keep
     assert "earlier_setups" not in read_json(folder.config)
     other = {"commit": "f" * 40, "modified": False}
-    monkeypatch.setattr("gcrl_bench.runner.source_commit", lambda: other)
+    monkeypatch.setattr("gcrl_bench.runner.loaded_code", lambda: other)
     run_one(spec, tmp_path)
     config = read_json(folder.config)
     assert config["code"] == other
@@ -332,3 +332,23 @@ def test_sigterm_to_a_parallel_command_with_one_run_exits_within_10_s_resumable(
     assert epochs and checkpoint["records"][: len(epochs)] == epochs  # a resume starts there
     with run_lock(folder.path, "the rerun"):  # and nothing holds the run any more
         pass
+
+
+def test_runs_record_the_code_their_process_began_with(tmp_path, monkeypatch):
+    # a command trains for hours; a commit made meanwhile is not the code its process imported
+    from gcrl_bench import records
+
+    commits = iter(
+        [{"commit": "a" * 40, "modified": False}, {"commit": "b" * 40, "modified": False}]
+    )
+    monkeypatch.setattr(records, "source_commit", lambda: next(commits))
+    records.loaded_code.cache_clear()
+    try:
+        for seed in (3, 4):
+            run_one(RunSpec("her", "GridEmpty25", seed=seed, budget="smoke"), tmp_path)
+        recorded = [
+            read_json(RunFolder(tmp_path, "GridEmpty25", "her", s).config)["code"] for s in (3, 4)
+        ]
+    finally:
+        records.loaded_code.cache_clear()
+    assert recorded == [{"commit": "a" * 40, "modified": False}] * 2
