@@ -57,8 +57,8 @@ def md_link(text: str, url: str) -> str:
     return f"[{md_text(text)}]({quote(url, safe=_URL_SAFE)})"
 
 
-TIE = 1e-6  # float32 success rates leave the same IQM unequal in its 8th decimal
-TIE_DECIMALS = 6  # the same, for a page's sort on written values
+TIE_DECIMALS = 6  # float32 success rates leave the same IQM unequal in its 8th decimal
+TIE = 10.0**-TIE_DECIMALS  # aggregates closer than this tie
 
 
 def ranked(names: Sequence[str], points: dict[str, Sequence[float]]) -> list[str]:
