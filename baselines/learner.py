@@ -20,7 +20,7 @@ from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 from gcrl_bench.baselines.exploration import Exploration
 from gcrl_bench.baselines.networks import Actor
 from gcrl_bench.baselines.normalizer import RunningNormalizer
-from gcrl_bench.baselines.sampler import Batch, sample_windows
+from gcrl_bench.baselines.sampler import Batch, normalizer_goals, sample_windows
 from gcrl_bench.envs import TaskSpec, make
 
 
@@ -41,6 +41,8 @@ class ReplayLearner(Agent):
     def __init__(self, spec: TaskSpec, config: LearnerConfig, seed: int):
         super().__init__(spec, config, seed)
         self.rng = np.random.default_rng(seed)
+        # the goal statistics' draws have a generator of their own, leaving the batches' alone
+        self.goal_stats_rng = np.random.default_rng([seed, 2])
         self.exploration = Exploration(spec, config.random_eps, config.noise_eps, self.rng)
         torch.manual_seed(seed)  # network initialisation
         self.gamma = spec.gamma
@@ -111,7 +113,7 @@ class ReplayLearner(Agent):
         self.buffer.add(episodes)
         self.obs_norm.update(episodes.obs)
         self.goal_norm.update(
-            np.concatenate([episodes.goal, episodes.achieved_goals.reshape(-1, self.spec.goal_dim)])
+            normalizer_goals(episodes, self.config.relabel_prob, self.goal_stats_rng)
         )
 
     def train(self, batches: int) -> dict[str, float]:
@@ -145,6 +147,7 @@ class ReplayLearner(Agent):
             "obs_norm": self.obs_norm.state_dict(),
             "goal_norm": self.goal_norm.state_dict(),
             "rng": self.rng.bit_generator.state,
+            "goal_stats_rng": self.goal_stats_rng.bit_generator.state,
             "torch_rng": torch.get_rng_state(),  # Gumbel-softmax draws use the global generator
         }
 
@@ -154,6 +157,7 @@ class ReplayLearner(Agent):
         self.obs_norm.load_state_dict(state["obs_norm"])
         self.goal_norm.load_state_dict(state["goal_norm"])
         self.rng.bit_generator.state = state["rng"]
+        self.goal_stats_rng.bit_generator.state = state["goal_stats_rng"]
         torch.set_rng_state(state["torch_rng"])
 
     def buffer_state(self) -> dict[str, Any]:

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from gcrl_bench.baselines.buffer import EpisodeBuffer
+from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
 
 RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (ag [..., d], g [..., d]) -> r [...]
 
@@ -37,6 +37,28 @@ class Batch(NamedTuple):
         return self.goal_offset > 0
 
 
+def later_steps(t: np.ndarray, horizon: int, rng: np.random.Generator) -> np.ndarray:
+    """For each step t, a step t' drawn uniformly from {t+1, ..., T} ("future" relabelling)."""
+    return t + 1 + (rng.random(t.shape) * (horizon - t)).astype(np.int64)
+
+
+def normalizer_goals(
+    episodes: Episodes, relabel_prob: float, rng: np.random.Generator
+) -> np.ndarray:
+    """The goals the goal normalizer learns from, as the study's code draws them: T per stored
+    episode, each for a uniform step t, ag_{t'} of a uniform later step t' with probability
+    `relabel_prob`, else the desired goal. So its statistics are those of the goals training
+    sees, not of the achieved goals alone. [E * T, goal_dim]."""
+    E, T = episodes.achieved_goals.shape[0], episodes.achieved_goals.shape[1] - 1
+    episode = np.repeat(np.arange(E), T)  # [E*T]
+    t = rng.integers(T, size=E * T)
+    later = later_steps(t, T, rng)
+    relabel = rng.random(E * T) < relabel_prob
+    return np.where(
+        relabel[:, None], episodes.achieved_goals[episode, later], episodes.goal[episode]
+    )
+
+
 def sample_windows(
     buffer: EpisodeBuffer,
     batch_size: int,
@@ -60,7 +82,7 @@ def sample_windows(
     steps_left = T - t  # [B]
 
     relabel = rng.random(batch_size) < relabel_prob
-    future_t = t + 1 + (rng.random(batch_size) * steps_left).astype(np.int64)  # in [t+1, T]
+    future_t = later_steps(t, T, rng)
     goal = np.where(
         relabel[:, None], buffer.achieved_goals[episode, future_t], buffer.goal[episode]
     )  # [B, goal_dim]

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from gcrl_bench.baselines.buffer import EpisodeBuffer, Episodes
-from gcrl_bench.baselines.sampler import sample_windows
+from gcrl_bench.baselines.sampler import normalizer_goals, sample_windows
 
 T, EPISODES = 5, 4
 
@@ -60,6 +60,41 @@ def test_a_relabelled_goal_is_a_later_achieved_goal_of_the_same_episode(buffer):
     # uniform over the later steps: from t = 0 each of the 5 later steps is drawn ~1/5 of the time
     counts = np.bincount(goal_step[t == 0].astype(int), minlength=T + 1)[1:]
     assert counts.min() > 0.7 * counts.mean()
+
+
+def spelled_out_episodes(count, horizon):
+    """Episodes whose achieved goals spell out (episode, step) and whose goal is (-1, -1)."""
+    episode, step = np.meshgrid(np.arange(count), np.arange(horizon + 1), indexing="ij")
+    ids = np.stack([episode, step], axis=-1).astype(np.float32)  # [E, T+1, 2]
+    return Episodes(
+        obs=ids,
+        achieved_goals=ids,
+        goal=np.full((count, 2), -1.0, np.float32),
+        actions=ids[:, :horizon, :1],
+        log_mu=np.zeros((count, horizon), np.float32),
+    )
+
+
+def test_the_normalizer_learns_from_t_goals_per_episode_four_in_five_a_later_achieved_goal():
+    horizon, count = 4, 5_000
+    goals = normalizer_goals(spelled_out_episodes(count, horizon), 0.8, np.random.default_rng(0))
+    assert goals.shape == (count * horizon, 2)
+    desired = (goals == -1.0).all(axis=1)
+    assert abs(desired.mean() - 0.2) < 0.01
+    # the other goals are ag_{t'} of the episode's own later steps, each t' in [t + 1, T] for a
+    # uniform t in [0, T): P(t' = k) = (1/T) sum_{t < k} 1 / (T - t), by hand for T = 4
+    later = goals[~desired]
+    np.testing.assert_array_equal(later[:, 0], np.repeat(np.arange(count), horizon)[~desired])
+    step_share = np.bincount(later[:, 1].astype(int), minlength=horizon + 1) / len(later)
+    np.testing.assert_allclose(step_share, [0, 3 / 48, 7 / 48, 13 / 48, 25 / 48], atol=0.01)
+
+
+@pytest.mark.parametrize(("relabel_prob", "desired_share"), [(0.0, 1.0), (1.0, 0.0)])
+def test_the_normalizer_s_goals_follow_the_agent_s_relabelling_probability(
+    relabel_prob, desired_share
+):
+    goals = normalizer_goals(spelled_out_episodes(3, 6), relabel_prob, np.random.default_rng(1))
+    assert (goals == -1.0).all(axis=1).mean() == desired_share
 
 
 def test_window_rewards_are_the_reward_function_of_the_pair(buffer):

@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from gcrl_bench.baselines.agents.her import HER, her_target
+from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.envs import task_spec
 
@@ -46,8 +47,6 @@ def test_her_target_by_hand():
 def agent():
     agent = HER(task_spec("FetchReach"), HER.Config(batch_size=64), seed=0)
     rng = np.random.default_rng(0)
-    from gcrl_bench.baselines.buffer import Episodes
-
     E, T = 4, agent.spec.horizon
     obs = rng.normal(size=(E, T + 1, 10)).astype(np.float32)
     agent.store(
@@ -126,6 +125,39 @@ def test_save_and_load_round_trip(agent):
         agent.act(obs, goal, "explore")[0], clone.act(obs, goal, "explore")[0]
     )
     np.testing.assert_array_equal(agent.q_value(obs, goal), clone.q_value(obs, goal))
+
+
+def still_episodes(count, horizon, desired):
+    """Episodes that never move: observations and achieved goals 0, the desired goal `desired`."""
+    return Episodes(
+        obs=np.zeros((count, horizon + 1, 10), np.float32),
+        achieved_goals=np.zeros((count, horizon + 1, 3), np.float32),
+        goal=np.full((count, 3), desired, np.float32),
+        actions=np.zeros((count, horizon, 4), np.float32),
+        log_mu=np.zeros((count, horizon), np.float32),
+    )
+
+
+def test_goal_statistics_weigh_desired_goals_as_training_draws_them():
+    """Where nothing moves, 1 goal in 5 that training sees is the desired goal (relabel_prob
+    0.8): the goal normalizer's mean is 0.2 * 10, not 10 / (T + 2) as all achieved goals and the
+    desired one would give, and the desired goal is 2 standard deviations away, not 7."""
+    agent = HER(task_spec("FetchReach"), HER.Config(), seed=0)
+    T = agent.spec.horizon
+    agent.store(still_episodes(200, T, desired=10.0))
+    mean, std = agent.goal_norm.mean.numpy(), agent.goal_norm.std.numpy()
+    assert agent.goal_norm.count == 200 * T  # T goals per episode
+    np.testing.assert_allclose(mean, 2.0, atol=0.15)  # binomial sd 10 * sqrt(.16 / 1e4) = 0.04
+    np.testing.assert_allclose((10.0 - mean) / std, 2.0, atol=0.15)  # 0.8 / sqrt(.16)
+
+
+def test_the_goal_statistics_generator_travels_with_the_checkpoint(agent):
+    clone = HER(agent.spec, agent.config, seed=123)
+    clone.load_state_dict(agent.state_dict())
+    for learner in (agent, clone):
+        learner.store(still_episodes(3, agent.spec.horizon, desired=1.0))
+    for key, value in agent.goal_norm.state_dict().items():
+        np.testing.assert_array_equal(value, clone.goal_norm.state_dict()[key])
 
 
 def test_exploration_and_its_behaviour_density():
