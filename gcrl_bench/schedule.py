@@ -13,6 +13,7 @@ from gcrl_bench.locks import RunBusy
 from gcrl_bench.records import RecordError, RunFolder
 from gcrl_bench.runner import Event, run_one
 from gcrl_bench.specs import RunSpec
+from gcrl_bench.trainer import TEST_ENV_COPIES
 
 
 def run_many(
@@ -131,11 +132,26 @@ def _report_busy(spec: RunSpec, busy: RunBusy, report: Callable[[Event], None]) 
 
 
 # Rough costs of one run on 1 core while a second run shares the machine, for the plan's time
-# estimate: env steps per second while collecting (policy calls included) and seconds per
-# gradient step at batch 1024. Against the suite's paper-budget runs of HER, BR-MHER and WGCSL
-# (benchmarks/README.md), the estimate is within 15% on the machine they ran on.
-_STEPS_PER_SECOND = {"fetch": 700, "hand": 600, "sawyer": 700, "grid": 6000}
-_UPDATE_SECONDS = {"fetch": 0.03, "hand": 0.04, "sawyer": 0.03, "grid": 0.12}
+# estimate: env steps per second while collecting (policy calls included), and seconds per HER
+# gradient step at batch 1024. Fetch and Sawyer are fitted to the quick track's runs on a 2-core
+# AMD EPYC (AVX2), Hand and the grid to the study's protocol on a 2-core Xeon with AMX;
+# `python benchmarks/estimate_check.py` sets the estimate beside the runs made.
+_STEPS_PER_SECOND = {"fetch": 650, "hand": 600, "sawyer": 820, "grid": 6000}
+_UPDATE_SECONDS = {"fetch": 0.036, "hand": 0.04, "sawyer": 0.036, "grid": 0.12}
+# A built-in agent's gradient step against HER's, as base + per_step * (n - 1): the lambda
+# targets bootstrap at every state of the window, IS-MHER also at the stored actions, MMHER
+# adds its world model; an agent not listed gets the generic (1, 0.25).
+_UPDATE_COST = {
+    "her": (1.0, 0.0),
+    "mher": (1.0, 0.0),
+    "mher-lambda": (1.0, 0.3),
+    "tmher-lambda": (1.0, 0.3),
+    "qr-mher": (1.0, 0.3),
+    "br-mher": (1.0, 0.3),
+    "is-mher": (1.0, 0.6),
+    "mmher": (1.0, 0.6),
+    "wgcsl": (1.1, 0.0),
+}
 
 
 def replay_bytes(spec: RunSpec) -> int:
@@ -164,14 +180,21 @@ def epochs_done(spec: RunSpec, root: Path) -> int:
 
 
 def estimate_seconds(spec: RunSpec, done: int = 0) -> float:
-    """A rough single-core-pair estimate of the wall time of the run's epochs after `done`."""
+    """A rough estimate of the wall time of the run's epochs after `done`, on one core while a
+    second run shares the machine: its env steps (random, training and test episodes) and its
+    gradient steps at the rates above."""
     budget, config = spec.resolve()
     task = task_spec(spec.task)
-    episodes = budget.epochs * (
-        budget.cycles(task) * budget.episodes_per_cycle + budget.test_episodes
+    remaining = max(0, budget.epochs - done)
+    random_episodes = getattr(config, "random_episodes", 0) if done == 0 else 0
+    random_steps, _ = budget.counts_after(0, task, random_episodes)
+    test_copies = max(1, min(budget.test_episodes, TEST_ENV_COPIES))
+    test_played = -(-budget.test_episodes // test_copies) * test_copies  # whole rounds of copies
+    steps_per_epoch = (budget.cycles(task) * budget.episodes_per_cycle + test_played) * task.horizon
+    env_seconds = (random_steps + remaining * steps_per_epoch) / _STEPS_PER_SECOND[task.family]
+    base, per_step = _UPDATE_COST.get(spec.agent, (1.0, 0.25))
+    step_seconds = _UPDATE_SECONDS[task.family] * (
+        base + per_step * (getattr(config, "n_steps", 1) - 1)
     )
-    env_seconds = episodes * task.horizon / _STEPS_PER_SECOND[task.family]
-    n = getattr(config, "n_steps", 1)
-    updates = budget.epochs * budget.cycles(task) * budget.batches_per_cycle
-    total = env_seconds + updates * _UPDATE_SECONDS[task.family] * (1 + 0.25 * (n - 1))
-    return total * max(0, budget.epochs - done) / budget.epochs
+    updates = remaining * budget.cycles(task) * budget.batches_per_cycle
+    return env_seconds + updates * step_seconds

@@ -352,3 +352,34 @@ def test_runs_record_the_code_their_process_began_with(tmp_path, monkeypatch):
     finally:
         records.loaded_code.cache_clear()
     assert recorded == [{"commit": "a" * 40, "modified": False}] * 2
+
+
+def test_the_estimate_counts_the_random_episodes_once_and_the_epochs_left():
+    """Random episodes (MMHER's 500) are collected once, before the first epoch; a resumed run
+    has only its remaining epochs left, each costing the same."""
+    from gcrl_bench.schedule import _STEPS_PER_SECOND, estimate_seconds
+
+    def spec(random_episodes):
+        return RunSpec(
+            "her", "FetchReach", 111, "quick", None, (("random_episodes", str(random_episodes)),)
+        )
+
+    # 100 random episodes are collected as 9 rounds of 12 episodes of T = 50 steps
+    random_seconds = estimate_seconds(spec(100)) - estimate_seconds(spec(0))
+    assert random_seconds == pytest.approx(9 * 12 * 50 / _STEPS_PER_SECOND["fetch"])
+    assert estimate_seconds(spec(100), done=1) == estimate_seconds(spec(0), done=1)
+    one_epoch = estimate_seconds(spec(0), done=3) - estimate_seconds(spec(0), done=4)
+    assert estimate_seconds(spec(0)) == pytest.approx(5 * one_epoch)  # the quick budget: 5 epochs
+    assert estimate_seconds(spec(100), done=5) == 0
+
+
+def test_the_estimate_prices_an_agent_s_update_by_its_target_and_window():
+    from gcrl_bench.schedule import estimate_seconds
+
+    def update_seconds(agent, steps):  # the same env steps: runs differ in their updates
+        spec = RunSpec(agent, "FetchReach", 111, "quick", steps, (("random_episodes", "0"),))
+        return estimate_seconds(spec)
+
+    assert update_seconds("mher", 3) == update_seconds("her", None)  # one bootstrap either way
+    assert update_seconds("mher-lambda", 3) > update_seconds("mher", 3)  # one at every state
+    assert update_seconds("mher-lambda", 10) > update_seconds("mher-lambda", 3)

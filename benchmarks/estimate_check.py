@@ -1,0 +1,84 @@
+"""The plan's time estimate against runs that were made: how far `gcrl-bench run`'s "roughly N
+min" is from the wall time the runs took.
+
+    python benchmarks/estimate_check.py                       # the quick track's submissions
+    python benchmarks/estimate_check.py benchmarks/results    # results folders instead
+
+For each run (a submission's, or a results folder's finished one) it rebuilds the run's spec
+from its record, asks the planner for the run's estimate, and prints the two side by side, with
+the CPU the run was made on: the estimate is for a 2-core machine running two runs at a time
+with one torch thread each, so only such runs test it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from pathlib import Path
+
+from gcrl_bench.budgets import get_budget
+from gcrl_bench.schedule import estimate_seconds
+from gcrl_bench.specs import RunSpec
+
+SUBMISSIONS = Path("leaderboard/submissions/quick")
+
+
+def spec_of(agent: str, task: str, seed: int, budget: dict, config: dict) -> RunSpec:
+    """The spec that makes a run of this record: its budget's changed fields as --set keys."""
+    preset = get_budget(budget["name"])
+    changed = tuple(
+        (key, str(value)) for key, value in budget.items() if getattr(preset, key) != value
+    )
+    return RunSpec(agent, task, seed, budget["name"], config.get("n_steps"), changed)
+
+
+def submitted_runs() -> list[tuple[RunSpec, float, str]]:
+    runs = []
+    for path in sorted(SUBMISSIONS.glob("*.json")):
+        document = json.loads(path.read_text())
+        for run in document["runs"]:
+            spec = spec_of(
+                document["agent"], run["task"], run["seed"], run["budget"], run["config"]
+            )
+            runs.append((spec, run["wall_time"], run.get("cpu", {}).get("model", "?")))
+    return runs
+
+
+def folder_runs(root: Path) -> list[tuple[RunSpec, float, str]]:
+    runs = []
+    for final in sorted(root.glob("runs/*/*/seed*/final.json")):
+        config = json.loads((final.parent / "config.json").read_text())
+        wall_time = json.loads(final.read_text())["wall_time"]
+        spec = spec_of(
+            config["agent"], config["task"], config["seed"], config["budget"], config["config"]
+        )
+        runs.append((spec, wall_time, config.get("cpu", {}).get("model", "?")))
+    return runs
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "folders", nargs="*", type=Path, help="results folders (default: the quick submissions)"
+    )
+    args = parser.parse_args()
+    runs = [run for folder in args.folders for run in folder_runs(folder)] or submitted_runs()
+    groups: dict[tuple[str, str, str, str], list[tuple[float, float]]] = {}
+    for spec, wall_time, cpu in runs:
+        budget = spec.budget + "".join(f",{k}={v}" for k, v in spec.settings)
+        key = (spec.task, spec.label, budget, cpu)
+        groups.setdefault(key, []).append((wall_time / 60, estimate_seconds(spec) / 60))
+    print("| task | agent | budget | CPU | runs | measured min (median) | estimate min | ratio |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (task, label, budget, cpu), pairs in sorted(groups.items()):
+        measured = statistics.median(m for m, _ in pairs)
+        estimate = pairs[0][1]
+        print(
+            f"| {task} | {label} | {budget} | {cpu} | {len(pairs)} | {measured:.1f} | "
+            f"{estimate:.1f} | {estimate / measured:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
