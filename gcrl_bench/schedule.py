@@ -13,7 +13,7 @@ from gcrl_bench.locks import RunBusy
 from gcrl_bench.records import RecordError, RunFolder
 from gcrl_bench.runner import Event, run_one
 from gcrl_bench.specs import RunSpec
-from gcrl_bench.trainer import TEST_ENV_COPIES
+from gcrl_bench.trainer import played_test_episodes
 
 
 def run_many(
@@ -188,8 +188,7 @@ def estimate_seconds(spec: RunSpec, done: int = 0) -> float:
     remaining = max(0, budget.epochs - done)
     random_episodes = getattr(config, "random_episodes", 0) if done == 0 else 0
     random_steps, _ = budget.counts_after(0, task, random_episodes)
-    test_copies = max(1, min(budget.test_episodes, TEST_ENV_COPIES))
-    test_played = -(-budget.test_episodes // test_copies) * test_copies  # whole rounds of copies
+    test_played = played_test_episodes(budget.test_episodes)
     steps_per_epoch = (budget.cycles(task) * budget.episodes_per_cycle + test_played) * task.horizon
     env_seconds = (random_steps + remaining * steps_per_epoch) / _STEPS_PER_SECOND[task.family]
     base, per_step = _UPDATE_COST.get(spec.agent, (1.0, 0.25))

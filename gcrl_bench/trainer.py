@@ -34,6 +34,16 @@ from gcrl_bench.overlap import Collector
 TEST_ENV_COPIES = 12  # test episodes run 12 at a time
 
 
+def copies_for_tests(test_episodes: int) -> int:
+    return min(test_episodes, TEST_ENV_COPIES)
+
+
+def played_test_episodes(test_episodes: int) -> int:
+    """Test episodes run in whole rounds of the test env copies; the first `test_episodes` score."""
+    copies = copies_for_tests(test_episodes)
+    return math.ceil(test_episodes / copies) * copies
+
+
 @dataclass
 class EpochRecord:
     epoch: int  # 1-based
@@ -66,7 +76,7 @@ class Trainer:
     ):
         self.agent, self.budget, self.spec = agent, budget, agent.spec
         self.train_envs = seeded_envs(self.spec, budget.episodes_per_cycle, seed * 1000)
-        copies = min(budget.test_episodes, TEST_ENV_COPIES)
+        copies = copies_for_tests(budget.test_episodes)
         self.test_envs = seeded_envs(self.spec, copies, seed * 1000 + 500)
         self.precision = check_precision(precision)
         if compiled:
