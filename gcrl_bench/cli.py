@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import os
 import re
 import select
 import signal
 import sys
 from pathlib import Path
+from typing import Any
 
 from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
@@ -435,6 +437,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         verification_record,
         verify,
         version_notes,
+        with_earlier_runs,
     )
 
     try:
@@ -494,9 +497,20 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
             print(f"{args.file} changed while it was replayed; not recorded: verify it again")
             return 1
         path = Path(args.dir) / "verified" / document["track"] / f"{document['name']}.json"
-        write_json(path, verification_record(sha256, document, replays))
-        print(f"recorded: {path}")
+        record = verification_record(sha256, document, replays)
+        record, kept = with_earlier_runs(record, _earlier_record(path), document)
+        write_json(path, record)
+        also = f", with {kept} run(s) its earlier record replayed on this setup" if kept else ""
+        print(f"recorded: {path}{also}")
     return 0 if matched == len(replays) else 1
+
+
+def _earlier_record(path: Path) -> Any:
+    """The verification record at `path`, None if there is none or it is not JSON (replaced)."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
 
 
 def _changed_since(file: str, sha256: str) -> bool:
@@ -569,7 +583,8 @@ def _add_leaderboard_verbs(verbs) -> None:
     replay.add_argument(
         "--record",
         action="store_true",
-        help="on a full match, write DIR/verified/TRACK/NAME.json for the board",
+        help="on a full match, write DIR/verified/TRACK/NAME.json for the board, keeping "
+        "the runs an earlier record of the same setup replayed",
     )
     replay.add_argument(
         "--dir",

@@ -293,3 +293,33 @@ def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) 
             for r in replays
         ],
     }
+
+
+SETUP = ("submission", "sha256", "versions", "code", "agent_code", "cpu")  # what one record vouches
+
+
+def with_earlier_runs(record: dict, earlier: Any, document: dict) -> tuple[dict, int]:
+    """The record of this replay, joined by the runs an earlier record replayed on the same setup
+    (the same file, versions, code, agent code and CPU) that this one did not, or did for fewer
+    epochs, so a submission can be verified a few seeds at a time; and how many runs it kept. An
+    earlier record of another setup, or not one gcrl-bench wrote on a full match, is replaced."""
+    runs = earlier.get("runs") if isinstance(earlier, dict) else None
+    same = isinstance(runs, list) and all(earlier.get(key) == record.get(key) for key in SETUP)
+    if not same or not all(isinstance(r, dict) and r.get("matches") is True for r in runs):
+        return record, 0
+    theirs_of = {(run.get("task"), run.get("seed")): run for run in runs}
+    ours_of = {(run["task"], run["seed"]): run for run in record["runs"]}
+    joined, kept = [], 0
+    for key in [(run["task"], run["seed"]) for run in document["runs"]]:  # the file's order
+        ours, theirs = ours_of.get(key), theirs_of.get(key)
+        if theirs is not None and (ours is None or _epochs(ours) < _epochs(theirs)):
+            joined.append(theirs)
+            kept += 1
+        elif ours is not None:
+            joined.append(ours)
+    return {**record, "runs": joined}, kept
+
+
+def _epochs(run: dict) -> int:
+    epochs = run.get("epochs")
+    return epochs if isinstance(epochs, int) else 0

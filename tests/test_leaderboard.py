@@ -1091,19 +1091,49 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert str(row.verified).endswith(f", {cpu()['kernels']} kernels{tail}")
     assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # what the table shows
     assert row.verified.share == 0.5  # what the table sorts it by: "yes" 1, "no" 0
-    again = ["leaderboard", "verify", str(path), "--record", "--dir", str(board), "--epochs", "2"]
-    assert main([*again, "--seeds", "222"]) == 0
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
-    assert row.verified.coverage == "1/2 runs, 2/2 epochs"  # a new record replaces the old
-    assert row.verified.share == 0.5
-    assert main(again) == 0
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
-    assert row.verified.coverage == "yes"  # every run to its last epoch
     document = json.loads(path.read_text())
     document["description"] = "changed after the replay"
     write_json(path, document)
     (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
     assert row.verified is None
+
+
+def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(real, tmp_path, capsys):
+    board = tmp_path / "board"
+    path = board / "submissions" / "smoke" / "her.json"
+    path.parent.mkdir(parents=True)
+    shutil.copy(real, path)
+    record_path = board / "verified" / "smoke" / "her.json"
+    replay = ["leaderboard", "verify", str(path), "--record", "--dir", str(board)]
+
+    def replayed() -> list[tuple[int, int]]:
+        return [(run["seed"], run["epochs"]) for run in json.loads(record_path.read_text())["runs"]]
+
+    assert main([*replay, "--seeds", "222", "--epochs", "2"]) == 0
+    assert replayed() == [(222, 2)]
+    capsys.readouterr()
+    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert capsys.readouterr().out.endswith(
+        f"recorded: {record_path}, with 1 run(s) its earlier record replayed on this setup\n"
+    )
+    assert replayed() == [(111, 1), (222, 2)]  # in the file's order
+    assert main([*replay, "--epochs", "1"]) == 0
+    assert replayed() == [(111, 1), (222, 2)]  # a shorter replay keeps the longer one
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # the fewest epochs of any run
+    assert main([*replay, "--seeds", "111", "--epochs", "2"]) == 0
+    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    assert row.verified.coverage == "yes"  # every run to its last epoch, in three replays
+    elsewhere = json.loads(record_path.read_text())
+    elsewhere["cpu"] = {"model": "another CPU", "kernels": "AVX512"}
+    write_json(record_path, elsewhere)
+    assert main([*replay, "--seeds", "222", "--epochs", "1"]) == 0
+    assert replayed() == [(222, 1)]  # one record vouches for one setup: another's is replaced
+    elsewhere = json.loads(record_path.read_text())
+    elsewhere["runs"][0]["matches"] = False  # not what --record writes
+    write_json(record_path, elsewhere)
+    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert replayed() == [(111, 1)]
 
 
 def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_build(
