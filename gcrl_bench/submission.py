@@ -6,9 +6,10 @@ run (task, seed, final success, ISB, TSB, the success curve, every epoch's recor
 config, versions). `validate` checks the schema with jsonschema and then what a schema cannot
 say: the track's tasks, seeds and budget; counters (env steps, updates) that are what that budget
 implies on the task; records that agree with each other; a plausible wall time; success rates
-that count test episodes; no run's records under two seeds; the versions that shape results; a
-built-in agent's name used for that agent's own code, with its defaults, only. Every problem
-comes back at once, each with its path in the file (`runs[3].seed`).
+that count test episodes; no run's records under two seeds; the versions that shape results, and
+one version of the packages defining the tasks across a task's runs; a built-in agent's name
+used for that agent's own code, with its defaults, only. Every problem comes back at once, each
+with its path in the file (`runs[3].seed`).
 """
 
 from __future__ import annotations
@@ -274,6 +275,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
             problems += budget_problems(i, run.get("budget"), track)
             problems += run_consistency(i, run, track)
     problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
+    problems += task_version_problems(runs)
     problems += builtin_problems(document, track) + builtin_agent_problems(document)
     return _sorted(problems)
 
@@ -566,7 +568,7 @@ def _version_problems(at: str, versions: Any) -> list[Problem]:
     """The versions that shape results, recorded so that a replay can use the same."""
     if not isinstance(versions, dict):
         return []
-    missing = [name for name in PACKAGES if versions.get(name) in (None, "", "not installed")]
+    missing = [name for name in PACKAGES if not _recorded(versions.get(name))]
     if not missing:
         return []
     return [
@@ -576,6 +578,10 @@ def _version_problems(at: str, versions: Any) -> list[Problem]:
             "results (gcrl-bench run does)",
         )
     ]
+
+
+def _recorded(version: Any) -> bool:
+    return version not in (None, "", "not installed")
 
 
 def _runs_by_key(runs: list) -> Iterator[tuple[int, str, int]]:
@@ -711,6 +717,45 @@ def config_problems(runs: list) -> list[Problem]:
                         f"share their {key}",
                     )
                 )
+    return problems
+
+
+TASK_PACKAGES = ("gymnasium", "gymnasium-robotics", "mujoco", "metaworld", "minigrid")
+
+
+def task_version_problems(runs: list) -> list[Problem]:
+    """A task's runs were made, and resumed, at one version of the packages that define the
+    tasks: at another a task can be another (its physics, its goals), so the seeds would not be
+    runs of one task. Numpy and torch may differ; they change the last bits, not the task."""
+    problems = []
+    first_on: dict[str, tuple[str, dict]] = {}
+    for i, run in enumerate(runs):
+        if not isinstance(run, dict) or not isinstance(run.get("task"), str):
+            continue
+        setups = [(f"runs[{i}].versions", run.get("versions"))]
+        earlier = run.get("earlier_setups")
+        if isinstance(earlier, list):
+            setups += [
+                (f"runs[{i}].earlier_setups[{k}].versions", setup.get("versions"))
+                for k, setup in enumerate(earlier)
+                if isinstance(setup, dict) and "versions" in setup
+            ]
+        for at, versions in setups:
+            if not isinstance(versions, dict):  # the schema's problem
+                continue
+            where, shared = first_on.setdefault(run["task"], (at, versions))
+            problems += [
+                Problem(
+                    f"{at}.{name}",
+                    f"{versions.get(name)!r}, but {where}.{name} is {shared.get(name)!r} on "
+                    f"{run['task']}; a task's runs are made at one version of the packages that "
+                    f"define the tasks ({', '.join(TASK_PACKAGES)}): rerun them at one",
+                )
+                for name in TASK_PACKAGES
+                if _recorded(versions.get(name))
+                and _recorded(shared.get(name))  # else a missing version, said once
+                and versions[name] != shared[name]
+            ]
     return problems
 
 

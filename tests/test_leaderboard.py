@@ -492,6 +492,25 @@ def test_missing_versions_are_refused(valid):
     ]
 
 
+def test_a_task_s_runs_are_made_at_one_version_of_the_packages_defining_the_tasks(valid):
+    fetch, other = _index(valid, "FetchSlide", 333), _index(valid, "HandReach", 222)
+    first = _index(valid, "FetchSlide", 111)
+    valid["runs"][fetch]["versions"]["mujoco"] = "3.2.7"
+    valid["runs"][other]["earlier_setups"] = [{"epochs": 3, "versions": {"minigrid": "2.3.1"}}]
+    for i, run in enumerate(valid["runs"]):
+        run["versions"]["torch"] = f"2.{i}.0"  # torch and numpy change bits, not the task
+    first_hand = _index(valid, "HandReach", 111)
+    assert _messages(valid) == [
+        f"runs[{fetch}].versions.mujoco: '3.2.7', but runs[{first}].versions.mujoco is '1.0' on "
+        "FetchSlide; a task's runs are made at one version of the packages that define the tasks "
+        "(gymnasium, gymnasium-robotics, mujoco, metaworld, minigrid): rerun them at one",
+        f"runs[{other}].earlier_setups[0].versions.minigrid: '2.3.1', but runs[{first_hand}]"
+        ".versions.minigrid is '1.0' on HandReach; a task's runs are made at one version of the "
+        "packages that define the tasks (gymnasium, gymnasium-robotics, mujoco, metaworld, "
+        "minigrid): rerun them at one",
+    ]
+
+
 def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     valid["name"] = "BR_MHER-n3"
     assert _messages(valid) == [
