@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import difflib
+import functools
 import numbers
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -185,8 +187,13 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
 
 
-def _make_for_gym(task_name: str, **kwargs: Any) -> GoalTask:
-    return make(task_name, **kwargs)
+def __getattr__(attribute: str) -> Callable[..., GoalTask]:
+    """`make_<Task>`, the entry point of the task's Gymnasium id: `make` with the task bound, so
+    that no kwarg of gym.make can build another task under the id (and its horizon)."""
+    name = attribute.removeprefix("make_")
+    if attribute.startswith("make_") and name in _BY_NAME:
+        return functools.partial(make, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {attribute!r}")
 
 
 def register_gym_ids() -> None:
@@ -201,8 +208,7 @@ def register_gym_ids() -> None:
         if spec.gym_id not in gym.registry:
             gym.register(
                 id=spec.gym_id,
-                entry_point="gcrl_bench.envs.registry:_make_for_gym",
-                kwargs={"task_name": spec.name},
+                entry_point=f"gcrl_bench.envs.registry:make_{spec.name}",
                 max_episode_steps=spec.horizon,
                 disable_env_checker=True,
             )

@@ -220,13 +220,21 @@ def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
     assert made.spec.id == f"gcrl_bench/{name}-v0"
     assert made.spec.max_episode_steps == gym.spec(made.spec.id).max_episode_steps
     assert made.spec.max_episode_steps == envs.task_spec(name).horizon
-    assert made.spec.kwargs == {"task_name": name, "render_mode": "rgb_array"}
+    assert made.spec.kwargs == {"render_mode": "rgb_array"}
     again = gym.make(made.spec)
     assert again.render_mode == "rgb_array"
     first, _ = made.reset(seed=5)
     second, _ = again.reset(seed=5)
     for key in first:
         np.testing.assert_array_equal(first[key], second[key])
+
+
+def test_no_kwarg_of_gym_make_builds_another_task_under_an_id():
+    # before: the id's kwargs named its task, and gym.make's own kwargs replace those
+    with pytest.raises(TypeError, match="task_name"):
+        gym.make("gcrl_bench/GridEmpty25-v0", task_name="GridEmpty50")
+    with pytest.raises(TypeError, match="multiple values for argument 'task'"):
+        gym.make("gcrl_bench/GridEmpty25-v0", task="GridEmpty50")
 
 
 def test_make_refuses_another_value_of_the_task_s_own_settings_and_a_bad_seed():
