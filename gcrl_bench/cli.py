@@ -477,13 +477,14 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         f"replaying {len(chosen)} run(s) of {document['name']} ({document['agent']}) for "
         f"{epochs} epoch(s) each"
         + (f", all they have (--epochs {args.epochs})" if epochs < args.epochs else "")
+        + (f", {min(args.jobs, len(chosen))} at a time" if args.jobs > 1 else "")
     )
     notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
     notes += code_notes(chosen, loaded_code())
     notes += agent_code_notes(chosen, agent_source(agent_class(document["agent"])))
     for note in notes + resume_notes(chosen):
         print(f"note: {note}")
-    replays = verify(document, args.epochs, seeds, tasks, show)
+    replays = verify(document, args.epochs, seeds, tasks, show, args.jobs)
     matched = sum(r.matches for r in replays)
     print(f"{matched} of {len(replays)} runs match")
     if matched < len(replays):
@@ -577,6 +578,13 @@ def _add_leaderboard_verbs(verbs) -> None:
         default=2,
         help="epochs replayed per run (default: %(default)s); the board's verified 'yes' needs "
         "every epoch of every run replayed, and --record",
+    )
+    replay.add_argument(
+        "--jobs",
+        type=_count,
+        default=1,
+        help="runs replayed at a time, one process each, each with the torch threads its run "
+        "recorded (default: %(default)s)",
     )
     replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
     replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")

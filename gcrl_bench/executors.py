@@ -14,7 +14,9 @@ import tempfile
 import threading
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 
 from gcrl_bench.records import RecordError
@@ -63,32 +65,54 @@ class LocalExecutor(Executor):
         return found
 
     def close(self, cancel: bool) -> None:
-        if cancel:  # the pool's own shutdown waits for running jobs: end their processes first
-            if hasattr(self._pool, "terminate_workers"):  # Python 3.14
-                self._pool.terminate_workers()
-            else:
-                for process in list(getattr(self._pool, "_processes", {}).values()):
-                    process.terminate()
-        self._pool.shutdown(wait=True, cancel_futures=cancel)
+        _shut(self._pool, cancel)
         self._queue.close()
+
+
+@contextmanager
+def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
+    """`jobs` spawned worker processes that leave Ctrl-C to the driver and end with it; an
+    exception in the block (Ctrl-C) ends the jobs still running rather than waiting for them."""
+    pool = ProcessPoolExecutor(jobs, mp.get_context("spawn"), initializer=_start_worker)
+    try:
+        yield pool
+    except BaseException:
+        _shut(pool, cancel=True)
+        raise
+    _shut(pool, cancel=False)
+
+
+def _shut(pool: ProcessPoolExecutor, cancel: bool) -> None:
+    if cancel:  # the pool's own shutdown waits for running jobs: end their processes first
+        if hasattr(pool, "terminate_workers"):  # Python 3.14
+            pool.terminate_workers()
+        else:
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+    pool.shutdown(wait=True, cancel_futures=cancel)
 
 
 _worker_queue = None  # a local worker's channel to the driver, set when the worker starts
 
 
-def _start_local_worker(queue, threads: int) -> None:
+def _start_worker() -> None:
     """A pool worker: leaves Ctrl-C to the driver, and ends with it."""
-    global _worker_queue
-    from gcrl_bench.baselines.threads import set_torch_threads
     from gcrl_bench.records import loaded_code
 
     # Ctrl-C reaches the whole process group; the driver ends the workers, and a worker's own
     # KeyboardInterrupt would only print a traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
+    loaded_code()  # pinned as the worker imports the code (inherited where it forks)
+
+
+def _start_local_worker(queue, threads: int) -> None:
+    global _worker_queue
+    from gcrl_bench.baselines.threads import set_torch_threads
+
+    _start_worker()
     _worker_queue = queue
     set_torch_threads(threads)
-    loaded_code()  # pinned as the worker imports the code (inherited where it forks)
 
 
 def _run_local(spec: RunSpec, root: Path) -> dict:

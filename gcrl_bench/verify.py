@@ -14,6 +14,7 @@ import datetime
 import hashlib
 import json
 from collections.abc import Callable, Sequence
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -264,13 +265,24 @@ def verify(
     seeds: Sequence[int] | None = None,
     tasks: Sequence[str] | None = None,
     report: Callable[[Replay], None] = lambda r: None,
+    jobs: int = 1,
 ) -> list[Replay]:
-    """Replays the chosen runs of a valid submission; `report` hears of each as it ends."""
-    replays = []
-    for run in select_runs(document, seeds, tasks):
-        replays.append(replay(document["agent"], run, epochs))
-        report(replays[-1])
-    return replays
+    """Replays the chosen runs of a valid submission, in the file's order; `report` hears of each
+    as it ends. With `jobs` > 1 they replay that many at a time, each in a process of its own."""
+    chosen = select_runs(document, seeds, tasks)
+    if jobs == 1:
+        replays = []
+        for run in chosen:
+            replays.append(replay(document["agent"], run, epochs))
+            report(replays[-1])
+        return replays
+    from gcrl_bench.executors import process_pool
+
+    with process_pool(min(jobs, len(chosen))) as pool:
+        futures = [pool.submit(replay, document["agent"], run, epochs) for run in chosen]
+        for future in as_completed(futures):
+            report(future.result())
+    return [future.result() for future in futures]
 
 
 def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) -> dict:

@@ -1,10 +1,11 @@
-"""How a run executes: --overlap (collection in a second process, one cycle behind),
---precision bf16 (autocast updates with fp32 outputs, targets, losses and optimizer state) and
---compile (the MLPs through torch.compile)."""
+"""How a run executes: worker processes, --overlap (collection in a second process, one cycle
+behind), --precision bf16 (autocast updates with fp32 outputs, targets, losses and optimizer
+state) and --compile (the MLPs through torch.compile)."""
 
 import copy
 import dataclasses
 import os
+import time
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from gcrl_bench.budgets import get_budget
 from gcrl_bench.cli import main
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
+from gcrl_bench.executors import process_pool
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
 from gcrl_bench.runner import run_one
@@ -36,6 +38,17 @@ needs_compiler = pytest.mark.skipif(
 
 def _without_wall_time(records):
     return [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
+
+
+def test_a_process_pool_ends_its_running_jobs_when_its_block_raises():
+    began = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), process_pool(1) as pool:
+        worker = pool.submit(os.getpid).result()
+        pool.submit(time.sleep, 60)
+        raise KeyboardInterrupt  # Ctrl-C while a replay runs
+    assert time.monotonic() - began < 30  # not the job's minute
+    with pytest.raises(ProcessLookupError):
+        os.kill(worker, 0)
 
 
 def test_overlapping_episodes_come_from_the_actor_one_cycle_behind():

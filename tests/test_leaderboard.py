@@ -156,6 +156,23 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
     ]
 
 
+def test_replays_in_parallel_come_back_as_serial_ones_in_the_file_s_order(real, capsys):
+    document = json.loads(real.read_text())
+    document["runs"][0]["epoch_records"][0]["train"]["critic_loss"] *= 1.01  # seed 111 forged
+    argv = ["leaderboard", "verify", str(real), "--epochs", "1"]
+    assert main([*argv, "--jobs", "1"]) == 0
+    serial = capsys.readouterr().out
+    write_json(real, document)
+    assert main([*argv, "--jobs", "3"]) == 1
+    out = capsys.readouterr().out
+    assert "replaying 2 run(s) of her (her) for 1 epoch(s) each, 2 at a time" in out
+    assert "FetchReach seed 111, 1 epoch(s): MISMATCH (1 values)" in out
+    assert "FetchReach seed 222, 1 epoch(s): match" in out and "1 of 2 runs match" in out
+    replays = verify(document, epochs=1, jobs=2)
+    assert [(r.seed, r.matches) for r in replays] == [(111, False), (222, True)]
+    assert "FetchReach seed 111, 1 epoch(s): match" in serial
+
+
 def _record_seed_222(path: Path, board: Path) -> int:
     """`leaderboard verify --record` of seed 222's first epoch, into a new board folder."""
     (board / "submissions").mkdir(parents=True)
