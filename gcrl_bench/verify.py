@@ -314,9 +314,11 @@ def with_earlier_runs(record: dict, earlier: Any, document: dict) -> tuple[dict,
     """The record of this replay, joined by the runs an earlier record replayed on the same setup
     (the same file, versions, code, agent code and CPU) that this one did not, or did for fewer
     epochs, so a submission can be verified a few seeds at a time; and how many runs it kept. An
-    earlier record of another setup, or not one gcrl-bench wrote on a full match, is replaced."""
+    earlier record of another setup, or of a checkout with changes (which changes, it cannot say),
+    or not one gcrl-bench wrote on a full match, is replaced."""
     runs = earlier.get("runs") if isinstance(earlier, dict) else None
     same = isinstance(runs, list) and all(earlier.get(key) == record.get(key) for key in SETUP)
+    same = same and not (record["code"] or {}).get("modified")
     if not same or not all(isinstance(r, dict) and r.get("matches") is True for r in runs):
         return record, 0
     theirs_of = {(run.get("task"), run.get("seed")): run for run in runs}

@@ -1134,7 +1134,11 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert row.verified is None
 
 
-def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(real, tmp_path, capsys):
+def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
+    real, tmp_path, capsys, monkeypatch
+):
+    code = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": False}
+    monkeypatch.setattr("gcrl_bench.verify.loaded_code", lambda: code)  # a clean checkout's
     board = tmp_path / "board"
     path = board / "submissions" / "smoke" / "her.json"
     path.parent.mkdir(parents=True)
@@ -1168,6 +1172,10 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(real, t
     elsewhere = json.loads(record_path.read_text())
     elsewhere["runs"][0]["matches"] = False  # not what --record writes
     write_json(record_path, elsewhere)
+    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert replayed() == [(111, 1)]
+    code["modified"] = True  # a checkout with changes: which, the records cannot tell apart
+    assert main([*replay, "--seeds", "222", "--epochs", "1"]) == 0
     assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
     assert replayed() == [(111, 1)]
 
