@@ -466,10 +466,19 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         )
 
     def show(replay) -> None:
-        verdict = "match" if replay.matches else f"MISMATCH ({len(replay.differences)} values)"
-        print(f"{replay.task} seed {replay.seed}, {replay.epochs} epoch(s): {verdict}", flush=True)
+        if replay.matches:
+            print(f"{replay.task} seed {replay.seed}, {replay.epochs} epoch(s): match", flush=True)
+            return
+        print(
+            f"{replay.task} seed {replay.seed}: MISMATCH in epoch {replay.epochs} "
+            f"({len(replay.differences)} values); its replay stops there",
+            flush=True,
+        )
         for difference in replay.differences[:5]:
             print(f"  {difference}")
+
+    def show_epoch(task: str, seed: int, epoch: int) -> None:
+        print(f"{task} seed {seed}: epoch {epoch} of {epochs} identical", flush=True)
 
     chosen = select_runs(document, seeds, tasks)
     epochs = min(args.epochs, max(len(run["epoch_records"]) for run in chosen))
@@ -484,7 +493,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     notes += agent_code_notes(chosen, agent_source(agent_class(document["agent"])))
     for note in notes + resume_notes(chosen):
         print(f"note: {note}")
-    replays = verify(document, args.epochs, seeds, tasks, show, args.jobs)
+    replays = verify(document, args.epochs, seeds, tasks, show, args.jobs, show_epoch)
     matched = sum(r.matches for r in replays)
     print(f"{matched} of {len(replays)} runs match")
     if matched < len(replays):

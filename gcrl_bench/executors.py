@@ -14,10 +14,10 @@ import tempfile
 import threading
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
-from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from gcrl_bench.records import RecordError
 from gcrl_bench.runner import Event, run_one
@@ -42,81 +42,91 @@ class Executor(ABC):
         """Releases the workers; `cancel` stops the runs still going (their epochs stay on disk)."""
 
 
-class LocalExecutor(Executor):
-    """`jobs` spawned processes on this machine, `threads` torch threads each."""
+class WorkerPool:
+    """`jobs` spawned processes that leave Ctrl-C to the driver and end with it, `threads` torch
+    threads each (None: as torch starts). Their jobs send events with `post`, which `events`
+    hands to the driver; leaving a `with` block on an exception (Ctrl-C) ends the jobs still
+    running rather than waiting for them."""
 
-    def __init__(self, root: Path, jobs: int, threads: int):
+    def __init__(self, jobs: int, threads: int | None = None):
         context = mp.get_context("spawn")  # torch is not fork-safe once its threads started
         # A SimpleQueue writes each event before the worker's result goes back: the driver never
-        # sees a run finish before its last epoch.
+        # sees a job finish before its last event.
         self._queue = context.SimpleQueue()
-        self._root = root
         self._pool = ProcessPoolExecutor(
-            jobs, context, initializer=_start_local_worker, initargs=(self._queue, threads)
+            jobs, context, initializer=_start_worker, initargs=(self._queue, threads)
         )
 
-    def submit(self, spec: RunSpec) -> Future:
-        return self._pool.submit(_run_local, spec, self._root)
+    def submit(self, job: Callable, *args: Any) -> Future:
+        return self._pool.submit(job, *args)
 
-    def events(self) -> list[Event]:
+    def events(self) -> list:
+        """The events the jobs posted since the last call; never blocks."""
         found = []
         while not self._queue.empty():
             found.append(self._queue.get())
         return found
 
     def close(self, cancel: bool) -> None:
-        _shut(self._pool, cancel)
+        if cancel:  # the pool's own shutdown waits for running jobs: end their processes first
+            if hasattr(self._pool, "terminate_workers"):  # Python 3.14
+                self._pool.terminate_workers()
+            else:
+                for process in list(getattr(self._pool, "_processes", {}).values()):
+                    process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=cancel)
         self._queue.close()
 
+    def __enter__(self) -> WorkerPool:
+        return self
 
-@contextmanager
-def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
-    """`jobs` spawned worker processes that leave Ctrl-C to the driver and end with it; an
-    exception in the block (Ctrl-C) ends the jobs still running rather than waiting for them."""
-    pool = ProcessPoolExecutor(jobs, mp.get_context("spawn"), initializer=_start_worker)
-    try:
-        yield pool
-    except BaseException:
-        _shut(pool, cancel=True)
-        raise
-    _shut(pool, cancel=False)
+    def __exit__(self, kind: type | None, *_: object) -> None:
+        self.close(cancel=kind is not None)
 
 
-def _shut(pool: ProcessPoolExecutor, cancel: bool) -> None:
-    if cancel:  # the pool's own shutdown waits for running jobs: end their processes first
-        if hasattr(pool, "terminate_workers"):  # Python 3.14
-            pool.terminate_workers()
-        else:
-            for process in list(getattr(pool, "_processes", {}).values()):
-                process.terminate()
-    pool.shutdown(wait=True, cancel_futures=cancel)
+class LocalExecutor(Executor):
+    """`jobs` spawned processes on this machine, `threads` torch threads each."""
+
+    def __init__(self, root: Path, jobs: int, threads: int):
+        self._workers = WorkerPool(jobs, threads)
+        self._root = root
+
+    def submit(self, spec: RunSpec) -> Future:
+        return self._workers.submit(_run_local, spec, self._root)
+
+    def events(self) -> list[Event]:
+        return self._workers.events()
+
+    def close(self, cancel: bool) -> None:
+        self._workers.close(cancel)
 
 
-_worker_queue = None  # a local worker's channel to the driver, set when the worker starts
+_worker_queue = None  # a pool worker's channel to the driver, set when the worker starts
 
 
-def _start_worker() -> None:
+def post(event: Any) -> None:
+    """Sends an event from a pool worker's job to the driver (WorkerPool.events)."""
+    _worker_queue.put(event)
+
+
+def _start_worker(queue, threads: int | None) -> None:
     """A pool worker: leaves Ctrl-C to the driver, and ends with it."""
+    global _worker_queue
+    from gcrl_bench.baselines.threads import set_torch_threads
     from gcrl_bench.records import loaded_code
 
     # Ctrl-C reaches the whole process group; the driver ends the workers, and a worker's own
     # KeyboardInterrupt would only print a traceback
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _exit_with_parent()
+    _worker_queue = queue
+    if threads is not None:
+        set_torch_threads(threads)
     loaded_code()  # pinned as the worker imports the code (inherited where it forks)
 
 
-def _start_local_worker(queue, threads: int) -> None:
-    global _worker_queue
-    from gcrl_bench.baselines.threads import set_torch_threads
-
-    _start_worker()
-    _worker_queue = queue
-    set_torch_threads(threads)
-
-
 def _run_local(spec: RunSpec, root: Path) -> dict:
-    return run_one(spec, root, _worker_queue.put)
+    return run_one(spec, root, post)
 
 
 def _exit_with_parent() -> None:

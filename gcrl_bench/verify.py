@@ -14,8 +14,9 @@ import datetime
 import hashlib
 import json
 from collections.abc import Callable, Sequence
-from concurrent.futures import as_completed
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,7 @@ IGNORED = ("wall_time",)  # the only field of an epoch record that depends on th
 class Replay:
     task: str
     seed: int
-    epochs: int
+    epochs: int  # replayed: all that were asked for, or up to the first that differs
     differences: tuple[str, ...]  # "epoch 2 success_rate: submitted 0.9, replayed 0.8"
 
     @property
@@ -101,10 +102,14 @@ def settings_problems(document: dict) -> list[str]:
     return problems
 
 
-def replay(agent: str, run: dict, epochs: int) -> Replay:
-    """Re-runs one submitted run for its first `epochs` epochs, with its recorded config, seed,
-    budget, thread count and precision, and compares every epoch record but the wall time (on
-    runs that recorded no code commit, the actor loss as they recorded it)."""
+def replay(
+    agent: str, run: dict, epochs: int, on_epoch: Callable[[int], None] = lambda epoch: None
+) -> Replay:
+    """Re-runs one submitted run, up to its first `epochs` epochs, with its recorded config, seed,
+    budget, thread count and precision, comparing each epoch's record as it ends with the
+    submitted one, all but the wall time (on runs that recorded no code commit, the actor loss
+    as they recorded it). It stops at the first epoch that differs: training amplifies a
+    difference, so later epochs would only differ more. `on_epoch` hears of each identical one."""
     import torch
 
     from gcrl_bench.budgets import get_budget
@@ -114,33 +119,40 @@ def replay(agent: str, run: dict, epochs: int) -> Replay:
 
     cls = agent_class(agent)
     config = cls.Config(**run["config"])
-    epochs = min(epochs, len(run["epoch_records"]))
-    budget = dataclasses.replace(get_budget(run["budget"]["name"]), epochs=epochs)
+    submitted = run["epoch_records"][:epochs]
+    budget = dataclasses.replace(get_budget(run["budget"]["name"]), epochs=len(submitted))
+    ignored, factor = IGNORED, None
+    if "code" not in run:  # made before TD3's actor loss was the mean of its own steps
+        factor = actor_loss_before_code(config, budget.batches_per_cycle)
+        if factor is None:
+            ignored = (*IGNORED, "actor_loss")
     threads = torch.get_num_threads()
     torch.set_num_threads(run.get("torch_threads") or 1)
     try:
         agent = cls(task_spec(run["task"]), config, seed=run["seed"])
         precision = run.get("precision", "fp32")
         with Trainer(agent, budget, run["seed"], precision=precision) as trainer:
-            replayed = [_as_json(trainer.run_epoch().to_dict()) for _ in range(epochs)]
+            for epoch, record in enumerate(submitted, 1):
+                got = _as_json(trainer.run_epoch().to_dict())
+                if factor is not None and "actor_loss" in got.get("train", {}):
+                    got["train"]["actor_loss"] *= factor
+                differences = tuple(
+                    f"epoch {epoch} {field}: submitted {a!r}, replayed {b!r}"
+                    for field, a, b in differing_fields(record, got, ignored)
+                )
+                if differences:
+                    break
+                on_epoch(epoch)
     finally:
         torch.set_num_threads(threads)
-    ignored = IGNORED
-    if "code" not in run:  # made before TD3's actor loss was the mean of its own steps
-        factor = actor_loss_before_code(config, budget.batches_per_cycle)
-        if factor is None:
-            ignored = (*IGNORED, "actor_loss")
-        else:
-            for train in (record.get("train", {}) for record in replayed):
-                if "actor_loss" in train:
-                    train["actor_loss"] *= factor
-    differences = []
-    for epoch, (submitted, got) in enumerate(zip(run["epoch_records"], replayed, strict=False), 1):
-        differences += [
-            f"epoch {epoch} {field}: submitted {a!r}, replayed {b!r}"
-            for field, a, b in differing_fields(submitted, got, ignored)
-        ]
-    return Replay(run["task"], run["seed"], epochs, tuple(differences))
+    return Replay(run["task"], run["seed"], epoch, differences)
+
+
+def _replay_posting(agent: str, run: dict, epochs: int) -> Replay:
+    """`replay` in a pool worker, which posts each identical epoch to the driver."""
+    from gcrl_bench.executors import post
+
+    return replay(agent, run, epochs, lambda epoch: post((run["task"], run["seed"], epoch)))
 
 
 def actor_loss_before_code(config: Any, batches_per_cycle: int) -> float | None:
@@ -266,22 +278,29 @@ def verify(
     tasks: Sequence[str] | None = None,
     report: Callable[[Replay], None] = lambda r: None,
     jobs: int = 1,
+    on_epoch: Callable[[str, int, int], None] = lambda task, seed, epoch: None,
 ) -> list[Replay]:
-    """Replays the chosen runs of a valid submission, in the file's order; `report` hears of each
-    as it ends. With `jobs` > 1 they replay that many at a time, each in a process of its own."""
-    chosen = select_runs(document, seeds, tasks)
+    """Replays the chosen runs of a valid submission, `jobs` at a time (each in a process of its
+    own where more than one), and returns them in the file's order. `report` hears of each as it
+    ends, `on_epoch(task, seed, epoch)` of each epoch found identical."""
+    chosen, agent = select_runs(document, seeds, tasks), document["agent"]
     if jobs == 1:
         replays = []
         for run in chosen:
-            replays.append(replay(document["agent"], run, epochs))
+            replays.append(replay(agent, run, epochs, partial(on_epoch, run["task"], run["seed"])))
             report(replays[-1])
         return replays
-    from gcrl_bench.executors import process_pool
+    from gcrl_bench.executors import WorkerPool
 
-    with process_pool(min(jobs, len(chosen))) as pool:
-        futures = [pool.submit(replay, document["agent"], run, epochs) for run in chosen]
-        for future in as_completed(futures):
-            report(future.result())
+    with WorkerPool(min(jobs, len(chosen))) as workers:
+        futures = [workers.submit(_replay_posting, agent, run, epochs) for run in chosen]
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+            for event in workers.events():  # a job's events are sent before its result
+                on_epoch(*event)
+            for future in done:
+                report(future.result())
     return [future.result() for future in futures]
 
 

@@ -20,7 +20,7 @@ from gcrl_bench.budgets import get_budget
 from gcrl_bench.cli import main
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
-from gcrl_bench.executors import process_pool
+from gcrl_bench.executors import WorkerPool
 from gcrl_bench.overlap import Collector, generator_from
 from gcrl_bench.records import RunFolder, read_json
 from gcrl_bench.runner import run_one
@@ -40,9 +40,9 @@ def _without_wall_time(records):
     return [{k: v for k, v in r.items() if k != "wall_time"} for r in records]
 
 
-def test_a_process_pool_ends_its_running_jobs_when_its_block_raises():
+def test_a_worker_pool_ends_its_running_jobs_when_its_block_raises():
     began = time.monotonic()
-    with pytest.raises(KeyboardInterrupt), process_pool(1) as pool:
+    with pytest.raises(KeyboardInterrupt), WorkerPool(1) as pool:
         worker = pool.submit(os.getpid).result()
         pool.submit(time.sleep, 60)
         raise KeyboardInterrupt  # Ctrl-C while a replay runs

@@ -159,18 +159,33 @@ def test_a_real_smoke_track_submission_validates_and_replays_identically(real, c
 def test_replays_in_parallel_come_back_as_serial_ones_in_the_file_s_order(real, capsys):
     document = json.loads(real.read_text())
     document["runs"][0]["epoch_records"][0]["train"]["critic_loss"] *= 1.01  # seed 111 forged
-    argv = ["leaderboard", "verify", str(real), "--epochs", "1"]
+    argv = ["leaderboard", "verify", str(real), "--epochs", "2"]
     assert main([*argv, "--jobs", "1"]) == 0
-    serial = capsys.readouterr().out
+    serial = capsys.readouterr().out.splitlines()
+    assert serial[-7:] == [
+        "FetchReach seed 111: epoch 1 of 2 identical",
+        "FetchReach seed 111: epoch 2 of 2 identical",
+        "FetchReach seed 111, 2 epoch(s): match",
+        "FetchReach seed 222: epoch 1 of 2 identical",
+        "FetchReach seed 222: epoch 2 of 2 identical",
+        "FetchReach seed 222, 2 epoch(s): match",
+        "2 of 2 runs match",
+    ]
     write_json(real, document)
     assert main([*argv, "--jobs", "3"]) == 1
-    out = capsys.readouterr().out
-    assert "replaying 2 run(s) of her (her) for 1 epoch(s) each, 2 at a time" in out
-    assert "FetchReach seed 111, 1 epoch(s): MISMATCH (1 values)" in out
-    assert "FetchReach seed 222, 1 epoch(s): match" in out and "1 of 2 runs match" in out
-    replays = verify(document, epochs=1, jobs=2)
-    assert [(r.seed, r.matches) for r in replays] == [(111, False), (222, True)]
-    assert "FetchReach seed 111, 1 epoch(s): match" in serial
+    out = capsys.readouterr().out.splitlines()
+    assert "replaying 2 run(s) of her (her) for 2 epoch(s) each, 2 at a time" in out
+    assert "FetchReach seed 111: MISMATCH in epoch 1 (1 values); its replay stops there" in out
+    assert "FetchReach seed 111: epoch 1 of 2 identical" not in out
+    seed_222 = [line for line in out if line.startswith("FetchReach seed 222")]
+    assert seed_222 == [
+        "FetchReach seed 222: epoch 1 of 2 identical",
+        "FetchReach seed 222: epoch 2 of 2 identical",
+        "FetchReach seed 222, 2 epoch(s): match",
+    ]
+    assert out[-2] == "1 of 2 runs match"
+    replays = verify(document, epochs=2, jobs=2)
+    assert [(r.seed, r.epochs, r.matches) for r in replays] == [(111, 1, False), (222, 2, True)]
 
 
 def _record_seed_222(path: Path, board: Path) -> int:
@@ -189,7 +204,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     board = tmp_path / "board"
     assert _record_seed_222(real, board) == 1
     out = capsys.readouterr().out
-    assert "FetchReach seed 222, 1 epoch(s): MISMATCH (1 values)" in out
+    assert "FetchReach seed 222: MISMATCH in epoch 1 (1 values); its replay stops there" in out
     assert "epoch 1 train.critic_loss: submitted" in out and "0 of 1 runs match" in out
     assert not (board / "verified").exists()
 
