@@ -1,11 +1,14 @@
 """Throughput of the harness next to its raw parts, measured in the same process.
 
     python benchmarks/throughput.py [--task FetchReach] [--agent her] [--updates 200] [--threads 1]
+        [--replay EPISODES]
 
 - env steps/s: one GoalTask stepped with random actions (the raw rate) against `collect` over
   12 env copies with the agent's exploring policy (what training pays per step);
 - updates/s at batch 1024: a bare TD3 step on random tensors with the same networks against
-  `agent.train`, which adds sampling with relabelling, reward recomputation and normalization.
+  `agent.train`, which adds sampling with relabelling, reward recomputation and normalization,
+  from a replay of 120 random episodes, or of EPISODES (those 120 stored again and again: what
+  sampling pays for a replay's size is memory access, whatever the episodes hold).
 """
 
 from __future__ import annotations
@@ -91,6 +94,9 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=5, help="collection rounds of 12 episodes")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's own)")
+    parser.add_argument(
+        "--replay", type=int, default=120, help="episodes in the replay while updates are timed"
+    )
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -98,14 +104,20 @@ def main() -> None:
     cls = agent_class(args.agent)
     agent = cls(task_spec(args.task), cls.Config(), seed=0)
     envs = [make(args.task, seed=100 + i) for i in range(12)]
-    for _ in range(10):
-        agent.store(collect(envs, agent, "random").episodes)
+    stored = [collect(envs, agent, "random").episodes for _ in range(10)]
+    for episodes in stored:
+        agent.store(episodes)
+    for i in range(len(stored), args.replay // 12):  # copies: the same statistics, a longer replay
+        agent.buffer.add(stored[i % len(stored)])
 
     raw = raw_env_rate(args.task, 12 * agent.spec.horizon * args.rounds)
     collecting = collection_rate(agent, args.rounds)
     bare = bare_update_rate(agent, args.updates)
     harness = harness_update_rate(agent, args.updates)
-    print(f"{args.agent} on {args.task}, torch threads {torch.get_num_threads()}")
+    print(
+        f"{args.agent} on {args.task}, torch threads {torch.get_num_threads()}, replay of "
+        f"{agent.buffer.size} episodes"
+    )
     print(
         f"  env steps/s   raw {raw:8.0f}   collecting {collecting:8.0f}   "
         f"overhead {raw / collecting - 1:+.0%}"
