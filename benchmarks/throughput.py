@@ -8,7 +8,9 @@
 - updates/s at batch 1024: a bare TD3 step on random tensors with the same networks against
   `agent.train`, which adds sampling with relabelling, reward recomputation and normalization,
   from a replay of 120 random episodes, or of EPISODES (those 120 stored again and again: what
-  sampling pays for a replay's size is memory access, whatever the episodes hold).
+  sampling pays for a replay's size is memory access, whatever the episodes hold);
+- ms per batch: the sampling alone (`agent.sample_batch` with the agent's window), the part of
+  an update a replay's size can slow.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import time
 import numpy as np
 import torch
 
+from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
 from gcrl_bench.plugins import agent_class
@@ -80,6 +83,15 @@ def bare_update_rate(agent, updates: int) -> float:
     return updates / (time.perf_counter() - start)
 
 
+def sampling_rate(agent, batches: int) -> float:
+    n_steps, relabel_prob = getattr(agent.config, "n_steps", 1), agent.config.relabel_prob
+    agent.sample_batch(n_steps, relabel_prob)  # warm-up
+    start = time.perf_counter()
+    for _ in range(batches):
+        agent.sample_batch(n_steps, relabel_prob)
+    return batches / (time.perf_counter() - start)
+
+
 def harness_update_rate(agent, updates: int) -> float:
     agent.train(10)  # warm-up
     start = time.perf_counter()
@@ -102,6 +114,8 @@ def main() -> None:
         torch.set_num_threads(args.threads)
 
     cls = agent_class(args.agent)
+    if not issubclass(cls, GoalTD3):  # the bare step below is TD3's
+        parser.error(f"--agent {args.agent}: not a TD3 agent, which the bare update is")
     agent = cls(task_spec(args.task), cls.Config(), seed=0)
     envs = [make(args.task, seed=100 + i) for i in range(12)]
     stored = [collect(envs, agent, "random").episodes for _ in range(10)]
@@ -112,6 +126,7 @@ def main() -> None:
 
     raw = raw_env_rate(args.task, 12 * agent.spec.horizon * args.rounds)
     collecting = collection_rate(agent, args.rounds)
+    sampling = sampling_rate(agent, args.updates)
     bare = bare_update_rate(agent, args.updates)
     harness = harness_update_rate(agent, args.updates)
     print(
@@ -127,6 +142,7 @@ def main() -> None:
         f"overhead {bare / harness - 1:+.0%}"
     )
     print(f"  ms per update bare {1000 / bare:7.1f}   harness {1000 / harness:10.1f}")
+    print(f"  ms per batch  sampling {1000 / sampling:5.2f}")
 
 
 if __name__ == "__main__":
