@@ -131,6 +131,7 @@ def replay(
     try:
         agent = cls(task_spec(run["task"]), config, seed=run["seed"])
         precision = run.get("precision", "fp32")
+        epoch, differences = 0, ()
         with Trainer(agent, budget, run["seed"], precision=precision) as trainer:
             for epoch, record in enumerate(submitted, 1):
                 got = _as_json(trainer.run_epoch().to_dict())
