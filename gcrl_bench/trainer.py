@@ -166,10 +166,8 @@ class Trainer:
     def test(self) -> tuple[float, dict[str, float]]:
         """Greedy test episodes: the success rate and the bias metrics."""
         n = self.budget.test_episodes
-        rollouts = [
-            collect(self.test_envs, self.agent, "greedy")
-            for _ in range(math.ceil(n / len(self.test_envs)))
-        ]
+        rounds = played_test_episodes(n) // len(self.test_envs)
+        rollouts = [collect(self.test_envs, self.agent, "greedy") for _ in range(rounds)]
         obs = np.concatenate([r.episodes.obs for r in rollouts])[:n]  # [n, T+1, obs_dim]
         goal = np.concatenate([r.episodes.goal for r in rollouts])[:n]  # [n, goal_dim]
         rewards = np.concatenate([r.rewards for r in rollouts])[:n]  # [n, T]
