@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import re
 import select
@@ -516,10 +515,12 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
 
 
 def _earlier_record(path: Path) -> Any:
-    """The verification record at `path`, None if there is none or it is not JSON (replaced)."""
+    """The verification record at `path`, None if there is none or it is unreadable (replaced)."""
+    from gcrl_bench.records import RecordError, read_json
+
     try:
-        return json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, ValueError):
+        return read_json(path)
+    except RecordError:
         return None
 
 
