@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -89,4 +90,20 @@ class TaskSpec:
         """Builds the underlying env (without the GoalTask wrapper)."""
         module_name, function_name = self.entry_point.split(":")
         builder = getattr(importlib.import_module(module_name), function_name)
+        _check_options(self, builder, overrides)
         return builder(**{**self.kwargs, **overrides})
+
+
+def _check_options(spec: TaskSpec, builder: Callable, options: dict[str, Any]) -> None:
+    """Names the options a builder takes when it is given one it lacks (a builder that takes
+    **kwargs checks its own)."""
+    parameters = inspect.signature(builder).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+        return
+    if unknown := sorted(set(options) - set(parameters)):
+        takes = [name for name in parameters if name not in spec.kwargs]
+        raise ValueError(
+            f"{spec.name}: {', '.join(unknown)} "
+            f"{'is not an option' if len(unknown) == 1 else 'are not options'} of this task; it "
+            f"takes {', '.join(takes) or 'none'}"
+        )

@@ -90,7 +90,9 @@ def test_compute_reward_is_vectorized_over_any_batch_shape(env):
     assert batched.shape == (2, 3) and batched.dtype == np.float32
     np.testing.assert_array_equal(batched.ravel(), np.array(rewards, dtype=np.float32))
     # a goal equal to the achieved goal is reached; relabelling relies on it
-    np.testing.assert_array_equal(env.compute_reward(achieved, achieved, None), np.zeros((2, 3)))
+    reached = env.compute_reward(achieved, achieved, None)
+    np.testing.assert_array_equal(reached, np.zeros((2, 3)))
+    assert not np.signbit(reached).any()  # 0.0, not gymnasium-robotics' -0.0
 
 
 def test_same_seed_same_trajectory(env):
@@ -231,7 +233,7 @@ def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
 
 def test_no_kwarg_of_gym_make_builds_another_task_under_an_id():
     # before: the id's kwargs named its task, and gym.make's own kwargs replace those
-    with pytest.raises(TypeError, match="task_name"):
+    with pytest.raises(ValueError, match="task_name is not an option of this task"):
         gym.make("gcrl_bench/GridEmpty25-v0", task_name="GridEmpty50")
     with pytest.raises(TypeError, match="multiple values for argument 'task'"):
         gym.make("gcrl_bench/GridEmpty25-v0", task="GridEmpty50")
@@ -267,6 +269,23 @@ def test_a_robotics_task_takes_rendering_options_only(name, options, message):
         gym.make(envs.task_spec(name).gym_id, **options)
     rendered = envs.make(name, width=64, height=48, default_camera_config={}, reward_type="sparse")
     assert (rendered.unwrapped.width, rendered.unwrapped.height) == (64, 48)
+
+
+@pytest.mark.parametrize(
+    ("name", "options"),
+    [
+        ("SawyerReachXYZ", "render_mode, width, height, camera"),
+        ("SawyerPushAndReachEasy", "hand_only_reward, render_mode, width, height, camera"),
+        ("GridEmpty25", "render_mode, tile_size"),
+    ],
+)
+def test_an_option_a_task_lacks_is_refused_naming_those_it_takes(name, options):
+    # before: a bare TypeError from the env's __init__, naming no option it takes
+    message = f"{name}: max_episode_steps is not an option of this task; it takes {options}$"
+    with pytest.raises(ValueError, match=message):
+        envs.make(name, max_episode_steps=10)
+    with pytest.raises(ValueError, match="foo, reward_type are not options of this task"):
+        gym.make(envs.task_spec(name).gym_id, reward_type="dense", foo=1)
 
 
 @pytest.mark.parametrize(
