@@ -76,7 +76,7 @@ class GoalTask(gym.Wrapper):
         self._elapsed += 1
         info["is_success"] = float(info["is_success"])
         truncated = bool(truncated) or self._elapsed >= self.task.horizon
-        return obs, float(reward), False, truncated, info
+        return obs, float(reward) + 0.0, False, truncated, info
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -106,7 +106,8 @@ class GoalTask(gym.Wrapper):
         flat = self._goal_env.compute_reward(
             achieved_goal.reshape(-1, goal_dim), desired_goal.reshape(-1, goal_dim), None
         )
-        return np.asarray(flat, dtype=np.float32).reshape(batch_shape)
+        # + 0 turns gymnasium-robotics' -0.0 on success (it negates the failures) into 0.0
+        return np.asarray(flat, dtype=np.float32).reshape(batch_shape) + np.float32(0)
 
     # -- checks --------------------------------------------------------------------------------
     def _check_action(self, action):
