@@ -18,9 +18,9 @@ from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
 # what the `bench` extra installs, by import name: every command but `list` needs it
 BENCH_MODULES = ("torch", "rliable", "pandas", "matplotlib", "rich", "jsonschema", "filelock")
 INSTALL_BENCH = (
-    "install it with pip install -e '.[bench]' from the gcrl-bench repository (adding "
-    "--extra-index-url https://download.pytorch.org/whl/cpu fetches PyTorch's CPU build, which "
-    "is enough)"
+    "install it with pip install 'gcrl-bench[bench]' (in a checkout of the repository: pip "
+    "install -e '.[bench]'); adding --extra-index-url https://download.pytorch.org/whl/cpu "
+    "fetches PyTorch's CPU build, which is enough"
 )
 
 
