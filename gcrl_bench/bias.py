@@ -20,6 +20,15 @@ def shifting_bias(q: np.ndarray, rewards: np.ndarray, gamma: float) -> np.ndarra
     return q[:, -1] - rewards[:, -1] / (1.0 - gamma)
 
 
+# the names bias_summary gives: each metric and its mean |.|, over all, successful, failed episodes
+SUMMARY_KEYS = tuple(
+    f"{metric}{absolute}{group}"
+    for metric in ("isb", "tsb")
+    for absolute in ("", "_abs")
+    for group in ("", "_success", "_failure")
+)
+
+
 def bias_summary(
     q: np.ndarray, rewards: np.ndarray, success: np.ndarray, gamma: float
 ) -> dict[str, float | None]:

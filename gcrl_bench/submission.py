@@ -28,6 +28,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from gcrl_bench.bias import SUMMARY_KEYS
 from gcrl_bench.records import PACKAGES, RunFolder, run_folders
 from gcrl_bench.tracks import TRACKS, Track
 
@@ -50,6 +51,10 @@ class SubmissionError(ValueError):
 class Problem:
     path: str  # where in the file, e.g. "runs[3].seed"; "(top level)" for the whole document
     message: str
+
+    def __post_init__(self) -> None:  # a forged field can be a megabyte, and messages quote it
+        object.__setattr__(self, "path", _shorten(self.path, 200))
+        object.__setattr__(self, "message", _shorten(self.message, 600))
 
     def __str__(self) -> str:
         return f"{self.path}: {self.message}"
@@ -198,6 +203,11 @@ def load_submission(path: Path) -> tuple[Any, str]:
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON; write null for a missing value")
 
+    def finite(text: str) -> float:
+        if not math.isfinite(value := float(text)):
+            raise ValueError(f"{_shorten(text, 40)} is beyond a float's range")
+        return value
+
     def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
         keys = [key for key, _ in pairs]
         if twice := sorted({key for key in keys if keys.count(key) > 1}):
@@ -215,7 +225,9 @@ def load_submission(path: Path) -> tuple[Any, str]:
                 f"{path}: over the {MAX_BYTES:,} bytes a submission may have; a submission "
                 "holds one track's runs and their epoch records, nothing else"
             )
-        document = json.loads(data.decode(), parse_constant=refuse, object_pairs_hook=unique_keys)
+        document = json.loads(
+            data.decode(), parse_constant=refuse, parse_float=finite, object_pairs_hook=unique_keys
+        )
         return document, hashlib.sha256(data).hexdigest()
     except RecursionError:
         raise SubmissionError(f"{path}: not a readable JSON file (nested too deeply)") from None
@@ -239,16 +251,30 @@ def json_path(parts: Sequence[str | int]) -> str:
 
 def schema_problems(document: Any, schema: dict) -> list[Problem]:
     """Every way `document` breaks the schema, in the order of the document."""
-    from jsonschema import Draft202012Validator
-
-    errors = Draft202012Validator(schema).iter_errors(document)
+    errors = _strict_validator(schema).iter_errors(document)
     ordered = sorted(errors, key=lambda e: [(isinstance(p, str), p) for p in e.absolute_path])
-    return [Problem(json_path(list(e.absolute_path)), _shorten(e.message)) for e in ordered]
+    return [Problem(json_path(list(e.absolute_path)), e.message) for e in ordered]
 
 
-def _shorten(message: str, limit: int = 300) -> str:
-    """jsonschema quotes the whole failing value; a forged run can make that a megabyte."""
-    return message if len(message) <= limit else message[: limit - 3] + "..."
+def _strict_validator(schema: dict):
+    """The 2020-12 validator with "integer" meaning a JSON integer: the standard's also takes
+    5.0, which no counter or seed of a run is, and which the checks below would skip."""
+    from jsonschema import Draft202012Validator, validators
+
+    checker = Draft202012Validator.TYPE_CHECKER.redefine("integer", _is_json_integer)
+    return validators.extend(Draft202012Validator, type_checker=checker)(schema)
+
+
+def _is_json_integer(_checker: Any, value: Any) -> bool:
+    return _is_int(value)
+
+
+def _shorten(text: str, limit: int) -> str:
+    """The head and the tail of a long text: the value quoted, then what is wrong with it."""
+    if len(text) <= limit:
+        return text
+    head = limit * 2 // 3
+    return f"{text[:head]} ... {text[len(text) - (limit - head - 5) :]}"
 
 
 # -- checking a submission -------------------------------------------------------------------------
@@ -435,12 +461,15 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
     last = records[-1] if records else {}
     for key in ("env_steps", "updates", "wall_time", "bias"):
         if key in run and run[key] != last.get(key):
-            problems.append(
-                Problem(
-                    f"{at}.{key}",
-                    f"{run[key]!r}, but the last epoch record has {last.get(key)!r}",
+            ours, theirs = run[key], last.get(key)
+            if isinstance(ours, dict) and isinstance(theirs, dict):  # name what differs
+                message = "differs from the last epoch record's in " + ", ".join(
+                    f"{k} ({_said(ours, k)} here, {_said(theirs, k)} there)"
+                    for k in _changed(ours, theirs)
                 )
-            )
+            else:
+                message = f"{ours!r}, but the last epoch record has {theirs!r}"
+            problems.append(Problem(f"{at}.{key}", message))
     problems += _counter_problems(at, run, records, track)
     problems += _success_problems(at, records, track) + _split_problems(at, records, track)
     times = [r.get("wall_time") for r in records]
@@ -455,6 +484,10 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
         )
     problems += _speed_problems(at, run.get("task"), last)
     return problems
+
+
+def _said(mapping: dict, key: str) -> str:
+    return repr(mapping[key]) if key in mapping else "missing"
 
 
 def _success_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
@@ -483,12 +516,21 @@ def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]
         bias, rate = record.get("bias"), record.get("success_rate")
         if not (isinstance(bias, dict) and bias and _is_number(rate)):
             continue
+        if missing := [key for key in SUMMARY_KEYS if key not in bias]:
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].bias",
+                    f"lacks {', '.join(missing)}; an epoch's bias has all {len(SUMMARY_KEYS)} "
+                    "(null where no test episode falls in the group), or none without a Q "
+                    "function",
+                )
+            ]
         k = round(rate * episodes)
         for name in ("isb", "isb_abs", "tsb", "tsb_abs"):
             keys = [name, f"{name}_success", f"{name}_failure"]
             whole, success, failure = (bias.get(key) for key in keys)
-            if not set(keys) <= bias.keys() or not _is_number(whole):
-                continue  # no split recorded, or the schema says what is wrong
+            if not _is_number(whole):
+                continue  # the schema says what is wrong
             parts = [(k, success), (episodes - k, failure)]
             if any((value is None) != (count == 0) for count, value in parts):
                 problem = f"{name}_success {success!r} and {name}_failure {failure!r}"
@@ -544,18 +586,19 @@ def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> 
     if spec is None:
         return []  # coverage_problems names the task
     if not _is_int(random_episodes):
-        return [Problem(f"{at}.config.random_episodes", "missing; every agent config has it")]
+        said = "missing" if random_episodes is None else f"{random_episodes!r}, not a whole number"
+        return [Problem(f"{at}.config.random_episodes", f"{said}; every agent config has it")]
     budget = track.resolved_budget()
-    for record in records:
+    for i, record in enumerate(records):
         epoch = record.get("epoch")
         if not _is_int(epoch):
-            continue
+            continue  # the schema says what is wrong
         steps, updates = budget.counts_after(epoch, spec, random_episodes)
         for key, wanted in (("env_steps", steps), ("updates", updates)):
             if record.get(key) != wanted:
                 return [
                     Problem(
-                        f"{at}.epoch_records[{epoch - 1}].{key}",
+                        f"{at}.epoch_records[{i}].{key}",
                         f"{record.get(key)!r}, but after {epoch} epoch(s) of the {budget.name} "
                         f"budget on {spec.name} ({random_episodes} random episodes first) a run "
                         f"has made {wanted:,}",
@@ -596,10 +639,6 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
     wanted = ", ".join(map(str, track.seeds))
     seen: dict[tuple[str, int], int] = {}
     seeds: dict[str, set[int]] = {task: set() for task in tasks}
-    for i, run in enumerate(runs):  # the schema's "integer" takes 111.0, which no seeder does
-        seed = run.get("seed") if isinstance(run, dict) else None
-        if isinstance(seed, float) and seed.is_integer():
-            problems.append(Problem(f"runs[{i}].seed", f"{seed!r}: write it as {int(seed)}"))
     for i, task, seed in _runs_by_key(runs):
         if task not in seeds:
             problems.append(
@@ -672,17 +711,27 @@ def repeat_problems(runs: list) -> list[Problem]:
 
 
 def records_key(run: Any) -> str | None:
-    """What one run's epoch records say, in a form a copy of them shares (keys in any order, wall
-    times aside: they are the one field a copy could change without a trace); None where they
-    hold no losses or biases, only success rates and counters, which two runs can share."""
+    """What one run's epoch records say, in a form a copy of them shares: keys in any order,
+    numbers to 6 significant digits (a copy with its last digits changed is a copy), wall times
+    aside (they are the one field a copy could change without a trace). None where they hold no
+    losses or biases, only success rates and counters, which two runs can share."""
     records = run.get("epoch_records") if isinstance(run, dict) else None
     if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
         return None
     if not any(r.get("bias") or r.get("train") for r in records):
         return None
     return json.dumps(
-        [{k: v for k, v in r.items() if k != "wall_time"} for r in records], sort_keys=True
+        [{k: _rounded(v) for k, v in r.items() if k != "wall_time"} for r in records],
+        sort_keys=True,
     )
+
+
+def _rounded(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return value
 
 
 def config_problems(runs: list) -> list[Problem]:
@@ -841,10 +890,15 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
     """Runs of a built-in agent, under any name, hold that agent's settings and its label."""
     from gcrl_bench.plugins import builtin_agents, is_multi_step
 
-    name = document.get("agent")
+    name, label = document.get("agent"), document.get("label")
     agent = builtin_agents().get(name) if isinstance(name, str) else None
-    if agent is None:
-        return []  # a plug-in's settings are known where it is installed: verify checks them
+    if agent is None:  # a plug-in's settings are known where it is installed: verify checks them
+        head = label.split(",")[0] if isinstance(label, str) else ""
+        for builtin in builtin_agents():
+            if re.fullmatch(re.escape(builtin) + r"(-n\d+)?", head):
+                message = f"{label!r} labels runs of the built-in {builtin}, not of {name!r}"
+                return [Problem("label", message)]
+        return []
     fields = {f.name for f in dataclasses.fields(agent.Config)}
     problems = []
     for i, run in enumerate(document["runs"]):
@@ -858,9 +912,9 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
             problems.append(
                 Problem(f"runs[{i}].config", f"lacks {agent.name}'s {', '.join(missing)}")
             )
+        problems += _unmeasured(f"runs[{i}]", run.get("epoch_records"), agent.name)
         n = run["config"].get("n_steps")
         head = agent.name + (f"-n{n}" if is_multi_step(agent) else "")
-        label = document.get("label")
         if isinstance(label, str) and label != head and not label.startswith(head + ","):
             problems.append(
                 Problem(
@@ -868,6 +922,21 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
                 )
             )
     return _unique(problems)
+
+
+def _unmeasured(at: str, records: Any, agent_name: str) -> list[Problem]:
+    """A built-in agent's epoch records each hold its bias and its losses: every built-in has a
+    Q function, and every track's budget updates it each cycle."""
+    for k, record in enumerate(records if isinstance(records, list) else []):
+        for key in ("bias", "train"):
+            if isinstance(record, dict) and not record.get(key):
+                return [
+                    Problem(
+                        f"{at}.epoch_records[{k}].{key}",
+                        f"empty, but every epoch of {agent_name} records its bias and its losses",
+                    )
+                ]
+    return []
 
 
 def claimed_builtin(name: Any) -> str | None:

@@ -7,7 +7,7 @@ import pytest
 
 from gcrl_bench import envs
 from gcrl_bench.baselines.agent import Agent, AgentConfig
-from gcrl_bench.bias import bias_summary, shifting_bias, shooting_bias
+from gcrl_bench.bias import SUMMARY_KEYS, bias_summary, shifting_bias, shooting_bias
 from gcrl_bench.budgets import get_budget
 from gcrl_bench.envs.grid import ACTION_NAMES, DOWN, LEFT, RIGHT, STAY, UP
 from gcrl_bench.trainer import Trainer
@@ -41,6 +41,7 @@ def test_summary_splits_successes_and_failures():
     assert summary["tsb"] == pytest.approx(0.15) and summary["tsb_abs"] == pytest.approx(0.35)
     none_failed = bias_summary(q[:1], rewards[:1], np.array([1.0]), GAMMA)
     assert none_failed["tsb_failure"] is None and none_failed["tsb_abs_failure"] is None
+    assert sorted(summary) == sorted(SUMMARY_KEYS)  # the names a submission's schema allows
 
 
 class _WalkOrStay(Agent):

@@ -39,9 +39,6 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
     """A run entry whose counters, records and wall time are what `track` implies (the success
     numbers are made up): a linear success curve from 0 to `success`."""
     budget, spec = track.resolved_budget(), task_spec(task)
-    bias = (
-        {} if isb is None else {"isb": isb, "isb_abs": abs(isb), "tsb": -isb, "tsb_abs": abs(isb)}
-    )
     n = budget.test_episodes  # a success rate counts test episodes
     curve = [round(x * n) / n for x in np.linspace(0.0, success, budget.epochs)]
     records = []
@@ -54,7 +51,7 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
                 "env_steps": steps,
                 "updates": updates,
                 "wall_time": steps / 500.0,
-                "bias": bias,
+                "bias": {} if isb is None else synthetic_bias(isb, round(rate * n), n),
                 # each run's losses its own
                 "train": {"critic": 0.01 * seed + 0.001 * epoch + track.tasks.index(task)},
             }
@@ -64,9 +61,9 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
         "task": task,
         "seed": seed,
         "success_rate": curve[-1],
-        "isb": bias.get("isb"),
-        "tsb": bias.get("tsb"),
-        "bias": bias,
+        "isb": last["bias"].get("isb"),
+        "tsb": last["bias"].get("tsb"),
+        "bias": last["bias"],
         "success_curve": curve,
         "epochs": budget.epochs,
         "env_steps": last["env_steps"],
@@ -79,6 +76,18 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
         "torch_threads": 1,
         "epoch_records": records,
     }
+
+
+def synthetic_bias(isb: float, successes: int, episodes: int) -> dict:
+    """A bias summary of `episodes` test episodes, `successes` of them successful, where every
+    episode has ISB `isb` and TSB `-isb`: each group's mean is the whole's, None for no episode."""
+    summary = {}
+    for metric, value in (("isb", isb), ("tsb", -isb)):
+        for absolute, mean in (("", value), ("_abs", abs(value))):
+            summary[metric + absolute] = mean
+            summary[f"{metric}{absolute}_success"] = mean if successes else None
+            summary[f"{metric}{absolute}_failure"] = mean if successes < episodes else None
+    return summary
 
 
 def synthetic_submission(name: str, success, track=PAPER, isb: float | None = 1.0) -> dict:
@@ -582,6 +591,26 @@ def test_runs_of_a_built_in_agent_hold_its_settings_and_label_under_any_name(rea
     ]
 
 
+def test_a_built_in_s_records_hold_its_bias_and_losses(real):
+    # before: with bias and losses emptied, no check compared its seeds' records
+    document = json.loads(real.read_text())
+    document["runs"][1]["epoch_records"][0]["train"] = {}
+    document["runs"][0]["epoch_records"][0]["bias"] = {}
+    assert _messages(document) == [
+        "runs[0].epoch_records[0].bias: empty, but every epoch of her records its bias and its "
+        "losses",
+        "runs[1].epoch_records[0].train: empty, but every epoch of her records its bias and its "
+        "losses",
+    ]
+
+
+def test_a_plug_in_cannot_take_a_built_in_s_label(valid):
+    valid["label"] = "mher-n3"
+    assert _messages(valid) == [
+        "label: 'mher-n3' labels runs of the built-in mher, not of 'pkg.mod:Agent'"
+    ]
+
+
 def test_a_built_in_goes_under_its_own_label_so_the_board_has_one_row_of_it(real):
     document = json.loads(real.read_text())
     document["name"] = "HER"
@@ -648,6 +677,17 @@ def test_one_run_s_records_under_two_seeds_are_refused(valid):
     ]
 
 
+def test_a_copy_with_its_last_digits_changed_is_a_copy(valid):
+    source, target = _index(valid, "FetchSlide", 222), _index(valid, "FetchSlide", 555)
+    copied = {**copy.deepcopy(valid["runs"][source]), "seed": 555}
+    copied["epoch_records"][-1]["train"]["critic"] += 1e-12
+    valid["runs"][target] = copied
+    assert _messages(valid) == [
+        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchSlide seed 222); each "
+        "run makes records of its own"
+    ]
+
+
 def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
     source, target = (
         _index(valid, "FetchPickAndPlace", 111),
@@ -673,9 +713,10 @@ def test_success_rates_in_float32_as_the_trainer_writes_them_are_counts(valid):
     run = valid["runs"][0]
     rates = [float(np.float32(k / 120)) for k in range(36, 36 + len(run["epoch_records"]))]
     assert rates[0] == 0.30000001192092896  # 36 / 120 in float32: 3.6e-6 from 36 in 120
-    for record, rate in zip(run["epoch_records"], rates, strict=True):
-        record["success_rate"] = rate
+    for k, (record, rate) in enumerate(zip(run["epoch_records"], rates, strict=True), 36):
+        record["success_rate"], record["bias"] = rate, synthetic_bias(1.0, k, 120)
     run["success_curve"], run["success_rate"] = rates, rates[-1]
+    run["bias"] = run["epoch_records"][-1]["bias"]
     assert _messages(valid) == []
     run["epoch_records"][3]["success_rate"] = run["success_curve"][3] = 0.3000002
     assert _messages(valid) == [
@@ -797,8 +838,76 @@ def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
     ]
     assert "runs[0].success_curve[7]: 'high' is not of type 'number'" in messages
     assert f"runs[{seed_run}].seed: '333' is not of type 'integer'" in messages
-    valid["runs"][seed_run]["seed"] = 333.0  # the schema's "integer" takes it
-    assert f"runs[{seed_run}].seed: 333.0: write it as 333" in _messages(valid)
+    valid["runs"][seed_run]["seed"] = 333.0  # JSON Schema's own "integer" takes it
+    assert f"runs[{seed_run}].seed: 333.0 is not of type 'integer'" in _messages(valid)
+
+
+def test_a_whole_float_is_no_counter(valid):
+    # before: epoch 1.0 passed the schema, and the counter checks skipped every such record
+    records = valid["runs"][0]["epoch_records"]
+    for record in records:
+        record["epoch"] = float(record["epoch"])
+        record["env_steps"], record["updates"] = 123, 7
+    valid["runs"][1]["config"]["random_episodes"] = 100.0
+    messages = _messages(valid)
+    assert "runs[0].epoch_records[0].epoch: 1.0 is not of type 'integer'" in messages
+    assert "runs[1].config.random_episodes: 100.0, not a whole number; every agent config has it"
+    assert messages.count(
+        "runs[1].config.random_episodes: 100.0, not a whole number; every agent config has it"
+    )
+
+
+def test_a_number_beyond_a_float_s_range_is_refused_as_it_is_read(valid, tmp_path, capsys):
+    # before: 1e400 parsed as inf, which the wall-time checks skip
+    path = tmp_path / "huge.json"
+    path.write_text(json.dumps(valid).replace('"wall_time": ', '"wall_time": 1e400, "x": ', 1))
+    assert main(["leaderboard", "validate", str(path)]) == 1
+    assert "huge.json: not a readable JSON file (1e400 is beyond a float's range)" in (
+        capsys.readouterr().out
+    )
+
+
+def test_a_bias_holds_the_twelve_numbers_the_harness_writes_or_none(valid):
+    record = valid["runs"][0]["epoch_records"][2]
+    record["bias"]["bonus"] = 1.0
+    del record["bias"]["tsb_abs_failure"]
+    messages = _messages(valid)
+    assert any(
+        m.startswith("runs[0].epoch_records[2].bias: 'bonus' is not one of ") for m in messages
+    )
+    record["bias"].pop("bonus")
+    assert _messages(valid) == [
+        "runs[0].epoch_records[2].bias: lacks tsb_abs_failure; an epoch's bias has all 12 (null "
+        "where no test episode falls in the group), or none without a Q function"
+    ]
+
+
+def test_a_summary_s_bias_names_the_keys_that_differ_from_its_last_record(valid):
+    valid["runs"][0]["bias"] = {**valid["runs"][0]["bias"], "tsb_abs": 9.0}
+    assert _messages(valid) == [
+        "runs[0].bias: differs from the last epoch record's in tsb_abs (9.0 here, 1.0 there)"
+    ]
+
+
+def test_the_setup_of_a_run_and_of_its_earlier_setups_is_checked_field_by_field(valid):
+    valid["runs"][0]["earlier_setups"] = [{"epochs": 2, "anything": 1, "versions": "x"}]
+    valid["runs"][1]["versions"]["torch"] = "9" * 300
+    valid["runs"][2]["epoch_records"][0]["train"]["q" * 100] = 1.0
+    messages = _messages(valid)
+    assert (
+        "runs[0].earlier_setups[0]: Additional properties are not allowed ('anything' was "
+        "unexpected)" in messages
+    )
+    assert "runs[0].earlier_setups[0].versions: 'x' is not of type 'object'" in messages
+    assert any(m.startswith("runs[1].versions.torch: '999") for m in messages)
+    assert any(m.startswith("runs[2].epoch_records[0].train: 'qqq") for m in messages)
+
+
+def test_a_message_quoting_a_huge_field_stays_short_and_ends_with_what_is_wrong(valid):
+    valid["runs"][0]["task"] = "T" * 200_000
+    problems = submission.validate(valid)
+    assert problems and all(len(str(p)) < 1000 for p in problems)
+    assert any(p.message.endswith("its tasks are " + ", ".join(PAPER.tasks)) for p in problems)
 
 
 def test_a_plugin_run_s_agent_code_is_checked_field_by_field(valid):
