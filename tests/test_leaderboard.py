@@ -844,16 +844,21 @@ def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
 
 def test_a_whole_float_is_no_counter(valid):
     # before: epoch 1.0 passed the schema, and the counter checks skipped every such record
-    records = valid["runs"][0]["epoch_records"]
-    for record in records:
+    for record in valid["runs"][0]["epoch_records"]:
         record["epoch"] = float(record["epoch"])
         record["env_steps"], record["updates"] = 123, 7
     valid["runs"][1]["config"]["random_episodes"] = 100.0
     messages = _messages(valid)
     assert "runs[0].epoch_records[0].epoch: 1.0 is not of type 'integer'" in messages
-    assert "runs[1].config.random_episodes: 100.0, not a whole number; every agent config has it"
-    assert messages.count(
+    assert (
         "runs[1].config.random_episodes: 100.0, not a whole number; every agent config has it"
+        in messages
+    )
+    for record in valid["runs"][0]["epoch_records"]:
+        record["epoch"] = int(record["epoch"])
+    assert any(
+        m.startswith("runs[0].epoch_records[0].env_steps: 123, but after 1 epoch(s) ")
+        for m in _messages(valid)
     )
 
 
