@@ -17,6 +17,7 @@ import csv
 import functools
 import io
 import json
+import math
 import os
 import pickle
 import re
@@ -26,6 +27,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+from gcrl_bench.budgets import Budget
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
 ROOT_ORPHAN_AGE_S = 600.0  # a temp file beside the marker older than this is an orphan
@@ -163,15 +166,34 @@ def write_json(path: Path, value: Any) -> None:
 RERUN = "delete the run's folder and rerun to recompute it"  # what mends a run's bad record
 
 
-def read_json(path: Path, required: tuple[str, ...] = (), advice: str = RERUN) -> Any:
-    """A record gcrl-bench wrote: strict JSON (it never writes NaN or Infinity) holding at least
-    the `required` keys, else a RecordError ending in `advice`."""
+def loads_strict(text: str) -> Any:
+    """JSON as gcrl-bench writes it, else a ValueError saying what is not: no NaN or Infinity, no
+    number beyond a float's range (Python reads 1e400 as inf), no key twice in one object."""
 
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON")
 
+    def finite(text: str) -> float:
+        if not math.isfinite(value := float(text)):
+            raise ValueError(f"{text[:40]} is beyond a float's range")
+        return value
+
+    def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+        keys = [key for key, _ in pairs]
+        if twice := sorted({key for key in keys if keys.count(key) > 1}):
+            raise ValueError(f"the key {twice[0]!r} is given twice in one object")
+        return dict(pairs)
+
+    return json.loads(
+        text, parse_constant=refuse, parse_float=finite, object_pairs_hook=unique_keys
+    )
+
+
+def read_json(path: Path, required: tuple[str, ...] = (), advice: str = RERUN) -> Any:
+    """A record gcrl-bench wrote: strict JSON (`loads_strict`) holding at least the `required`
+    keys, else a RecordError ending in `advice`."""
     try:
-        value = json.loads(path.read_text(), parse_constant=refuse)
+        value = loads_strict(path.read_text())
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as error:
         raise RecordError(f"{path}: unreadable record ({error}); {advice}") from None
     missing = [key for key in required if not isinstance(value, dict) or key not in value]
@@ -228,6 +250,16 @@ def run_folders(root: Path, label: str | None = None) -> list[tuple[str, str, in
     return found
 
 
+# the fields of config.json a run is known by, and what each is
+_CONFIG_KINDS = {
+    "agent": (str, "a name"),
+    "task": (str, "a name"),
+    "seed": (int, "a whole number"),
+    "budget": (dict, "a budget's fields"),
+    "config": (dict, "the agent's settings"),
+}
+
+
 class RunFolder:
     """The files of one run."""
 
@@ -261,7 +293,14 @@ class RunFolder:
     def read_json_config(self) -> dict:
         """config.json, checked against the folder it is in: a run moved or copied under another
         task, label or seed is corruption, not a second run."""
-        config = read_json(self.config, ("agent", "task", "seed", "budget", "config"))
+        config = read_json(self.config, tuple(_CONFIG_KINDS))
+        for key, (kind, named) in _CONFIG_KINDS.items():
+            if not isinstance(config[key], kind) or isinstance(config[key], bool):
+                raise RecordError(f"{self.config}: {key} is {config[key]!r}, not {named}; {RERUN}")
+        try:
+            Budget(**config["budget"])
+        except (TypeError, ValueError) as error:
+            raise RecordError(f"{self.config}: not a budget ({error}); {RERUN}") from None
         folder = {"task": self.task, "label": self.label, "seed": self.seed}
         said = {key: config.get(key, value) for key, value in folder.items()}  # older: no label
         if wrong := [key for key in folder if said[key] != folder[key]]:
@@ -284,6 +323,11 @@ class RunFolder:
         epochs = record["epochs"]
         if not isinstance(epochs, list) or not all(isinstance(e, dict) for e in epochs):
             raise RecordError(f"{self.epochs}: epochs is not a list of records; {RERUN}")
+        numbers = [e.get("epoch") for e in epochs]
+        if numbers != list(range(1, len(epochs) + 1)) or any(isinstance(n, bool) for n in numbers):
+            raise RecordError(
+                f"{self.epochs}: epochs numbered {numbers}, not 1, 2, 3, ...; {RERUN}"
+            )
         return epochs
 
     def read_final(self) -> dict:

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from gcrl_bench.bias import SUMMARY_KEYS
-from gcrl_bench.records import PACKAGES, RunFolder, run_folders
+from gcrl_bench.records import PACKAGES, RunFolder, loads_strict, run_folders
 from gcrl_bench.tracks import TRACKS, Track
 
 FORMAT = 2
@@ -198,22 +198,7 @@ def read_submission(path: Path) -> Any:
 
 def load_submission(path: Path) -> tuple[Any, str]:
     """The parsed file and the SHA-256 of the very bytes parsed (a verification vouches for
-    those). Strict JSON: NaN, Infinity and a key given twice in one object are refused."""
-
-    def refuse(constant: str) -> None:
-        raise ValueError(f"{constant} is not JSON; write null for a missing value")
-
-    def finite(text: str) -> float:
-        if not math.isfinite(value := float(text)):
-            raise ValueError(f"{_shorten(text, 40)} is beyond a float's range")
-        return value
-
-    def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
-        keys = [key for key, _ in pairs]
-        if twice := sorted({key for key in keys if keys.count(key) > 1}):
-            raise ValueError(f"the key {twice[0]!r} is given twice in one object")
-        return dict(pairs)
-
+    those). Strict JSON, as records.loads_strict reads it."""
     path = Path(path)
     try:
         if path.exists() and not path.is_file():  # a folder, a device or a pipe: no JSON file
@@ -225,9 +210,7 @@ def load_submission(path: Path) -> tuple[Any, str]:
                 f"{path}: over the {MAX_BYTES:,} bytes a submission may have; a submission "
                 "holds one track's runs and their epoch records, nothing else"
             )
-        document = json.loads(
-            data.decode(), parse_constant=refuse, parse_float=finite, object_pairs_hook=unique_keys
-        )
+        document = loads_strict(data.decode())
         return document, hashlib.sha256(data).hexdigest()
     except RecursionError:
         raise SubmissionError(f"{path}: not a readable JSON file (nested too deeply)") from None

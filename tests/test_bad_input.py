@@ -7,6 +7,7 @@ import dataclasses
 import functools
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -16,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from gcrl_bench import cli, executors, report
+from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.cli import main
 from gcrl_bench.executors import LocalExecutor
 from gcrl_bench.records import (
@@ -331,7 +333,7 @@ def _finished_run(root: Path) -> RunFolder:
             "agent": "her",
             "task": "GridEmpty25",
             "seed": 1,
-            "budget": {"name": "smoke"},
+            "budget": dataclasses.asdict(BUDGETS["smoke"]),
             "config": {},
         },
     )
@@ -406,12 +408,42 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
 
 def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_path):
     run = _finished_run(tmp_path)
-    for key, value in (("seed", "abc"), ("seed", 2), ("task", "FetchPush")):
+    for key, value in (("seed", 2), ("task", "FetchPush")):
         write_json(run.config, {**json.loads(run.config.read_text()), key: value})
         with pytest.raises(RecordError, match=rf"says {key} {value!r}, but the run's folder is "):
             run.read_json_config()
         write_json(run.config, {**json.loads(run.config.read_text()), key: getattr(run, key)})
     run.read_json_config()  # put back: good again
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("config", None, "config is None, not the agent's settings"),
+        ("seed", "abc", "seed is 'abc', not a whole number"),
+        ("budget", {"name": "smoke", "epochs": "two"}, "not a budget (Budget.__init__() missing"),
+        (
+            "budget",
+            {**dataclasses.asdict(BUDGETS["smoke"]), "epochs": "two"},
+            "not a budget (budget smoke: epochs='two' is out of range",
+        ),
+    ],
+)
+def test_a_config_json_of_the_wrong_shape_is_a_bad_record(tmp_path, key, value, message):
+    # before: "config": null crashed submit with an AttributeError, and report went on
+    run = _finished_run(tmp_path)
+    write_json(run.config, {**json.loads(run.config.read_text()), key: value})
+    with pytest.raises(RecordError, match=re.escape(f"{run.config}: {message}")):
+        run.read_json_config()
+
+
+def test_epochs_out_of_order_are_a_bad_record(tmp_path):
+    run = _finished_run(tmp_path)
+    epochs = json.loads(run.epochs.read_text())
+    epochs["epochs"][1]["epoch"] = 1
+    write_json(run.epochs, epochs)
+    with pytest.raises(RecordError, match=r"epochs numbered \[1, 1\], not 1, 2, 3, \.\.\."):
+        run.read_epochs()
 
 
 def test_a_run_of_no_known_task_is_a_bad_record_in_the_report(tmp_path):
