@@ -28,9 +28,15 @@ def agent_colors(agents: Sequence[str]) -> dict[str, tuple]:
 
 
 def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")  # rliable's layouts crop labels otherwise
-    plt.close(fig)
+    from gcrl_bench.records import unwritable
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=DPI, bbox_inches="tight")  # rliable's layouts crop labels otherwise
+    except OSError as error:
+        raise unwritable(path, error) from None
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -103,17 +103,34 @@ def describe_cpu(cpu: dict[str, str]) -> str:
 
 def write_atomic(path: Path, data: bytes) -> None:
     """Writes a file so that readers see the old or the new content, never a part."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp, fd = _create_temp(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp, fd = _create_temp(path)
+    except OSError as error:
+        raise unwritable(path, error) from None
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as error:
         tmp.unlink(missing_ok=True)
+        if isinstance(error, OSError):
+            raise unwritable(path, error) from None
         raise
+
+
+def unwritable(path: Path, error: OSError) -> OSError:
+    """Why `path` cannot be written, in words: a folder in its place, a file where a folder
+    above it should be, or the system's reason (rather than its errno and a temp file's name)."""
+    if path.is_dir():
+        why = "a folder is in its place; move the folder away or write elsewhere"
+    elif (above := next((p for p in path.parents if p.exists()), None)) and not above.is_dir():
+        why = f"{above} is a file, not a folder; move the file away or write elsewhere"
+    else:
+        why = f"{error.strerror or error}".lower()
+    return OSError(f"cannot write {path}: {why}")
 
 
 def _create_temp(path: Path) -> tuple[Path, int]:

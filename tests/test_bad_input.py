@@ -406,6 +406,17 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
     assert f"| GridEmpty25 | her | 1 | {bad.final}: success_rate is 1.0" in text  # the bad one
 
 
+def test_a_folder_where_a_file_goes_or_a_file_where_a_folder_goes_is_named(tmp_path):
+    # before: "[Errno 21] Is a directory: '.report.md.60d24739' -> 'report.md'"
+    (tmp_path / "report.md").mkdir()
+    with pytest.raises(OSError, match="^cannot write .*report.md: a folder is in its place; move"):
+        write_json(tmp_path / "report.md", {})
+    (tmp_path / "plots").write_text("")
+    with pytest.raises(OSError, match=r"^cannot write .*plots/a.png: .*plots is a file, not a f"):
+        write_json(tmp_path / "plots" / "a.png", {})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plots", "report.md"]  # no temp file
+
+
 def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_path):
     run = _finished_run(tmp_path)
     for key, value in (("seed", 2), ("task", "FetchPush")):
