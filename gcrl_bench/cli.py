@@ -71,6 +71,11 @@ def _settings(pairs: list[str]) -> tuple[tuple[str, str], ...]:
     return tuple(settings.items())
 
 
+def _items(text: str) -> list[str]:
+    """The items of a comma list, as `run` reads its lists: `111,` and `111, 222` are lists."""
+    return [item.strip() for item in text.split(",") if item.strip()]
+
+
 def _names(option: str, names: list[str], valid: str) -> list[str]:
     if not names:
         raise ValueError(f"{option} names nothing; give {valid}")
@@ -355,6 +360,11 @@ def _submit(args: argparse.Namespace) -> int:
         out = Path(args.out)
     if out.is_dir():
         raise ValueError(f"--out {out} is a folder; give the file to write, e.g. {out}/NAME.json")
+    if out.resolve().is_relative_to(Path(args.results).resolve()):  # --force would replace a record
+        raise ValueError(
+            f"--out {out} is inside the results folder {args.results}, whose records it bundles; "
+            "write the submission elsewhere"
+        )
     if out.exists() and not args.force:
         raise ValueError(f"--out {out} exists; pass --force to replace it")
     _nearest_folder(out)
@@ -452,11 +462,13 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         print("\n".join(f"  {problem}" for problem in problems))
         print("a submission is one config of its agent: submit each under a name of its own")
         return 1
-    seeds = None if args.seeds is None else [_seed(text) for text in args.seeds.split(",")]
+    seeds = None if args.seeds is None else [_seed(text) for text in _items(args.seeds)]
+    if seeds is not None and not seeds:
+        raise ValueError(f"--seeds {args.seeds!r} names no seed; give seeds such as 111,222")
     if seeds is not None and len(set(seeds)) < len(seeds):
         raise ValueError(f"--seeds {args.seeds!r} names a seed twice; give each once")
-    tasks = None if args.tasks is None else [t.strip() for t in args.tasks.split(",")]
-    if tasks is not None and not all(tasks):
+    tasks = None if args.tasks is None else _items(args.tasks)
+    if tasks is not None and not tasks:
         raise ValueError(f"--tasks {args.tasks!r} names no task; give tasks such as FetchReach")
     if args.record and not (Path(args.dir) / "submissions").is_dir():  # before the replays
         raise ValueError(

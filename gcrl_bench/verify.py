@@ -44,24 +44,21 @@ def digest(path: Path) -> str:
 def select_runs(
     document: dict, seeds: Sequence[int] | None, tasks: Sequence[str] | None
 ) -> list[dict]:
-    """The submission's runs of the given seeds and tasks (all when None)."""
+    """The submission's runs of the given seeds and tasks (all when None); a seed or task it has
+    no run of is a ValueError, as a typo would otherwise replay less than was asked."""
+    for option, asked, key in (("--seeds", seeds, "seed"), ("--tasks", tasks, "task")):
+        held = sorted({run[key] for run in document["runs"]})
+        if lacking := [item for item in asked or () if item not in held]:
+            raise ValueError(
+                f"{option}: the submission has no run of {key} {', '.join(map(str, lacking))}; "
+                f"its {key}s are {', '.join(map(str, held))}"
+            )
     chosen = [
         run
         for run in document["runs"]
         if (seeds is None or run["seed"] in seeds) and (tasks is None or run["task"] in tasks)
     ]
-    if not chosen:
-        have = sorted({(r["task"], r["seed"]) for r in document["runs"]})
-        asked = []
-        if seeds is not None:
-            asked.append(f"seed {', '.join(map(str, seeds))}")
-        if tasks is not None:
-            asked.append(f"task {', '.join(tasks)}")
-        raise ValueError(
-            f"no run of the submission has {' and '.join(asked)}; it holds "
-            f"{', '.join(f'{t} seed {s}' for t, s in have)}"
-        )
-    return chosen
+    return chosen  # not empty: a valid submission has every seed on every task
 
 
 def settings_problems(document: dict) -> list[str]:

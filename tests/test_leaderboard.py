@@ -318,21 +318,27 @@ def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys)
     assert capsys.readouterr().out.splitlines()[0] == (
         "replaying 1 run(s) of her (her) for 2 epoch(s) each, all they have (--epochs 9)"
     )
-    argv = ["leaderboard", "verify", str(real), "--seeds", "999", "--tasks", "FetchPush"]
-    assert main(argv) == 2
-    out, err = capsys.readouterr()
-    assert out == ""
-    assert (
-        "no run of the submission has seed 999 and task FetchPush; it holds FetchReach seed "
-        "111, FetchReach seed 222"
-    ) in err
+    # before: a seed or task the submission lacks was dropped, and the rest replayed
+    for extra, message in [
+        (
+            ["--seeds", "111,999"],
+            "--seeds: the submission has no run of seed 999; its seeds are 111, 222",
+        ),
+        (
+            ["--tasks", "FetchPush,FetchReach"],
+            "--tasks: the submission has no run of task FetchPush; its tasks are FetchReach",
+        ),
+    ]:
+        assert main(["leaderboard", "verify", str(real), *extra]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and message in err
 
 
 def test_verify_refuses_empty_filters_and_a_record_folder_with_no_board_before_replaying(
     real, tmp_path, capsys
 ):
     for extra, message in [
-        (["--seeds", ""], "--seeds '': give seeds as whole numbers"),
+        (["--seeds", ","], "--seeds ',' names no seed"),
         (["--seeds", "111,111"], "--seeds '111,111' names a seed twice; give each once"),
         (["--tasks", ""], "--tasks '' names no task"),
         (["--record", "--dir", str(tmp_path)], f"--dir {tmp_path} is not a leaderboard folder"),
@@ -1070,6 +1076,12 @@ def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_p
     assert "exists; pass --force to replace it" in capsys.readouterr().err
     assert (tmp_path / "x.json").read_text() == "keep"
     assert main([*argv, "--out", str(tmp_path / "x.json"), "--force"]) == 0
+    # before: with --force, a record of the runs being bundled was replaced by the submission
+    final = next(smoke_results.glob("runs/*/*/seed111/final.json"))
+    before = final.read_bytes()
+    assert main([*argv, "--out", str(final), "--force"]) == 2
+    assert f"--out {final} is inside the results folder {smoke_results}" in capsys.readouterr().err
+    assert final.read_bytes() == before
 
 
 def test_submit_refuses_no_authors_or_a_blank_description(smoke_results, tmp_path, capsys):
