@@ -5,7 +5,9 @@ about a minute, before hours go into its runs:
 - a run stopped after its first epoch resumes to the records of one that was not stopped (the
   only path that calls `load_state_dict` and `load_buffer_state`).
 
-Each check trains smoke runs in a temporary folder, through the runner a real run takes. The
+Each check trains smoke runs in a temporary folder, through the runner a real run takes, and
+compares their epoch records and then the states their episodes passed through (the checkpoint's
+digest of them): records of failed episodes and no losses agree whatever the actions were. The
 resume starts a new agent from the checkpoint on disk, in this process rather than a new one.
 """
 
@@ -55,36 +57,53 @@ def check_agent(agent: str, tasks: tuple[str, ...], seed: int) -> Iterator[Findi
             )
 
 
-def _records(spec: RunSpec, root: Path, stop_after_first_epoch: bool = False) -> list[dict] | str:
-    """The run's epoch records, or what stopped it."""
+@dataclass(frozen=True)
+class _Run:
+    records: list[dict]
+    digests: list[str]  # after each epoch: the hash of every episode's states until then
+
+
+def _records(spec: RunSpec, root: Path, stop_after_first_epoch: bool = False) -> _Run | str:
+    """The run's epoch records and episode digests, or what stopped it."""
+    folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    digests: dict[int, str] = {}
+
+    def observe(event: dict, stop: bool) -> None:
+        if event["kind"] == "epoch":  # sent once the epoch's checkpoint is on disk
+            epoch = event["record"]["epoch"]
+            digests[epoch] = folder.load_checkpoint()["trainer"]["episodes_digest"]
+            if stop and epoch == 1:
+                raise _StopAfterFirstEpoch
+
     if stop_after_first_epoch:
         try:
-            run_one(spec, root, _stop_after_first_epoch)
+            run_one(spec, root, lambda event: observe(event, stop=True))
         except _StopAfterFirstEpoch:
             pass
         except Exception as error:
             return f"failed in its first epoch: {type(error).__name__}: {error}"
     try:
-        run_one(spec, root)
+        run_one(spec, root, lambda event: observe(event, stop=False))
     except Exception as error:
         return f"failed: {type(error).__name__}: {error}"
-    return RunFolder(root, spec.task, spec.label, spec.seed).read_epochs()
+    return _Run(folder.read_epochs(), [digests[epoch] for epoch in sorted(digests)])
 
 
-def _stop_after_first_epoch(event: dict) -> None:
-    if event["kind"] == "epoch" and event["record"]["epoch"] == 1:
-        raise _StopAfterFirstEpoch
-
-
-def _compare(expected: list[dict], got: list[dict] | str) -> str | None:
-    """None where the records agree, else the first difference."""
+def _compare(expected: _Run, got: _Run | str) -> str | None:
+    """None where the records and the episodes agree, else the first difference."""
     if isinstance(got, str):
         return got
-    if len(got) != len(expected):
-        return f"{len(got)} epochs recorded, against {len(expected)}"
-    for epoch, (a, b) in enumerate(zip(expected, got, strict=True), 1):
+    if len(got.records) != len(expected.records):
+        return f"{len(got.records)} epochs recorded, against {len(expected.records)}"
+    for epoch, (a, b) in enumerate(zip(expected.records, got.records, strict=True), 1):
         if found := differing_fields(a, b, IGNORED):
             field, x, y = found[0]
             more = f" (and {len(found) - 1} more fields)" if len(found) > 1 else ""
             return f"differs at epoch {epoch}, {field}: {x!r} then {y!r}{more}"
+    for epoch, (a, b) in enumerate(zip(expected.digests, got.digests, strict=True), 1):
+        if a != b:
+            return (
+                f"the states its episodes passed through differ by epoch {epoch}, though the "
+                "records agree: its actions do not repeat (an unseeded draw in act?)"
+            )
     return None

@@ -15,6 +15,7 @@ Three options change how a run executes, never its budget (all are off in the st
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -89,6 +90,9 @@ class Trainer:
         self.updates = 0
         self.wall_time = 0.0
         self.random_done = False
+        # a chained hash of the states of every episode played: what the agent's actions did,
+        # which `gcrl-bench check` compares where records can agree anyway (all failed, no losses)
+        self.episodes_digest = ""
 
     def close(self) -> None:
         """Stops the collector process of an overlapping run."""
@@ -169,6 +173,7 @@ class Trainer:
         rounds = played_test_episodes(n) // len(self.test_envs)
         rollouts = [collect(self.test_envs, self.agent, "greedy") for _ in range(rounds)]
         obs = np.concatenate([r.episodes.obs for r in rollouts])[:n]  # [n, T+1, obs_dim]
+        self._fingerprint(obs)
         goal = np.concatenate([r.episodes.goal for r in rollouts])[:n]  # [n, goal_dim]
         rewards = np.concatenate([r.rewards for r in rollouts])[:n]  # [n, T]
         success = np.concatenate([r.success for r in rollouts])[:n]  # [n]
@@ -179,6 +184,11 @@ class Trainer:
     def _store(self, rollout: Rollout) -> None:
         self.agent.store(rollout.episodes)
         self.env_steps += rollout.episodes.count * self.spec.horizon
+        self._fingerprint(rollout.episodes.obs)
+
+    def _fingerprint(self, obs: np.ndarray) -> None:
+        states = np.ascontiguousarray(obs).tobytes()
+        self.episodes_digest = hashlib.sha256(self.episodes_digest.encode() + states).hexdigest()
 
     # -- checkpoints -------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -189,6 +199,7 @@ class Trainer:
             "updates": self.updates,
             "wall_time": self.wall_time,
             "random_done": self.random_done,
+            "episodes_digest": self.episodes_digest,
             "explore_rng": self.explore_rng,
             "env_rngs": [env.unwrapped.np_random.bit_generator.state for env in envs],
             "agent": self.agent.state_dict(),
@@ -203,6 +214,7 @@ class Trainer:
         )
         self.wall_time, self.random_done = state["wall_time"], state["random_done"]
         self.explore_rng = state.get("explore_rng", self.explore_rng)  # older checkpoints lack it
+        self.episodes_digest = state.get("episodes_digest", "")  # and this
         for env, rng_state in zip(self.train_envs + self.test_envs, state["env_rngs"], strict=True):
             env.reset()  # consumes the pending first-reset seed, then the generator is replaced
             env.unwrapped.np_random.bit_generator.state = rng_state

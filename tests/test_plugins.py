@@ -228,6 +228,17 @@ class Unseeded(RandomAgent):
         return {"noise": float(np.random.default_rng().random())}
 
 
+class ExploresUnseeded(RandomAgent):  # its records come from its seeded test episodes alone
+    def act(self, obs, goal, mode):
+        if mode != "explore":
+            return super().act(obs, goal, mode)
+        seeded, self.rng = self.rng, np.random.default_rng()
+        try:
+            return super().act(obs, goal, mode)
+        finally:
+            self.rng = seeded
+
+
 class LosesItsStep(RandomAgent):  # a counter the checkpoint forgets
     steps = 0
 
@@ -243,6 +254,11 @@ class LosesItsStep(RandomAgent):  # a counter the checkpoint forgets
         ("random_agent:RandomAgent", ["repeats under its seed: ok", "to the same records: ok"]),
         ("checked:NoRestore", ["to the same records: failed: RuntimeError: restore not written"]),
         ("checked:Unseeded", ["repeats under its seed: differs at epoch 1, train.noise: "]),
+        # before: all checks passed, since its records (no losses) agree anyway
+        (
+            "checked:ExploresUnseeded",
+            ["repeats under its seed: the states its episodes passed through differ by epoch 1"],
+        ),
         (
             "checked:LosesItsStep",
             # epoch 2's mean over its two cycles: steps 3 and 4 straight, 1 and 2 resumed
