@@ -84,7 +84,7 @@ def _names(option: str, names: list[str], valid: str) -> list[str]:
 
 def _check_out(text: str) -> Path:
     """The --out folder, if gcrl-bench may write there: new, empty, or a results folder."""
-    from gcrl_bench.records import MARKER
+    from gcrl_bench.records import FORMAT, MARKER, run_folders
 
     if not text.strip():
         raise ValueError("--out is empty; give the results folder, such as --out results")
@@ -93,6 +93,11 @@ def _check_out(text: str) -> Path:
         raise ValueError(f"--out {text}: a file, not a folder; give a results folder")
     if out.is_dir():
         others = sorted(p.name for p in out.iterdir() if p.name not in (MARKER, "runs"))
+        if not (out / MARKER).exists() and run_folders(out):
+            raise ValueError(
+                f"--out {text}: holds gcrl-bench runs, but not their marker {MARKER}; if it is a "
+                f'results folder, write {{"format": {FORMAT}}} into {out / MARKER} to go on with it'
+            )
         if not (out / MARKER).exists() and others:
             raise ValueError(
                 f"--out {text}: a folder holding other files ({', '.join(others[:3])}), not a "
@@ -279,10 +284,13 @@ def _memory_problem(specs: list, at_once: int) -> str | None:
 
 def _write_report(root: Path) -> int:
     """Writes the report; 1 if runs with bad records were left out of it (listed)."""
+    from gcrl_bench.records import stray_folders
     from gcrl_bench.report import load_results, render_report
 
     results = load_results(root)
     print(f"report: {render_report(results)}")
+    for stray in stray_folders(root):
+        print(f"left out, not a run folder (runs/TASK/AGENT/seedN): {stray}")
     for bad in results.bad:
         print(f"left out, bad records: {bad.task} {bad.agent} seed {bad.seed}: {bad.problem}")
     return 1 if results.bad else 0
@@ -303,6 +311,10 @@ def _check(args: argparse.Namespace) -> int:
     from gcrl_bench.plugins import agent_class
     from gcrl_bench.specs import check_seed
 
+    if not args.agent.strip():
+        raise ValueError("the agent is empty; give one agent's name, or module:Class")
+    if "," in args.agent:
+        raise ValueError(f"check takes one agent, got {args.agent!r}; check each in turn")
     agent_class(args.agent)  # an unknown or broken agent fails here, in one line
     tasks = _names("--task", resolve_tasks(args.task), "a task, a suite, or a,b")
     failed = 0
@@ -569,7 +581,11 @@ def _add_leaderboard_verbs(verbs) -> None:
     submit = verbs.add_parser("submit", help="bundle one agent's runs into a submission file")
     submit.add_argument("results", help="a results folder written by gcrl-bench run")
     submit.add_argument("--name", required=True, help="the agent's name on the leaderboard")
-    submit.add_argument("--track", required=True, help="the leaderboard track: paper, quick")
+    submit.add_argument(
+        "--track",
+        required=True,
+        help="the leaderboard track: paper or quick (smoke, for trying the tools, is no board's)",
+    )
     submit.add_argument(
         "--authors",
         action="append",
@@ -816,7 +832,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="check in a minute that an agent's runs repeat under their seed and resume exactly",
         description="Train smoke runs of an agent in a temporary folder: twice under one seed,\n"
         "which must give the same epoch records, and once stopped after its first epoch and\n"
-        "resumed from its checkpoint, which must give them too. Exit 1 if a check fails.",
+        "resumed from its checkpoint, which must give them too; and the same states in their\n"
+        "episodes. Exit 1 if a check fails.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     check.add_argument("agent", help="a built-in or plug-in agent's name, or module:Class")

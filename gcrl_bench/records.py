@@ -277,6 +277,14 @@ _CONFIG_KINDS = {
 }
 
 
+def stray_folders(root: Path) -> list[Path]:
+    """What RESULTS/runs/TASK/AGENT/ holds besides run folders (seedN), which no command reads:
+    a renamed run, or another tool's files."""
+    return sorted(
+        p for p in (root / "runs").glob("*/*/*") if not (p.is_dir() and _SEED_DIR.fullmatch(p.name))
+    )
+
+
 class RunFolder:
     """The files of one run."""
 

@@ -216,8 +216,12 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
     (place / "notes").mkdir()
     (place / "notes" / "paper.tex").write_text("\\section{}\n")
     (place / "logs" / "runs" / "Dec21_host").mkdir(parents=True)  # a TensorBoard SummaryWriter's
+    (place / "unmarked" / "runs" / "GridEmpty25" / "her" / "seed1").mkdir(parents=True)
+    (place / "unmarked" / "report.md").write_text("")  # a results folder that lost its marker
     before = _snapshot(place)
     cases = {
+        "unmarked": "--out unmarked: holds gcrl-bench runs, but not their marker gcrl-bench.json; "
+        'if it is a results folder, write {"format": 1} into unmarked/gcrl-bench.json',
         "logs": "its runs/ holds Dec21_host, which are no tasks' runs (runs/TASK/AGENT/seedN)",
         "a_file": "--out a_file: a file, not a folder",
         "a_file/results": "is a file, so no folder can be made there",
@@ -230,7 +234,7 @@ def test_a_bad_out_is_one_line_exit_2_and_writes_nothing(place, capsys):
         status, err = _cli([*SMOKE, "--out", out], capsys)
         assert status == 2 and err.count("\n") == 1 and message in err, (out, err)
         assert _snapshot(place) == before
-    assert "/proc is not writable" in err or "cannot make a results folder ([Errno" in err
+    assert "/proc is not writable" in err or "cannot make a results folder (cannot write " in err
     assert not Path("/proc/gcrl-bench-results").exists()
 
 
@@ -415,6 +419,26 @@ def test_a_folder_where_a_file_goes_or_a_file_where_a_folder_goes_is_named(tmp_p
     with pytest.raises(OSError, match=r"^cannot write .*plots/a.png: .*plots is a file, not a f"):
         write_json(tmp_path / "plots" / "a.png", {})
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plots", "report.md"]  # no temp file
+
+
+def test_report_names_what_it_skips_under_runs(tmp_path, capsys, monkeypatch):
+    # before: a run folder renamed to seedabc was left out without a word
+    monkeypatch.setattr(report, "render_report", lambda results: results.root / "report.md")
+    open_results(tmp_path)
+    renamed = _finished_run(tmp_path).path.rename(tmp_path / "runs" / "GridEmpty25" / "her" / "x")
+    assert main(["report", str(tmp_path)]) == 0
+    assert f"left out, not a run folder (runs/TASK/AGENT/seedN): {renamed}\n" in (
+        capsys.readouterr().out
+    )
+
+
+@pytest.mark.parametrize(
+    ("agent", "message"),
+    [("her,mher", "check takes one agent, got 'her,mher'"), (" ", "the agent is empty; give one")],
+)
+def test_check_takes_one_agent(place, capsys, agent, message):
+    status, err = _cli(["check", agent], capsys)
+    assert status == 2 and message in err and err.count("\n") == 1
 
 
 def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_path):
