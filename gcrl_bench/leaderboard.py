@@ -164,7 +164,7 @@ def load_entries(folder: Path) -> list[Entry]:
             )
     if problems:
         raise LeaderboardError(
-            f"{len(problems)} problem(s) in {folder / 'submissions'}; fix them (gcrl-bench "
+            f"{len(problems)} problem(s) in {folder}; fix them (gcrl-bench "
             "leaderboard validate FILE) and build again:\n  " + "\n  ".join(problems)
         )
     return entries

@@ -360,6 +360,8 @@ class RunFolder:
         final = read_json(
             self.final, ("success_rate", "epochs", "env_steps", "updates", "success_curve")
         )
+        if not self.epochs.exists():
+            raise RecordError(f"{self.final}: its epochs.json is missing; {RERUN}")
         epochs = self.read_epochs()
         if final["epochs"] != len(epochs) or not epochs:
             raise RecordError(

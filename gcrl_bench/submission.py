@@ -22,6 +22,7 @@ import math
 import re
 import struct
 import unicodedata
+import urllib.parse
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -143,7 +144,7 @@ def bundle(
             f"name {name!r} cannot be a file name; use 1 to 64 letters, digits, '.', '_' or '-', "
             "starting with a letter or digit"
         )
-    if link and not re.fullmatch(LINK_PATTERN, link):
+    if link and not is_link(link):
         raise SubmissionError(
             f"link {link!r} is not an http or https address; give the paper or the code, "
             "e.g. https://arxiv.org/abs/..."
@@ -314,6 +315,11 @@ def text_problems(document: dict) -> list[Problem]:
     if isinstance(authors, list):
         texts.update({f"authors[{i}]": author for i, author in enumerate(authors)})
     problems = []
+    link = document.get("link")
+    if isinstance(link, str) and re.fullmatch(LINK_PATTERN, link) and not is_link(link):
+        problems.append(Problem("link", f"{link!r} is no address a browser can open"))
+    if isinstance(authors, list) and len(set(map(str, authors))) < len(authors):
+        problems.append(Problem("authors", "names an author twice; give each once"))
     for path, text in texts.items():
         allowed = "\n\t" if path == "description" else ""
         if isinstance(text, str) and (bad := [c for c in text if _is_control(c, allowed)]):
@@ -321,6 +327,16 @@ def text_problems(document: dict) -> list[Problem]:
                 Problem(path, f"holds the control character {bad[0]!r}; write plain text")
             )
     return problems
+
+
+def is_link(text: str) -> bool:
+    """An http(s) address with a host, as a browser would open it ('http://[::1' is none)."""
+    if not re.fullmatch(LINK_PATTERN, text):
+        return False
+    try:
+        return bool(urllib.parse.urlsplit(text).hostname)
+    except ValueError:
+        return False
 
 
 def _is_control(character: str, allowed: str) -> bool:

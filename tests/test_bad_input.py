@@ -472,6 +472,13 @@ def test_a_config_json_of_the_wrong_shape_is_a_bad_record(tmp_path, key, value, 
         run.read_json_config()
 
 
+def test_a_finished_run_without_its_epochs_json_is_a_bad_record(tmp_path):
+    run = _finished_run(tmp_path)
+    run.epochs.unlink()
+    with pytest.raises(RecordError, match=r"final.json: its epochs.json is missing; delete"):
+        run.read_final()
+
+
 def test_epochs_out_of_order_are_a_bad_record(tmp_path):
     run = _finished_run(tmp_path)
     epochs = json.loads(run.epochs.read_text())

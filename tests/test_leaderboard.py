@@ -778,6 +778,14 @@ def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
     assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
 
 
+def test_a_link_no_browser_opens_and_an_author_named_twice_are_refused(valid):
+    valid["link"], valid["authors"] = "http://[::1", ["A. Person", "A. Person"]
+    assert _messages(valid) == [
+        "authors: names an author twice; give each once",
+        "link: 'http://[::1' is no address a browser can open",
+    ]
+
+
 def test_texts_the_board_shows_hold_no_control_characters(valid):
     valid["description"] = "two lines\nand a\ttab"
     assert _messages(valid) == []
