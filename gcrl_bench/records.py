@@ -190,9 +190,9 @@ def loads_strict(text: str) -> Any:
     def refuse(constant: str) -> None:
         raise ValueError(f"{constant} is not JSON")
 
-    def finite(text: str) -> float:
-        if not math.isfinite(value := float(text)):
-            raise ValueError(f"{text[:40]} is beyond a float's range")
+    def finite(number: str) -> float:
+        if not math.isfinite(value := float(number)):
+            raise ValueError(f"{number[:40]} is beyond a float's range")
         return value
 
     def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
