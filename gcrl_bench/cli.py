@@ -93,7 +93,7 @@ def _check_out(text: str) -> Path:
         raise ValueError(f"--out {text}: a file, not a folder; give a results folder")
     if out.is_dir():
         others = sorted(p.name for p in out.iterdir() if p.name not in (MARKER, "runs"))
-        if not (out / MARKER).exists() and run_folders(out):
+        if not (out / MARKER).exists() and others and run_folders(out):  # a report beside runs
             raise ValueError(
                 f"--out {text}: holds gcrl-bench runs, but not their marker {MARKER}; if it is a "
                 f'results folder, write {{"format": {FORMAT}}} into {out / MARKER} to go on with it'
