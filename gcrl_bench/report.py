@@ -178,7 +178,7 @@ def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
     for key in ("env_steps", "wall_time"):
         if not number(final.get(key)):
             raise RecordError(f"{folder.final}: {key} {final.get(key)!r} is not a number")
-    if not _is_bias(final.get("bias")):
+    if not _are_numbers(final.get("bias")):
         raise RecordError(f"{folder.final}: bias {final.get('bias')!r} is not a dict of numbers")
     for record in epochs:
         if not isinstance(record, dict) or not all(
@@ -190,20 +190,28 @@ def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
                 f"{folder.epochs}: epoch {record.get('epoch')!r} has success_rate "
                 f"{record['success_rate']!r}, not a rate in [0, 1]"
             )
-        if not _is_bias(record.get("bias")):
+        wall_time = record.get("wall_time")
+        if not (number(wall_time) and wall_time > 0):
             raise RecordError(
-                f"{folder.epochs}: epoch {record.get('epoch')!r} has bias {record['bias']!r}, "
-                "not a dict of numbers"
+                f"{folder.epochs}: epoch {record.get('epoch')!r} has wall_time {wall_time!r}, "
+                "not a time in seconds"
             )
+        for key in ("bias", "train"):
+            if not _are_numbers(record.get(key)):
+                raise RecordError(
+                    f"{folder.epochs}: epoch {record.get('epoch')!r} has {key} "
+                    f"{record.get(key)!r}, not a dict of numbers"
+                )
 
 
-def _is_bias(bias) -> bool:
-    """None, or {name: number or None} (ISB/TSB; None where no episode of that kind ran)."""
-    return bias is None or (
-        isinstance(bias, dict)
+def _are_numbers(values) -> bool:
+    """None, or {name: number or None}: a bias summary (None where no episode of that kind
+    ran) or the mean losses of an epoch's updates."""
+    return values is None or (
+        isinstance(values, dict)
         and all(
             v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-            for v in bias.values()
+            for v in values.values()
         )
     )
 

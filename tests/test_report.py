@@ -366,6 +366,19 @@ def test_records_no_run_writes_are_bad_records(tmp_path):
             -3,
             "epoch 1 has success_rate -3, not a rate in [0, 1]",
         ),
+        # before: these were reported, a negative time as -0.1 min a run
+        "wall time": (
+            lambda run: run.epochs,
+            ["epochs", 1, "wall_time"],
+            -6.0,
+            "epoch 2 has wall_time -6.0, not a time in seconds",
+        ),
+        "train": (
+            lambda run: run.epochs,
+            ["epochs", 0, "train"],
+            [1.0],
+            "epoch 1 has train [1.0], not a dict of numbers",
+        ),
     }
     for path_of, keys, value, problem in odd.values():
         run = write_run(tmp_path, "FetchReach", "her", 111, [0.5, 0.5])
