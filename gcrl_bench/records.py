@@ -326,6 +326,13 @@ class RunFolder:
             Budget(**config["budget"])
         except (TypeError, ValueError) as error:
             raise RecordError(f"{self.config}: not a budget ({error}); {RERUN}") from None
+        label = config.get("label", self.label)  # the agent, n, then settings (RunSpec.label)
+        agent = re.escape(config["agent"].replace(":", "."))
+        if not (isinstance(label, str) and re.fullmatch(rf"{agent}(-n\d+)?(,.*)?", label)):
+            raise RecordError(
+                f"{self.config}: agent {config['agent']!r} is no agent of the label {label!r}; "
+                f"{RERUN}"
+            )
         folder = {"task": self.task, "label": self.label, "seed": self.seed}
         said = {key: config.get(key, value) for key, value in folder.items()}  # older: no label
         if wrong := [key for key in folder if said[key] != folder[key]]:

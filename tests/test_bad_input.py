@@ -456,6 +456,7 @@ def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_pa
     [
         ("config", None, "config is None, not the agent's settings"),
         ("seed", "abc", "seed is 'abc', not a whole number"),
+        ("agent", "mher-lambda", "agent 'mher-lambda' is no agent of the label 'her'"),
         ("budget", {"name": "smoke", "epochs": "two"}, "not a budget (Budget.__init__() missing"),
         (
             "budget",
