@@ -326,7 +326,7 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _authors(values: list[str]) -> list[str]:
-    return [name.strip() for value in values for name in value.split(",") if name.strip()]
+    return [name for value in values for name in _items(value)]
 
 
 def _print_problems(where: str, problems: list) -> None:

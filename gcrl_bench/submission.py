@@ -892,12 +892,12 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
     name, label = document.get("agent"), document.get("label")
     agent = builtin_agents().get(name) if isinstance(name, str) else None
     if agent is None:  # a plug-in's settings are known where it is installed: verify checks them
-        head = label.split(",")[0] if isinstance(label, str) else ""
-        for builtin in builtin_agents():
-            if re.fullmatch(re.escape(builtin) + r"(-n\d+)?", head):
-                message = f"{label!r} labels runs of the built-in {builtin}, not of {name!r}"
-                return [Problem("label", message)]
-        return []
+        builtin = builtin_labelled(label) if isinstance(label, str) else None
+        if builtin is None:
+            return []
+        return [
+            Problem("label", f"{label!r} labels runs of the built-in {builtin}, not of {name!r}")
+        ]
     fields = {f.name for f in dataclasses.fields(agent.Config)}
     problems = []
     for i, run in enumerate(document["runs"]):
@@ -940,13 +940,18 @@ def _unmeasured(at: str, records: Any, agent_name: str) -> list[Problem]:
 
 def claimed_builtin(name: Any) -> str | None:
     """The built-in agent a board name reads as (`her`, `HER`, `br_mher-n3`), if any."""
-    from gcrl_bench.plugins import builtin_agents
-
     if not isinstance(name, str):
         return None
-    normal = re.sub(r"[-_.]+", "-", name).lower()
+    return builtin_labelled(re.sub(r"[-_.]+", "-", name).lower())
+
+
+def builtin_labelled(label: str) -> str | None:
+    """The built-in agent whose runs' labels begin `label` (`her`, `mher-n3`), if any."""
+    from gcrl_bench.plugins import builtin_agents
+
+    head = label.split(",")[0]
     return next(
-        (b for b in builtin_agents() if re.fullmatch(re.escape(b) + r"(-n\d+)?", normal)), None
+        (b for b in builtin_agents() if re.fullmatch(re.escape(b) + r"(-n\d+)?", head)), None
     )
 
 
