@@ -330,7 +330,7 @@ def _authors(values: list[str]) -> list[str]:
 
 
 def _print_problems(where: str, problems: list) -> None:
-    from gcrl_bench.submission import grouped
+    from gcrl_bench.validation import grouped
 
     lines = grouped(problems)
     print(f"{where}: {len(problems)} problem(s)")
@@ -346,8 +346,9 @@ def _checkout_board() -> Path | None:
 
 def _submit(args: argparse.Namespace) -> int:
     from gcrl_bench.records import write_json
-    from gcrl_bench.submission import bundle, validate
+    from gcrl_bench.submission import bundle
     from gcrl_bench.tracks import LISTED, get_track
+    from gcrl_bench.validation import validate
 
     track = get_track(args.track)
     authors = _authors(args.authors)
@@ -414,7 +415,8 @@ def _submit(args: argparse.Namespace) -> int:
 
 
 def _leaderboard_validate(args: argparse.Namespace) -> int:
-    from gcrl_bench.submission import SubmissionError, read_submission, summary, validate
+    from gcrl_bench.submission import SubmissionError, read_submission, summary
+    from gcrl_bench.validation import validate
 
     invalid = 0
     for file in args.files:
@@ -447,7 +449,8 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
     from gcrl_bench.plugins import agent_class, agent_source
     from gcrl_bench.records import loaded_code, versions, write_json
-    from gcrl_bench.submission import SubmissionError, load_submission, validate
+    from gcrl_bench.submission import SubmissionError, load_submission
+    from gcrl_bench.validation import validate
     from gcrl_bench.verify import (
         agent_code_notes,
         code_notes,

@@ -2,7 +2,7 @@
 
 Submissions live in submissions/<track>/<name>.json, verification records (gcrl-bench
 leaderboard verify --record) in verified/<track>/<name>.json. Each submission is validated first
-(gcrl_bench.submission); one invalid file stops the build with every problem of every file. The
+(gcrl_bench.validation); one invalid file stops the build with every problem of every file. The
 board has one ranked table per track, scored by the track's score (gcrl_bench.tracks): per task
 the mean over seeds with its Student-t interval, across tasks rliable's IQM, mean, median and
 optimality gap with stratified-bootstrap intervals, ranked by IQM. Writes README.md, plots/
@@ -21,16 +21,10 @@ import numpy as np
 
 from gcrl_bench import scoring
 from gcrl_bench.records import RecordError, read_json
-from gcrl_bench.submission import (
-    SubmissionError,
-    claimed_builtin,
-    grouped,
-    read_submission,
-    records_key,
-    validate,
-)
+from gcrl_bench.submission import SubmissionError, read_submission
 from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
 from gcrl_bench.tracks import LISTED, SCORES, TRACKS, Track, run_score
+from gcrl_bench.validation import claimed_builtin, grouped, records_key, validate
 from gcrl_bench.verify import digest
 
 BUILD_REPS = 2000  # bootstrap resamples per interval

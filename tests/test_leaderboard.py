@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcrl_bench import leaderboard, submission
+from gcrl_bench import leaderboard, submission, validation
 from gcrl_bench.baselines.threads import cpu
 from gcrl_bench.cli import main
 from gcrl_bench.envs import task_spec
@@ -117,7 +117,7 @@ def valid():
 
 
 def _messages(document) -> list[str]:
-    return [str(p) for p in submission.validate(document)]
+    return [str(p) for p in validation.validate(document)]
 
 
 def _index(document, task: str, seed: int) -> int:
@@ -144,7 +144,7 @@ def real(smoke_results, tmp_path):
 
 # -- validation ------------------------------------------------------------------------------------
 def test_a_complete_consistent_submission_is_valid(valid, tmp_path, capsys):
-    assert submission.validate(valid) == []
+    assert validation.validate(valid) == []
     write_json(tmp_path / "good.json", valid)
     assert main(["leaderboard", "validate", str(tmp_path / "good.json")]) == 0
     assert "good.json: valid, good (pkg.mod.Agent), track paper: 40 runs on 8 tasks" in (
@@ -154,7 +154,7 @@ def test_a_complete_consistent_submission_is_valid(valid, tmp_path, capsys):
 
 def test_a_real_smoke_track_submission_validates_and_replays_identically(real, capsys):
     document = json.loads(real.read_text())
-    assert submission.validate(document) == []
+    assert validation.validate(document) == []
     assert document["runs"][0]["versions"]["torch"] and document["runs"][0]["epoch_records"]
     assert document["runs"][0]["cpu"] == cpu()
     assert document["runs"][0]["code"] == source_commit()  # the code the run ran
@@ -209,7 +209,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     record = document["runs"][1]["epoch_records"][0]
     record["train"]["critic_loss"] *= 1.01  # nothing else says what it was: only a replay can tell
     write_json(real, document)
-    assert submission.validate(document) == []
+    assert validation.validate(document) == []
     board = tmp_path / "board"
     assert _record_seed_222(real, board) == 1
     out = capsys.readouterr().out
@@ -924,7 +924,7 @@ def test_the_setup_of_a_run_and_of_its_earlier_setups_is_checked_field_by_field(
 
 def test_a_message_quoting_a_huge_field_stays_short_and_ends_with_what_is_wrong(valid):
     valid["runs"][0]["task"] = "T" * 200_000
-    problems = submission.validate(valid)
+    problems = validation.validate(valid)
     assert problems and all(len(str(p)) < 1000 for p in problems)
     assert any(p.message.endswith("its tasks are " + ", ".join(PAPER.tasks)) for p in problems)
 

@@ -1,0 +1,785 @@
+"""Check a leaderboard submission: the schema, then what a schema cannot say.
+
+`validate` checks the schema with jsonschema and then the track's tasks, seeds and budget;
+counters (env steps, updates) that are what that budget implies on the task; records that agree
+with each other; a plausible wall time; success rates that count test episodes; no run's records
+under two seeds; the versions that shape results, and one version of the packages defining the
+tasks across a task's runs; a built-in agent's name used for that agent's own code, with its
+defaults, only. Every problem comes back at once, each with its path in the file
+(`runs[3].seed`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import math
+import re
+import struct
+import unicodedata
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from gcrl_bench.bias import SUMMARY_KEYS
+from gcrl_bench.records import PACKAGES
+from gcrl_bench.submission import LINK_PATTERN, is_link, load_schema
+from gcrl_bench.tracks import TRACKS, Track
+
+# The fastest a run can make its env steps, per family: about 30 times the bare simulator's
+# random-action speed on the project's 2-core machine (benchmarks/env_speed.py: about 1,000
+# steps/s for MuJoCo tasks, 240,000 for the grid), before any policy or update runs. A run
+# claiming more did not make the steps it records.
+MAX_STEPS_PER_SECOND = {"fetch": 30_000, "hand": 30_000, "sawyer": 50_000, "grid": 8_000_000}
+
+
+@dataclass(frozen=True)
+class Problem:
+    path: str  # where in the file, e.g. "runs[3].seed"; "(top level)" for the whole document
+    message: str
+
+    def __post_init__(self) -> None:  # a forged field can be a megabyte, and messages quote it
+        object.__setattr__(self, "path", _shorten(self.path, 200))
+        object.__setattr__(self, "message", _shorten(self.message, 600))
+
+    def __str__(self) -> str:
+        return f"{self.path}: {self.message}"
+
+
+def json_path(parts: Sequence[str | int]) -> str:
+    """["runs", 3, "seed"] -> "runs[3].seed"; [] -> "(top level)"."""
+    text = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts).lstrip(".")
+    return text or "(top level)"
+
+
+def schema_problems(document: Any, schema: dict) -> list[Problem]:
+    """Every way `document` breaks the schema, in the order of the document."""
+    errors = _strict_validator(schema).iter_errors(document)
+    ordered = sorted(errors, key=lambda e: [(isinstance(p, str), p) for p in e.absolute_path])
+    return [Problem(json_path(list(e.absolute_path)), e.message) for e in ordered]
+
+
+def _strict_validator(schema: dict):
+    """The 2020-12 validator with "integer" meaning a JSON integer: the standard's also takes
+    5.0, which no counter or seed of a run is, and which the checks below would skip."""
+    from jsonschema import Draft202012Validator, validators
+
+    checker = Draft202012Validator.TYPE_CHECKER.redefine("integer", _is_json_integer)
+    return validators.extend(Draft202012Validator, type_checker=checker)(schema)
+
+
+def _is_json_integer(_checker: Any, value: Any) -> bool:
+    return _is_int(value)
+
+
+def _shorten(text: str, limit: int) -> str:
+    """The head and the tail of a long text: the value quoted, then what is wrong with it."""
+    if len(text) <= limit:
+        return text
+    head = limit * 2 // 3
+    return f"{text[:head]} ... {text[len(text) - (limit - head - 5) :]}"
+
+
+# -- checking a submission -------------------------------------------------------------------------
+def validate(document: Any, schema: dict | None = None) -> list[Problem]:
+    """All problems of a submission: the schema's, then the leaderboard's rules. Empty: valid."""
+    problems = schema_problems(document, load_schema() if schema is None else schema)
+    if not isinstance(document, dict) or not isinstance(document.get("runs"), list):
+        return problems
+    name = document.get("track")
+    track = TRACKS.get(name) if isinstance(name, str) else None
+    if track is None:
+        if isinstance(document.get("track"), str):
+            problems.append(
+                Problem(
+                    "track",
+                    f"{document['track']!r} is not a track; the tracks are {', '.join(TRACKS)}",
+                )
+            )
+        return _sorted(problems)
+    problems += created_problems(document.get("created")) + text_problems(document)
+    runs = document["runs"]
+    for i, run in enumerate(runs):
+        if isinstance(run, dict):
+            problems += budget_problems(i, run.get("budget"), track)
+            problems += run_consistency(i, run, track)
+    problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
+    problems += task_version_problems(runs)
+    problems += builtin_problems(document, track) + builtin_agent_problems(document)
+    return _sorted(problems)
+
+
+def _sorted(problems: list[Problem]) -> list[Problem]:
+    return sorted(problems, key=lambda p: _natural(p.path))
+
+
+def _natural(path: str) -> list:
+    """ "runs[10]" after "runs[9]"; the whole document first."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path)]
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def text_problems(document: dict) -> list[Problem]:
+    """The texts the board shows hold no control characters (a terminal's escapes, a bell); a
+    description may hold line breaks and tabs."""
+    texts = {key: document.get(key) for key in ("name", "label", "link", "description")}
+    authors = document.get("authors")
+    if isinstance(authors, list):
+        texts.update({f"authors[{i}]": author for i, author in enumerate(authors)})
+    problems = []
+    link = document.get("link")
+    if isinstance(link, str) and re.fullmatch(LINK_PATTERN, link) and not is_link(link):
+        problems.append(Problem("link", f"{link!r} is no address a browser can open"))
+    if isinstance(authors, list) and len(set(map(str, authors))) < len(authors):
+        problems.append(Problem("authors", "names an author twice; give each once"))
+    for path, text in texts.items():
+        allowed = "\n\t" if path == "description" else ""
+        if isinstance(text, str) and (bad := [c for c in text if _is_control(c, allowed)]):
+            problems.append(
+                Problem(path, f"holds the control character {bad[0]!r}; write plain text")
+            )
+    return problems
+
+
+def _is_control(character: str, allowed: str) -> bool:
+    return unicodedata.category(character) in ("Cc", "Cf") and character not in allowed
+
+
+def created_problems(created: Any) -> list[Problem]:
+    """`created` is the time `submit` wrote, as ISO 8601 with its UTC offset."""
+    if not isinstance(created, str):
+        return []  # the schema says so
+    try:
+        moment = datetime.datetime.fromisoformat(created)
+    except ValueError:
+        moment = None
+    if moment is not None and moment.tzinfo is not None:
+        now = datetime.datetime.now(datetime.timezone.utc)
+        if moment > now + datetime.timedelta(days=1):  # a day of slack for clocks
+            return [Problem("created", f"{created!r} is in the future; submit writes the time")]
+        return []
+    return [
+        Problem(
+            "created",
+            f"{created!r} is not an ISO 8601 time with its UTC offset, such as "
+            "'2026-12-15T21:16:22+00:00' (what gcrl-bench submit writes)",
+        )
+    ]
+
+
+def budget_problems(i: int, budget: Any, track: Track) -> list[Problem]:
+    """A track compares runs at its own budget, unchanged."""
+    wanted = track.budget_record()
+    if not isinstance(budget, dict) or budget == wanted:
+        return []
+    if budget.get("name") != wanted["name"]:
+        shown = ", ".join(f"{k} {v}" for k, v in wanted.items() if k != "name" and v is not None)
+        return [
+            Problem(
+                f"runs[{i}].budget.name",
+                f"{budget.get('name')!r}, but track {track.name} takes the {wanted['name']} "
+                f"budget only ({shown}); rerun with {track.command()}",
+            )
+        ]
+    return [
+        Problem(
+            f"runs[{i}].budget.{key}",
+            f"{budget.get(key)!r}, but the {wanted['name']} budget has {wanted[key]!r} (changed "
+            f"with --set?); rerun at the {wanted['name']} budget unchanged",
+        )
+        for key in wanted
+        if budget.get(key) != wanted[key]
+    ]
+
+
+def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
+    """A run's numbers agree with each other, with its epoch records, and with what the track's
+    budget makes a run do on its task."""
+    at = f"runs[{i}]"
+    problems = []
+    curve, epochs, records = run.get("success_curve"), run.get("epochs"), run.get("epoch_records")
+    budget = track.resolved_budget()
+    if _is_int(epochs) and epochs != budget.epochs:
+        problems.append(
+            Problem(
+                f"{at}.epochs",
+                f"{epochs}, but the {budget.name} budget has {budget.epochs} epochs; submit "
+                "finished runs only",
+            )
+        )
+    if isinstance(curve, list) and _is_int(epochs) and len(curve) != epochs:
+        problems.append(
+            Problem(
+                f"{at}.success_curve",
+                f"{len(curve)} values, but epochs is {epochs}; a run records one success rate per "
+                "epoch",
+            )
+        )
+    config = run.get("config")
+    if isinstance(config, dict) and "n_steps" in config and run.get("n_steps") != config["n_steps"]:
+        problems.append(
+            Problem(
+                f"{at}.n_steps",
+                f"{run.get('n_steps')!r}, but the run's config has n_steps {config['n_steps']!r}",
+            )
+        )
+    final = run.get("success_rate")
+    if isinstance(curve, list) and curve and _is_number(final) and curve[-1] != final:
+        problems.append(
+            Problem(
+                f"{at}.success_rate",
+                f"{final}, but the success curve ends at {curve[-1]}; the final success is the "
+                "last epoch's",
+            )
+        )
+    bias = run.get("bias") if isinstance(run.get("bias"), dict) else {}
+    for key in ("isb", "tsb"):
+        if key in run and run[key] != bias.get(key):
+            problems.append(
+                Problem(
+                    f"{at}.{key}",
+                    f"{run[key]!r}, but bias.{key} is {bias.get(key)!r}; they are the same number",
+                )
+            )
+    if isinstance(records, list) and all(isinstance(r, dict) for r in records):
+        problems += _record_problems(at, run, records, track)
+    problems += _version_problems(at, run.get("versions"))
+    return problems
+
+
+def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
+    """The epoch records against the run's summary and against the budget's counters."""
+    problems = []
+    if [r.get("epoch") for r in records] != list(range(1, len(records) + 1)):
+        problems.append(Problem(f"{at}.epoch_records", "epochs are not numbered 1, 2, 3, ..."))
+    if run.get("success_curve") != [r.get("success_rate") for r in records]:
+        problems.append(
+            Problem(
+                f"{at}.success_curve",
+                "differs from the epoch records' success rates",
+            )
+        )
+    last = records[-1] if records else {}
+    for key in ("env_steps", "updates", "wall_time", "bias"):
+        if key in run and run[key] != last.get(key):
+            ours, theirs = run[key], last.get(key)
+            if isinstance(ours, dict) and isinstance(theirs, dict):  # name what differs
+                message = "differs from the last epoch record's in " + ", ".join(
+                    f"{k} ({_said(ours, k)} here, {_said(theirs, k)} there)"
+                    for k in _changed(ours, theirs)
+                )
+            else:
+                message = f"{ours!r}, but the last epoch record has {theirs!r}"
+            problems.append(Problem(f"{at}.{key}", message))
+    problems += _counter_problems(at, run, records, track)
+    problems += _success_problems(at, records, track) + _split_problems(at, records, track)
+    times = [r.get("wall_time") for r in records]
+    if all(_is_number(t) for t in times) and any(
+        b <= a for a, b in zip(times, times[1:], strict=False)
+    ):
+        problems.append(
+            Problem(
+                f"{at}.epoch_records",
+                "wall times do not grow from epoch to epoch (they add up)",
+            )
+        )
+    problems += _speed_problems(at, run.get("task"), last)
+    return problems
+
+
+def _said(mapping: dict, key: str) -> str:
+    return repr(mapping[key]) if key in mapping else "missing"
+
+
+def _success_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
+    """A success rate is a count of successful test episodes over the budget's test episodes, as
+    the trainer writes it: k / n in float32 (the mean of a float32 array), or in float64."""
+    episodes = track.resolved_budget().test_episodes
+    for i, record in enumerate(records):
+        rate = record.get("success_rate")
+        if _is_number(rate) and rate not in _rates(round(rate * episodes), episodes):
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].success_rate",
+                    f"{rate!r} is no count of the {episodes} test episodes an epoch of the "
+                    f"{track.budget} budget plays (k / {episodes})",
+                )
+            ]
+    return []
+
+
+def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
+    """An epoch's bias over all its test episodes is the mix of its bias over the successful
+    ones and over the failed ones, in the proportion its success rate says; a split is None
+    where no episode falls in it."""
+    episodes = track.resolved_budget().test_episodes
+    for i, record in enumerate(records):
+        bias, rate = record.get("bias"), record.get("success_rate")
+        if not (isinstance(bias, dict) and bias and _is_number(rate)):
+            continue
+        if missing := [key for key in SUMMARY_KEYS if key not in bias]:
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].bias",
+                    f"lacks {', '.join(missing)}; an epoch's bias has all {len(SUMMARY_KEYS)} "
+                    "(null where no test episode falls in the group), or none without a Q "
+                    "function",
+                )
+            ]
+        k = round(rate * episodes)
+        for name in ("isb", "isb_abs", "tsb", "tsb_abs"):
+            keys = [name, f"{name}_success", f"{name}_failure"]
+            whole, success, failure = (bias.get(key) for key in keys)
+            if not _is_number(whole):
+                continue  # the schema says what is wrong
+            parts = [(k, success), (episodes - k, failure)]
+            if any((value is None) != (count == 0) for count, value in parts):
+                problem = f"{name}_success {success!r} and {name}_failure {failure!r}"
+            elif not all(value is None or _is_number(value) for _, value in parts):
+                continue  # the schema says what is wrong
+            else:
+                mixed = sum(count * value for count, value in parts if count) / episodes
+                if math.isclose(whole, mixed, rel_tol=1e-4, abs_tol=1e-6):
+                    continue
+                problem = (
+                    f"{name} {whole!r}, {name}_success {success!r}, {name}_failure {failure!r}"
+                )
+            return [
+                Problem(
+                    f"{at}.epoch_records[{i}].bias",
+                    f"{problem} do not split {k} successful and {episodes - k} failed test "
+                    f"episodes, as the success rate {rate!r} says",
+                )
+            ]
+    return []
+
+
+def _rates(k: int, n: int) -> tuple[float, float]:
+    """k / n in float64 and in float32: the two ways a success rate of k in n is written."""
+    return k / n, struct.unpack("f", struct.pack("f", k / n))[0]
+
+
+def _speed_problems(at: str, task: Any, last: dict) -> list[Problem]:
+    """A wall time too short for the run's env steps on its task's family."""
+    from gcrl_bench.envs import TASKS
+
+    spec = next((t for t in TASKS if t.name == task), None)
+    steps, seconds = last.get("env_steps"), last.get("wall_time")
+    if spec is None or not (_is_int(steps) and _is_number(seconds) and seconds > 0):
+        return []
+    fastest = MAX_STEPS_PER_SECOND[spec.family]
+    if steps / seconds <= fastest:
+        return []
+    message = (
+        f"{seconds:.3g} s for {steps:,} env steps is {steps / seconds:,.0f} steps/s, over the "
+        f"{fastest:,} that no {spec.family} task reaches; these are not this run's steps"
+    )
+    return [Problem(f"{at}.wall_time", message)]
+
+
+def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
+    """Each epoch's env steps and updates, against what the track's budget makes a run do."""
+    from gcrl_bench.envs import TASKS
+
+    spec = next((t for t in TASKS if t.name == run.get("task")), None)
+    config = run.get("config") if isinstance(run.get("config"), dict) else {}
+    random_episodes = config.get("random_episodes")
+    if spec is None:
+        return []  # coverage_problems names the task
+    if not _is_int(random_episodes):
+        said = "missing" if random_episodes is None else f"{random_episodes!r}, not a whole number"
+        return [Problem(f"{at}.config.random_episodes", f"{said}; every agent config has it")]
+    budget = track.resolved_budget()
+    for i, record in enumerate(records):
+        epoch = record.get("epoch")
+        if not _is_int(epoch):
+            continue  # the schema says what is wrong
+        steps, updates = budget.counts_after(epoch, spec, random_episodes)
+        for key, wanted in (("env_steps", steps), ("updates", updates)):
+            if record.get(key) != wanted:
+                return [
+                    Problem(
+                        f"{at}.epoch_records[{i}].{key}",
+                        f"{record.get(key)!r}, but after {epoch} epoch(s) of the {budget.name} "
+                        f"budget on {spec.name} ({random_episodes} random episodes first) a run "
+                        f"has made {wanted:,}",
+                    )
+                ]
+    return []
+
+
+def _version_problems(at: str, versions: Any) -> list[Problem]:
+    """The versions that shape results, recorded so that a replay can use the same."""
+    if not isinstance(versions, dict):
+        return []
+    missing = [name for name in PACKAGES if not _recorded(versions.get(name))]
+    if not missing:
+        return []
+    return [
+        Problem(
+            f"{at}.versions",
+            f"no version of {', '.join(missing)}; a run records every package that shapes its "
+            "results (gcrl-bench run does)",
+        )
+    ]
+
+
+def _recorded(version: Any) -> bool:
+    return version not in (None, "", "not installed")
+
+
+def _runs_by_key(runs: list) -> Iterator[tuple[int, str, int]]:
+    for i, run in enumerate(runs):
+        if isinstance(run, dict) and isinstance(run.get("task"), str) and _is_int(run.get("seed")):
+            yield i, run["task"], run["seed"]
+
+
+def coverage_problems(runs: list, track: Track) -> list[Problem]:
+    """Every task of the track with exactly its seeds, and one run per (task, seed)."""
+    tasks, problems = track.tasks, []
+    wanted = ", ".join(map(str, track.seeds))
+    seen: dict[tuple[str, int], int] = {}
+    seeds: dict[str, set[int]] = {task: set() for task in tasks}
+    for i, task, seed in _runs_by_key(runs):
+        if task not in seeds:
+            problems.append(
+                Problem(
+                    f"runs[{i}].task",
+                    f"{task!r} is not a task of track {track.name}; its tasks are "
+                    f"{', '.join(tasks)}",
+                )
+            )
+        elif seed not in track.seeds:
+            problems.append(
+                Problem(
+                    f"runs[{i}].seed",
+                    f"{seed} is not a seed of track {track.name}; its seeds are {wanted}, exactly",
+                )
+            )
+        elif (task, seed) in seen:
+            problems.append(
+                Problem(
+                    f"runs[{i}]",
+                    f"duplicates runs[{seen[task, seed]}] ({task}, seed {seed}); keep one run per "
+                    "task and seed",
+                )
+            )
+        else:
+            seen[task, seed] = i
+            seeds[task].add(seed)
+    for task in tasks:
+        missing = [s for s in track.seeds if s not in seeds[task]]
+        if not seeds[task]:
+            problems.append(
+                Problem(
+                    "runs",
+                    f"no run on task {task}; track {track.name} needs seeds {wanted} on it",
+                )
+            )
+        elif missing:
+            problems.append(
+                Problem(
+                    "runs",
+                    f"task {task} lacks seed(s) {', '.join(map(str, missing))} (it has "
+                    f"{', '.join(map(str, sorted(seeds[task])))}); track {track.name} needs "
+                    f"{wanted}",
+                )
+            )
+    return problems
+
+
+def repeat_problems(runs: list) -> list[Problem]:
+    """Two runs (seeds, or tasks) never make the same epoch records where these hold losses or
+    biases (they differ in every digit), so one run's records under two names are a copy."""
+    first: dict[str, int] = {}
+    problems = []
+    for i, run in enumerate(runs):
+        key = records_key(run)
+        if key is None:
+            continue
+        j = first.setdefault(key, i)
+        where = [(r.get("task"), r.get("seed")) for r in (runs[j], run)]
+        if j != i and where[0] != where[1]:  # one run twice: coverage says
+            task, seed = where[0]
+            problems.append(
+                Problem(
+                    f"runs[{i}].epoch_records",
+                    f"the same as runs[{j}]'s ({task} seed {seed!r}); each run makes records of "
+                    "its own",
+                )
+            )
+    return problems
+
+
+def records_key(run: Any) -> str | None:
+    """What one run's epoch records say, in a form a copy of them shares: keys in any order,
+    numbers to 6 significant digits (a copy with its last digits changed is a copy), wall times
+    aside (they are the one field a copy could change without a trace). None where they hold no
+    losses or biases, only success rates and counters, which two runs can share."""
+    records = run.get("epoch_records") if isinstance(run, dict) else None
+    if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
+        return None
+    if not any(r.get("bias") or r.get("train") for r in records):
+        return None
+    return json.dumps(
+        [{k: _rounded(v) for k, v in r.items() if k != "wall_time"} for r in records],
+        sort_keys=True,
+    )
+
+
+def _rounded(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return value
+
+
+def config_problems(runs: list) -> list[Problem]:
+    """A submission is one agent with one config: its runs on a task share their config (the
+    defaults of some fields depend on the task), and all its runs their n and precision."""
+    problems = []
+    first_on: dict[str, int] = {}
+    checked = [  # the schema says what is wrong with the others
+        (i, run)
+        for i, run in enumerate(runs)
+        if isinstance(run, dict) and isinstance(run.get("config"), dict)
+    ]
+    first = checked[0][0] if checked else None
+    for i, run in checked:
+        j = first_on.setdefault(json.dumps(run.get("task")), i)
+        if changed := _changed(runs[j]["config"], run["config"]):
+            problems.append(
+                Problem(
+                    f"runs[{i}].config",
+                    f"differs in {', '.join(changed)} from runs[{j}]'s, on the same task; a "
+                    "submission's runs are one config's, so submit each config under a name of "
+                    "its own",
+                )
+            )
+        for key, missing in (("n_steps", None), ("precision", "fp32")):
+            value, shared = run.get(key, missing), runs[first].get(key, missing)
+            if value != shared:
+                problems.append(
+                    Problem(
+                        f"runs[{i}].{key}",
+                        f"{value!r}, but runs[{first}] has {shared!r}; a submission's runs "
+                        f"share their {key}",
+                    )
+                )
+    return problems
+
+
+TASK_PACKAGES = ("gymnasium", "gymnasium-robotics", "mujoco", "metaworld", "minigrid")
+
+
+def task_version_problems(runs: list) -> list[Problem]:
+    """A task's runs were made, and resumed, at one version of the packages that define the
+    tasks: at another a task can be another (its physics, its goals), so the seeds would not be
+    runs of one task. Numpy and torch may differ; they change the last bits, not the task."""
+    problems = []
+    first_on: dict[str, tuple[str, dict]] = {}
+    for i, run in enumerate(runs):
+        if not isinstance(run, dict) or not isinstance(run.get("task"), str):
+            continue
+        setups = [(f"runs[{i}].versions", run.get("versions"))]
+        earlier = run.get("earlier_setups")
+        if isinstance(earlier, list):
+            setups += [
+                (f"runs[{i}].earlier_setups[{k}].versions", setup.get("versions"))
+                for k, setup in enumerate(earlier)
+                if isinstance(setup, dict) and "versions" in setup
+            ]
+        for at, versions in setups:
+            if not isinstance(versions, dict):  # the schema's problem
+                continue
+            where, shared = first_on.setdefault(run["task"], (at, versions))
+            problems += [
+                Problem(
+                    f"{at}.{name}",
+                    f"{versions.get(name)!r}, but {where}.{name} is {shared.get(name)!r} on "
+                    f"{run['task']}; a task's runs are made at one version of the packages that "
+                    f"define the tasks ({', '.join(TASK_PACKAGES)}): rerun them at one",
+                )
+                for name in TASK_PACKAGES
+                if _recorded(versions.get(name))
+                and _recorded(shared.get(name))  # else a missing version, said once
+                and versions[name] != shared[name]
+            ]
+    return problems
+
+
+def _changed(a: dict, b: dict) -> list[str]:
+    absent = object()  # a missing key differs from a value of None
+    return sorted(key for key in set(a) | set(b) if a.get(key, absent) != b.get(key, absent))
+
+
+def builtin_problems(document: dict, track: Track) -> list[Problem]:
+    """A submission named like a built-in agent is that agent's own code with its defaults (n
+    aside), in fp32, named and labelled as its runs are. A built-in run with other settings goes
+    under a name of its own."""
+    from gcrl_bench.specs import RunSpec, resolved_config
+
+    agent, name = document.get("agent"), document.get("name")
+    claimed = claimed_builtin(name)
+    if claimed is None:
+        return []
+    if agent != claimed:
+        return [
+            Problem(
+                "name",
+                f"{name!r} is the name of the built-in agent {claimed!r}; only its own code "
+                f"(--agent {claimed}) may be submitted under it, and this submission ran "
+                f"{agent!r}",
+            )
+        ]
+    problems = []
+    for i, run in enumerate(document["runs"]):
+        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
+            continue  # the schema says what is wrong
+        config = run["config"]
+        if run.get("task") not in track.tasks or not _is_int(run.get("seed")):
+            continue  # coverage_problems says what is wrong
+        steps = run.get("n_steps") if _is_int(run.get("n_steps")) else None
+        try:
+            expected = resolved_config(
+                RunSpec(agent, run["task"], run["seed"], track.budget, steps)
+            )
+        except (ValueError, KeyError) as error:
+            problems.append(Problem(f"runs[{i}].n_steps", str(error)))
+            continue
+        if changed := _changed(expected["config"], config):
+            problems.append(
+                Problem(
+                    f"runs[{i}].config",
+                    f"differs in {', '.join(changed)} from the defaults of the built-in {agent!r}; "
+                    f"under the name {name!r} it runs its defaults, and with other settings it "
+                    f"goes under a name of its own, such as {agent + '-tuned'!r}",
+                )
+            )
+        precision = run.get("precision", "fp32")
+        if precision != "fp32":
+            problems.append(
+                Problem(
+                    f"runs[{i}].precision",
+                    f"{precision!r}, but under the name {name!r} the built-in {agent!r} runs the "
+                    f"study's fp32; a {precision} run goes under a name of its own, such as "
+                    f"{f'{agent}-{precision}'!r}",
+                )
+            )
+        if document.get("label") != expected["label"]:
+            problems.append(
+                Problem(
+                    "label",
+                    f"{document.get('label')!r}, but runs of the built-in {agent!r} are labelled "
+                    f"{expected['label']!r}",
+                )
+            )
+        if name != expected["label"]:  # `HER` beside `her` would be a second row of one agent
+            problems.append(
+                Problem(
+                    "name",
+                    f"{name!r} reads as the built-in {agent!r}, whose runs here are labelled "
+                    f"{expected['label']!r}; submit them under that name, so the board has one "
+                    "row for them",
+                )
+            )
+    return _unique(problems)
+
+
+def builtin_agent_problems(document: dict) -> list[Problem]:
+    """Runs of a built-in agent, under any name, hold that agent's settings and its label."""
+    from gcrl_bench.plugins import builtin_agents, is_multi_step
+
+    name, label = document.get("agent"), document.get("label")
+    agent = builtin_agents().get(name) if isinstance(name, str) else None
+    if agent is None:  # a plug-in's settings are known where it is installed: verify checks them
+        builtin = builtin_labelled(label) if isinstance(label, str) else None
+        if builtin is None:
+            return []
+        return [
+            Problem("label", f"{label!r} labels runs of the built-in {builtin}, not of {name!r}")
+        ]
+    fields = {f.name for f in dataclasses.fields(agent.Config)}
+    problems = []
+    for i, run in enumerate(document["runs"]):
+        if not isinstance(run, dict) or not isinstance(run.get("config"), dict):
+            continue  # the schema says what is wrong
+        if unknown := sorted(set(run["config"]) - fields):
+            problems.append(
+                Problem(f"runs[{i}].config", f"{', '.join(unknown)}: no setting of {agent.name}")
+            )
+        if missing := sorted(fields - set(run["config"])):
+            problems.append(
+                Problem(f"runs[{i}].config", f"lacks {agent.name}'s {', '.join(missing)}")
+            )
+        problems += _unmeasured(f"runs[{i}]", run.get("epoch_records"), agent.name)
+        n = run["config"].get("n_steps")
+        head = agent.name + (f"-n{n}" if is_multi_step(agent) else "")
+        if isinstance(label, str) and label != head and not label.startswith(head + ","):
+            problems.append(
+                Problem(
+                    "label", f"{label!r} is no label of {agent.name}'s runs, which begin {head!r}"
+                )
+            )
+    return _unique(problems)
+
+
+def _unmeasured(at: str, records: Any, agent_name: str) -> list[Problem]:
+    """A built-in agent's epoch records each hold its bias and its losses: every built-in has a
+    Q function, and every track's budget updates it each cycle."""
+    for k, record in enumerate(records if isinstance(records, list) else []):
+        for key in ("bias", "train"):
+            if isinstance(record, dict) and not record.get(key):
+                return [
+                    Problem(
+                        f"{at}.epoch_records[{k}].{key}",
+                        f"empty, but every epoch of {agent_name} records its bias and its losses",
+                    )
+                ]
+    return []
+
+
+def claimed_builtin(name: Any) -> str | None:
+    """The built-in agent a board name reads as (`her`, `HER`, `br_mher-n3`), if any."""
+    if not isinstance(name, str):
+        return None
+    return builtin_labelled(re.sub(r"[-_.]+", "-", name).lower())
+
+
+def builtin_labelled(label: str) -> str | None:
+    """The built-in agent whose runs' labels begin `label` (`her`, `mher-n3`), if any."""
+    from gcrl_bench.plugins import builtin_agents
+
+    head = label.split(",")[0]
+    return next(
+        (b for b in builtin_agents() if re.fullmatch(re.escape(b) + r"(-n\d+)?", head)), None
+    )
+
+
+def _unique(problems: list[Problem]) -> list[Problem]:
+    return list(dict.fromkeys(problems))
+
+
+def grouped(problems: Sequence[Problem]) -> list[str]:
+    """Problems as lines, one line for a message repeated on many runs."""
+    groups: dict[tuple[str, str], list[str]] = {}
+    for problem in problems:
+        shape = re.sub(r"\[\d+\]", "[*]", problem.path)
+        groups.setdefault((shape, problem.message), []).append(problem.path)
+    lines = []
+    for (shape, message), paths in groups.items():
+        if len(paths) == 1:
+            lines.append(f"{paths[0]}: {message}")
+        else:
+            shown = ", ".join(paths[:3]) + (", ..." if len(paths) > 3 else "")
+            lines.append(f"{shape} ({len(paths)} times: {shown}): {message}")
+    return lines
