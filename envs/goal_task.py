@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils import EzPickle
 
-from gcrl_bench.envs.spec import TaskSpec
+from gcrl_bench.envs.spec import TaskSpec, check_seed
 
 
 class GoalTask(gym.Wrapper):
@@ -23,7 +23,8 @@ class GoalTask(gym.Wrapper):
     - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
     - actions are checked: a wrong shape, a NaN or infinite component or an out-of-range discrete
       action raises ValueError, and so does a step before the first reset;
-    - `make(name, seed=s)` seeds the first reset and the action space;
+    - `make(name, seed=s)` seeds the first reset and the action space; seeds, there and in
+      `reset`, are whole numbers of at least 0, numpy's included;
     - `spec` is the task's Gymnasium registration (max_episode_steps its horizon), so that
       `gym.make(env.spec)` builds the task again;
     - the env's spaces are the sizes its TaskSpec gives, or it is refused when made.
@@ -56,6 +57,7 @@ class GoalTask(gym.Wrapper):
 
     # -- episode -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        seed = check_seed(self.task.name, seed)
         if seed is None and self._pending_seed is not None:
             seed = self._pending_seed
         self._pending_seed = None

@@ -18,6 +18,8 @@ from gymnasium import spaces
 from minigrid.core.grid import Grid
 from minigrid.core.world_object import Goal
 
+from gcrl_bench.envs.spec import check_image_size
+
 ACTION_NAMES = ("up", "down", "left", "right", "stay")
 UP, DOWN, LEFT, RIGHT, STAY = range(len(ACTION_NAMES))
 # (dx, dy) per action, and the minigrid agent_dir (0 right, 1 down, 2 left, 3 up) it turns to.
@@ -42,6 +44,7 @@ class GridGoalEnv(gym.Env):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
+        check_image_size(f"GridEmpty{size}", tile_size=tile_size)
         self.size = size
         self.render_mode = render_mode
         self.tile_size = tile_size

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import difflib
 import functools
-import numbers
 from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 
 from gcrl_bench.envs.goal_task import GoalTask
-from gcrl_bench.envs.spec import GoalSlice, TaskSpec
+from gcrl_bench.envs.spec import GoalSlice, TaskSpec, check_seed, is_whole_number
 
 _ROBOTICS = "gcrl_bench.envs.robotics:make_robotics_env"
 
@@ -33,7 +32,7 @@ def grid_task(size: int) -> TaskSpec:
     GridEmpty25 and GridEmpty50 are the study's; other sizes serve as smaller or larger variants:
     `make(grid_task(9))` builds one, and the agents and the trainer accept its spec.
     """
-    if isinstance(size, bool) or not isinstance(size, numbers.Integral) or size < 2:
+    if not is_whole_number(size, 2):
         raise ValueError(
             f"grid_task({size!r}): size counts the free cells per side, a whole number of at "
             "least 2 (the study's grids are 25 and 50)"
@@ -179,11 +178,7 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
             f"({', '.join(f'{k}={spec.kwargs[k]!r}' for k in fixed)}); another value is another "
             "task: give its TaskSpec, such as grid_task(9)"
         )
-    if seed is not None and (
-        isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
-    ):
-        raise ValueError(f"{spec.name}: seed {seed!r} is not a whole number of at least 0")
-    seed = None if seed is None else int(seed)  # Gymnasium takes Python ints only, not np.int64
+    seed = check_seed(spec.name, seed)
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
 
 

@@ -9,6 +9,8 @@ import sys
 import gymnasium as gym
 import mujoco
 
+from gcrl_bench.envs.spec import check_image_size
+
 # gymnasium-robotics 1.4.2 prints this notice on import; it is about Adroit envs, which the
 # suite does not use, and would otherwise head every run's output (once per worker).
 _ADROIT_NOTICE = "AdroitHandRelocateDense-v1, AdroitHandHammerDense-v1, AdroitHandDoorDense-v1"
@@ -59,6 +61,7 @@ def _check_options(env_id: str, options: dict) -> None:
             f"{env_id}: {', '.join(unknown)} would change the task; it takes "
             f"{', '.join(RENDER_OPTIONS)} only"
         )
+    check_image_size(env_id, **{key: options[key] for key in ("width", "height") if key in options})
 
 
 def stock_robotics_env(env_id: str, **kwargs) -> gym.Env:

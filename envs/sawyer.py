@@ -35,6 +35,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from gcrl_bench.envs.spec import check_image_size
+
 # Found without importing metaworld: its package import builds every benchmark env class.
 _ASSETS = Path(importlib.util.find_spec("metaworld").origin).parent / "assets" / "sawyer_xyz"
 
@@ -81,9 +83,17 @@ class _SawyerMocapEnv(gym.Env):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
+        task = type(self).__name__
+        check_image_size(task, width=width, height=height)
         for body in spec.body("right_arm_base_link").find_all(mujoco.mjtObj.mjOBJ_BODY):
             body.gravcomp = 1.0
+        # the offscreen buffer bounds the image size (640 x 480 in the model's file)
+        spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, width)
+        spec.visual.global_.offheight = max(spec.visual.global_.offheight, height)
         self.model = spec.compile()
+        cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+        if camera is not None and camera not in cameras:
+            raise ValueError(f"{task}: camera {camera!r} is not one of {', '.join(cameras)}")
         self.data = mujoco.MjData(self.model)
         # Metaworld's weld: mocap and hand coincide, with the gripper pointing down.
         self.model.eq_data[0] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 5.0]
@@ -267,6 +277,11 @@ class SawyerPushAndReachEasy(_SawyerMocapEnv):
             rgba=[0.8, 0.0, 0.0, 1.0],
             pos=self.HAND_START,
         )
+        if not isinstance(hand_only_reward, bool):  # "False", a str from a config, is truthy
+            raise ValueError(
+                "SawyerPushAndReachEasy: hand_only_reward is True or False, "
+                f"got {hand_only_reward!r}"
+            )
         super().__init__(spec, self.HAND_LOW, self.HAND_HIGH, render_mode, width, height, camera)
         self.hand_only_reward = hand_only_reward
 

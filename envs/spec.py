@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import numbers
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -13,6 +14,28 @@ import numpy as np
 
 Family = Literal["fetch", "hand", "sawyer", "grid"]
 ActionKind = Literal["continuous", "discrete"]
+
+
+def is_whole_number(value: Any, least: int) -> bool:
+    """An int of at least `least`, numpy's included; never a bool (an int to Python)."""
+    return not isinstance(value, bool) and isinstance(value, numbers.Integral) and value >= least
+
+
+def check_seed(task: str, seed: Any) -> int | None:
+    """A seed as Gymnasium takes it (a Python int, not np.int64), or ValueError naming the task."""
+    if seed is None:
+        return None
+    if not is_whole_number(seed, 0):
+        raise ValueError(f"{task}: seed {seed!r} is not a whole number of at least 0")
+    return int(seed)
+
+
+def check_image_size(task: str, **sizes: Any) -> None:
+    """Rendering sizes (width, height, tile_size) are whole numbers of pixels, checked when the
+    env is made rather than deep in the renderer at the first render()."""
+    for key, value in sizes.items():
+        if not is_whole_number(value, 1):
+            raise ValueError(f"{task}: {key}={value!r}, give a whole number of pixels, 1 or more")
 
 
 @dataclass(frozen=True)
@@ -61,7 +84,7 @@ class TaskSpec:
                 )
         for key in ("horizon", "cycles_per_epoch", "obs_dim", "goal_dim", "action_dim"):
             value = getattr(self, key)
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            if not (isinstance(value, int) and is_whole_number(value, 1)):
                 raise ValueError(
                     f"TaskSpec {self.name!r}: {key} is a whole number of at least 1, got {value!r}"
                 )

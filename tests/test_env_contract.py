@@ -251,6 +251,40 @@ def test_a_numpy_integer_seed_is_taken_as_a_seed():
     a = envs.make("GridEmpty25", seed=np.int64(3)).reset()[0]
     b = envs.make("GridEmpty25", seed=3).reset()[0]
     np.testing.assert_array_equal(a["desired_goal"], b["desired_goal"])
+    # before: reset refused np.int64 with Gymnasium's own error, though make took it
+    c = envs.make("SawyerReachXYZ").reset(seed=np.int64(3))[0]
+    d = envs.make("SawyerReachXYZ").reset(seed=3)[0]
+    np.testing.assert_array_equal(c["desired_goal"], d["desired_goal"])
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
+def test_reset_refuses_a_bad_seed_as_make_does(seed):
+    env = envs.make("GridEmpty25")
+    with pytest.raises(ValueError, match=f"GridEmpty25: seed {seed!r} is not a whole number"):
+        env.reset(seed=seed)
+
+
+@pytest.mark.parametrize(
+    ("name", "option"),
+    [
+        ("FetchReach", "width"),
+        ("HandReach", "height"),
+        ("SawyerReachXYZ", "width"),
+        ("SawyerPushAndReachEasy", "height"),
+        ("GridEmpty25", "tile_size"),
+    ],
+)
+@pytest.mark.parametrize("size", ["64", 0, 2.5, True])
+def test_a_bad_image_size_is_refused_when_the_task_is_made(name, option, size):
+    # before: made, then a TypeError from inside mujoco or minigrid at the first render()
+    # (Fetch's: a pybind dump at make), or an empty image for tile_size=0
+    with pytest.raises(ValueError, match=f"{option}={size!r}, give a whole number of pixels"):
+        envs.make(name, render_mode="rgb_array", **{option: size})
+
+
+def test_an_unknown_sawyer_camera_is_refused_when_the_task_is_made():
+    with pytest.raises(ValueError, match="camera 'nope' is not one of topview, corner, "):
+        envs.make("SawyerReachXYZ", render_mode="rgb_array", camera="nope")
 
 
 @pytest.mark.parametrize(

@@ -194,6 +194,12 @@ def test_a_scripted_push_then_reach_policy_solves_the_task(push):
     assert wins >= 6, f"the scripted policy solved {wins}/10 episodes (measured: 10/10)"
 
 
+def test_hand_only_reward_is_a_bool():
+    # before: the str "False", as a config file gives it, was truthy and rewarded the hand alone
+    with pytest.raises(ValueError, match="hand_only_reward is True or False, got 'False'"):
+        envs.make(PUSH, hand_only_reward="False")
+
+
 def test_success_needs_the_puck_unless_hand_only_reward():
     both, hand_only = envs.make(PUSH), envs.make(PUSH, hand_only_reward=True)
     obs, _ = both.reset(seed=0)
@@ -297,6 +303,11 @@ for name in ("SawyerReachXYZ", "SawyerPushAndReachEasy"):
     assert first.shape == (48, 64, 3) and first.dtype == np.uint8, first.shape
     assert first.std() > 5 and not np.array_equal(first, second)
     env.close()
+# larger than the model's 640 x 480 offscreen buffer, which the env enlarges
+env = envs.make("SawyerReachXYZ", render_mode="rgb_array", width=700, height=500, camera="corner")
+env.reset(seed=0)
+assert env.render().shape == (500, 700, 3)
+env.close()
 print("OK")
 """
 
