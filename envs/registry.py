@@ -173,10 +173,11 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
     space."""
     spec = task_spec(task)
     if fixed := sorted(set(kwargs) & set(spec.kwargs)):
+        example = ", such as grid_task(9)" if spec.family == "grid" else ""
         raise ValueError(
             f"{spec.name}: {', '.join(fixed)} {'is' if len(fixed) == 1 else 'are'} the task's own "
             f"({', '.join(f'{k}={spec.kwargs[k]!r}' for k in fixed)}); another value is another "
-            "task: give its TaskSpec, such as grid_task(9)"
+            f"task: give its TaskSpec{example}"
         )
     seed = check_seed(spec.name, seed)
     return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)

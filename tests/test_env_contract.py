@@ -242,6 +242,8 @@ def test_no_kwarg_of_gym_make_builds_another_task_under_an_id():
 def test_make_refuses_another_value_of_the_task_s_own_settings_and_a_bad_seed():
     with pytest.raises(ValueError, match=r"GridEmpty25: size is the task's own \(size=25\)"):
         envs.make("GridEmpty25", size=4)  # a 4x4 grid named GridEmpty25, with its horizon
+    with pytest.raises(ValueError, match=r"env_id is the task's own .*give its TaskSpec$"):
+        envs.make("FetchReach", env_id="FetchPush-v4")  # no grid_task example off the grid
     for seed in (-1, 1.5, True, "3"):
         with pytest.raises(ValueError, match="is not a whole number of at least 0"):
             envs.make("GridEmpty25", seed=seed)
