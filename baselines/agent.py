@@ -9,7 +9,7 @@ from typing import Any, ClassVar, Literal, TypeVar
 import numpy as np
 
 from gcrl_bench.baselines.buffer import Episodes
-from gcrl_bench.baselines.ranges import check_range
+from gcrl_bench.baselines.ranges import check_flag, check_range
 from gcrl_bench.envs import TaskSpec
 
 ActMode = Literal["random", "explore", "greedy"]
@@ -67,6 +67,7 @@ class LearnerConfig(AgentConfig):
         check_range(self, "buffer_size", 1, integer=True)
         for name in ("tau", "random_eps", "relabel_prob"):
             check_range(self, name, 0, 1)
+        check_flag(self, "clip_target")
 
     def hidden_for(self, spec: TaskSpec) -> int:
         return self.hidden_size or (512 if spec.discrete else 256)

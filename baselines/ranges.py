@@ -1,7 +1,7 @@
 """Range checks of agent settings, run when a config is built, so bad values fail before a run.
 
-A config's `__post_init__` calls `check_range` for each field it declares; the error is one line
-naming the field, the value and the valid range.
+A config's `__post_init__` calls `check_range` (or `check_flag`) for each field it declares; the
+error is one line naming the field, the value and the valid range.
 """
 
 from __future__ import annotations
@@ -43,3 +43,11 @@ def check_range(
     if none is not None:
         valid += f", or None ({none})"
     raise ValueError(f"{name} = {value!r} is out of range; valid: {valid}")
+
+
+def check_flag(config: object, name: str) -> None:
+    """Raises ValueError unless config.name is True or False: a config read from a file can hold
+    the string "False", which Python takes as true."""
+    value = getattr(config, name)
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} = {value!r} is not a flag; valid: true or false")

@@ -93,6 +93,15 @@ def test_an_out_of_range_setting_is_refused_naming_field_value_and_range(name, f
     assert str(error.value) == f"{field} = {value!r} is out of range; valid: {valid}"
 
 
+@pytest.mark.parametrize("value", ["False", 0, None])
+def test_a_flag_is_true_or_false_only(value):
+    # before: clip_target="False" from a submission's JSON was taken, and as true
+    with pytest.raises(ValueError) as error:
+        AGENTS["her"].Config(clip_target=value)
+    assert str(error.value) == f"clip_target = {value!r} is not a flag; valid: true or false"
+    assert AGENTS["her"].Config(clip_target=False).clip_target is False
+
+
 @pytest.mark.parametrize(
     ("name", "settings"),
     [
