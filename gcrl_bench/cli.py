@@ -373,6 +373,8 @@ def _submit(args: argparse.Namespace) -> int:
         out = Path(args.out)
     if out.is_dir():
         raise ValueError(f"--out {out} is a folder; give the file to write, e.g. {out}/NAME.json")
+    if out.exists() and not out.is_file():  # --force would rename a file over a device or a pipe
+        raise ValueError(f"--out {out} exists and is not a file; give a file to write")
     if out.resolve().is_relative_to(Path(args.results).resolve()):  # --force would replace a record
         raise ValueError(
             f"--out {out} is inside the results folder {args.results}, whose records it bundles; "

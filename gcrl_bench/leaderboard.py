@@ -24,7 +24,7 @@ from gcrl_bench.records import RecordError, read_json
 from gcrl_bench.submission import SubmissionError, read_submission
 from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
 from gcrl_bench.tracks import LISTED, SCORES, TRACKS, Track, run_score
-from gcrl_bench.validation import claimed_builtin, grouped, records_key, validate
+from gcrl_bench.validation import claimed_builtin, copies, grouped, measured_numbers, validate
 from gcrl_bench.verify import digest
 
 BUILD_REPS = 2000  # bootstrap resamples per interval
@@ -167,16 +167,19 @@ def load_entries(folder: Path) -> list[Entry]:
 def copy_problems(documents: list[dict]) -> list[str]:
     """Runs of one submission also under another's name (every run makes records of its own):
     one line per pair of submissions."""
-    first: dict[tuple[str, str], dict] = {}
     copied: dict[tuple[str, str], list[str]] = {}
-    for document in documents:
-        for run in document["runs"]:
-            key = records_key(run)
-            if key is not None:
-                owner = first.setdefault((document["track"], key), document)
-                if owner is not document:
-                    pair = (_file(owner), _file(document))
-                    copied.setdefault(pair, []).append(f"{run['task']} seed {run['seed']}")
+    for track in dict.fromkeys(document["track"] for document in documents):
+        runs = [
+            (document, run)
+            for document in documents
+            if document["track"] == track
+            for run in document["runs"]
+        ]
+        for j, i, _ in copies([measured_numbers(run) for _, run in runs]):
+            (owner, _), (document, run) = runs[j], runs[i]
+            if owner is not document:  # within a submission, validate says
+                pair = (_file(owner), _file(document))
+                copied.setdefault(pair, []).append(f"{run['task']} seed {run['seed']}")
     return [
         f"{one} and {other} hold the same records in {len(runs)} run(s) ({', '.join(runs[:3])}"
         f"{', ...' if len(runs) > 3 else ''}); a run is one submission's: keep them in one"

@@ -136,11 +136,11 @@ def agent_class(name: str) -> type:
     return load_agent(entries[name])
 
 
-_MODULE_CLASS = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*")
+MODULE_CLASS = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*:[A-Za-z_]\w*")
 
 
 def _import_path(path: str) -> type:
-    if not _MODULE_CLASS.fullmatch(path):
+    if not MODULE_CLASS.fullmatch(path):
         raise PluginError(
             f"--agent {path!r} is not package.module:Class; give a dotted module name, a colon "
             "and the name of an Agent class, such as my_agents.fast:FastAgent"

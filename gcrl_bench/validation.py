@@ -107,6 +107,7 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
     problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
     problems += task_version_problems(runs)
     problems += builtin_problems(document, track) + builtin_agent_problems(document)
+    problems += agent_problems(document.get("agent")) + label_problems(document)
     return _sorted(problems)
 
 
@@ -125,6 +126,10 @@ def _is_int(value: Any) -> bool:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_rate(value: Any) -> bool:
+    return _is_number(value) and 0 <= value <= 1  # else the schema's problem
 
 
 def text_problems(document: dict) -> list[Problem]:
@@ -153,6 +158,9 @@ def _is_control(character: str, allowed: str) -> bool:
     return unicodedata.category(character) in ("Cc", "Cf") and character not in allowed
 
 
+FIRST_DAY = datetime.datetime(2026, 12, 13, tzinfo=datetime.timezone.utc)  # gcrl-bench's first
+
+
 def created_problems(created: Any) -> list[Problem]:
     """`created` is the time `submit` wrote, as ISO 8601 with its UTC offset."""
     if not isinstance(created, str):
@@ -165,6 +173,14 @@ def created_problems(created: Any) -> list[Problem]:
         now = datetime.datetime.now(datetime.timezone.utc)
         if moment > now + datetime.timedelta(days=1):  # a day of slack for clocks
             return [Problem("created", f"{created!r} is in the future; submit writes the time")]
+        if moment < FIRST_DAY - datetime.timedelta(days=1):
+            return [
+                Problem(
+                    "created",
+                    f"{created!r} is before gcrl-bench existed ({FIRST_DAY:%Y-%m-%d}); submit "
+                    "writes the time",
+                )
+            ]
         return []
     return [
         Problem(
@@ -251,6 +267,7 @@ def run_consistency(i: int, run: dict, track: Track) -> list[Problem]:
             )
     if isinstance(records, list) and all(isinstance(r, dict) for r in records):
         problems += _record_problems(at, run, records, track)
+    problems += _earlier_setup_problems(at, run.get("earlier_setups"), epochs)
     problems += _version_problems(at, run.get("versions"))
     return problems
 
@@ -281,6 +298,7 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
             problems.append(Problem(f"{at}.{key}", message))
     problems += _counter_problems(at, run, records, track)
     problems += _success_problems(at, records, track) + _split_problems(at, records, track)
+    problems += _absolute_problems(at, records)
     times = [r.get("wall_time") for r in records]
     if all(_is_number(t) for t in times) and any(
         b <= a for a, b in zip(times, times[1:], strict=False)
@@ -291,8 +309,27 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
                 "wall times do not grow from epoch to epoch (they add up)",
             )
         )
-    problems += _speed_problems(at, run.get("task"), last)
+    problems += _speed_problems(at, run.get("task"), records)
     return problems
+
+
+def _earlier_setup_problems(at: str, setups: Any, epochs: Any) -> list[Problem]:
+    """Each earlier setup stopped after no fewer epochs than the one before it (one resumed and
+    stopped again within an epoch made none), and no later than the run's last."""
+    if not (isinstance(setups, list) and _is_int(epochs)):
+        return []
+    done = [s.get("epochs") for s in setups if isinstance(s, dict)]
+    if not all(_is_int(n) for n in done):
+        return []  # the schema says what is wrong
+    if any(b < a for a, b in zip(done, done[1:], strict=False)) or (done and done[-1] > epochs):
+        return [
+            Problem(
+                f"{at}.earlier_setups",
+                f"stopped after {', '.join(map(str, done))} epochs; an earlier setup stops after "
+                f"no fewer epochs than the one before it, and by the run's last ({epochs})",
+            )
+        ]
+    return []
 
 
 def _said(mapping: dict, key: str) -> str:
@@ -305,7 +342,7 @@ def _success_problems(at: str, records: list[dict], track: Track) -> list[Proble
     episodes = track.resolved_budget().test_episodes
     for i, record in enumerate(records):
         rate = record.get("success_rate")
-        if _is_number(rate) and rate not in _rates(round(rate * episodes), episodes):
+        if _is_rate(rate) and rate not in _rates(round(rate * episodes), episodes):
             return [
                 Problem(
                     f"{at}.epoch_records[{i}].success_rate",
@@ -323,7 +360,7 @@ def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]
     episodes = track.resolved_budget().test_episodes
     for i, record in enumerate(records):
         bias, rate = record.get("bias"), record.get("success_rate")
-        if not (isinstance(bias, dict) and bias and _is_number(rate)):
+        if not (isinstance(bias, dict) and bias and _is_rate(rate)):
             continue
         if missing := [key for key in SUMMARY_KEYS if key not in bias]:
             return [
@@ -362,27 +399,57 @@ def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]
     return []
 
 
+def _absolute_problems(at: str, records: list[dict]) -> list[Problem]:
+    """A mean of absolute biases is at least the absolute value of the mean bias (isb_abs >=
+    |isb|, over each group of episodes), to float rounding."""
+    for i, record in enumerate(records):
+        bias = record.get("bias")
+        if not isinstance(bias, dict):
+            continue
+        for name in ("isb", "tsb"):
+            for group in ("", "_success", "_failure"):
+                signed, absolute = bias.get(name + group), bias.get(f"{name}_abs{group}")
+                if not (_is_number(signed) and _is_number(absolute)):
+                    continue
+                if absolute < abs(signed) * (1 - 1e-5) - 1e-6:
+                    return [
+                        Problem(
+                            f"{at}.epoch_records[{i}].bias.{name}_abs{group}",
+                            f"{absolute!r}, less than |{name}{group}| = {abs(signed)!r}; a mean "
+                            "of absolute values is at least the absolute value of the mean",
+                        )
+                    ]
+    return []
+
+
 def _rates(k: int, n: int) -> tuple[float, float]:
     """k / n in float64 and in float32: the two ways a success rate of k in n is written."""
     return k / n, struct.unpack("f", struct.pack("f", k / n))[0]
 
 
-def _speed_problems(at: str, task: Any, last: dict) -> list[Problem]:
-    """A wall time too short for the run's env steps on its task's family."""
+def _speed_problems(at: str, task: Any, records: list[dict]) -> list[Problem]:
+    """An epoch whose wall time is too short for the env steps it made on its task's family."""
     from gcrl_bench.envs import TASKS
 
     spec = next((t for t in TASKS if t.name == task), None)
-    steps, seconds = last.get("env_steps"), last.get("wall_time")
-    if spec is None or not (_is_int(steps) and _is_number(seconds) and seconds > 0):
+    if spec is None:
         return []
     fastest = MAX_STEPS_PER_SECOND[spec.family]
-    if steps / seconds <= fastest:
-        return []
-    message = (
-        f"{seconds:.3g} s for {steps:,} env steps is {steps / seconds:,.0f} steps/s, over the "
-        f"{fastest:,} that no {spec.family} task reaches; these are not this run's steps"
-    )
-    return [Problem(f"{at}.wall_time", message)]
+    steps_before, seconds_before = 0, 0.0
+    for i, record in enumerate(records):
+        steps, seconds = record.get("env_steps"), record.get("wall_time")
+        if not (_is_int(steps) and _is_number(seconds)):
+            return []  # the schema says what is wrong
+        made, took = steps - steps_before, seconds - seconds_before
+        if took > 0 and made / took > fastest:  # took <= 0: the wall times do not grow
+            message = (
+                f"{took:.3g} s for epoch {i + 1}'s {made:,} env steps is {made / took:,.0f} "
+                f"steps/s, over the {fastest:,} that no {spec.family} task reaches; these are "
+                "not this run's steps"
+            )
+            return [Problem(f"{at}.epoch_records[{i}].wall_time", message)]
+        steps_before, seconds_before = steps, seconds
+    return []
 
 
 def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
@@ -497,50 +564,57 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
 
 
 def repeat_problems(runs: list) -> list[Problem]:
-    """Two runs (seeds, or tasks) never make the same epoch records where these hold losses or
-    biases (they differ in every digit), so one run's records under two names are a copy."""
-    first: dict[str, int] = {}
-    problems = []
-    for i, run in enumerate(runs):
-        key = records_key(run)
-        if key is None:
-            continue
-        j = first.setdefault(key, i)
-        where = [(r.get("task"), r.get("seed")) for r in (runs[j], run)]
-        if j != i and where[0] != where[1]:  # one run twice: coverage says
+    """Two runs (seeds, or tasks) never measure the same biases and losses, so a run that shares
+    most of its numbers with another is a copy of it, whatever was renamed, dropped, reordered or
+    changed in a few of its records."""
+    problems, numbers = [], [measured_numbers(run) for run in runs]
+    for j, i, shared in copies(numbers):
+        where = [(r.get("task"), r.get("seed")) for r in (runs[j], runs[i])]
+        if where[0] != where[1]:  # one run twice: coverage says
             task, seed = where[0]
             problems.append(
                 Problem(
                     f"runs[{i}].epoch_records",
-                    f"the same as runs[{j}]'s ({task} seed {seed!r}); each run makes records of "
-                    "its own",
+                    f"{shared} of its {len(numbers[i])} measured numbers are runs[{j}]'s ({task} "
+                    f"seed {seed!r}): a copy; "
+                    "each run makes records of its own",
                 )
             )
     return problems
 
 
-def records_key(run: Any) -> str | None:
-    """What one run's epoch records say, in a form a copy of them shares: keys in any order,
-    numbers to 6 significant digits (a copy with its last digits changed is a copy), wall times
-    aside (they are the one field a copy could change without a trace). None where they hold no
-    losses or biases, only success rates and counters, which two runs can share."""
+def measured_numbers(run: Any) -> set[str]:
+    """The biases and losses a run's epoch records hold, to 6 significant digits (a copy with its
+    last digits changed is a copy), whole numbers aside (a Q clipped to its bound, or a loss of
+    0, can be any run's). No two runs share more than a few by chance."""
     records = run.get("epoch_records") if isinstance(run, dict) else None
-    if not isinstance(records, list) or not all(isinstance(r, dict) for r in records):
-        return None
-    if not any(r.get("bias") or r.get("train") for r in records):
-        return None
-    return json.dumps(
-        [{k: _rounded(v) for k, v in r.items() if k != "wall_time"} for r in records],
-        sort_keys=True,
-    )
+    numbers = set()
+    for record in records if isinstance(records, list) else []:
+        for key in ("bias", "train"):
+            group = record.get(key) if isinstance(record, dict) else None
+            if isinstance(group, dict):
+                numbers.update(
+                    f"{v:.6g}"
+                    for v in group.values()
+                    if _is_number(v) and not float(v).is_integer()
+                )
+    return numbers
 
 
-def _rounded(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _rounded(v) for k, v in value.items()}
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return value
+def copies(numbers: Sequence[set[str]]) -> Iterator[tuple[int, int, int]]:
+    """(j, i, count) for each i that shares more than half of its numbers, or of j's, with an
+    earlier j: the count shared."""
+    holders: dict[str, list[int]] = {}
+    for i, mine in enumerate(numbers):
+        shared: dict[int, int] = {}
+        for number in mine:
+            for j in holders.get(number, ()):
+                shared[j] = shared.get(j, 0) + 1
+        for j, count in shared.items():
+            if 2 * count > min(len(mine), len(numbers[j])):
+                yield j, i, count
+        for number in mine:
+            holders.setdefault(number, []).append(i)
 
 
 def config_problems(runs: list) -> list[Problem]:
@@ -721,6 +795,11 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
             problems.append(
                 Problem(f"runs[{i}].config", f"lacks {agent.name}'s {', '.join(missing)}")
             )
+        if not (unknown or missing):  # the config's own checks, which a replay runs first
+            try:
+                agent.Config(**run["config"])
+            except (TypeError, ValueError) as error:
+                problems.append(Problem(f"runs[{i}].config", f"{agent.name} refuses it: {error}"))
         problems += _unmeasured(f"runs[{i}]", run.get("epoch_records"), agent.name)
         n = run["config"].get("n_steps")
         head = agent.name + (f"-n{n}" if is_multi_step(agent) else "")
@@ -731,6 +810,60 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
                 )
             )
     return _unique(problems)
+
+
+def agent_problems(agent: Any) -> list[Problem]:
+    """`agent` is what `gcrl-bench run --agent` took: a built-in's name exactly, a plug-in's
+    entry-point name, or package.module:Class."""
+    from gcrl_bench.plugins import MODULE_CLASS, builtin_agents
+
+    if not isinstance(agent, str) or agent in builtin_agents():
+        return []
+    claimed = claimed_builtin(agent)
+    if claimed is not None:
+        return [Problem("agent", f"{agent!r} is no agent; the built-in is {claimed!r}")]
+    if ":" in agent and not MODULE_CLASS.fullmatch(agent):
+        return [Problem("agent", f"{agent!r} is not package.module:Class")]
+    if ":" not in agent and not ENTRY_POINT_NAME.fullmatch(agent):
+        return [
+            Problem(
+                "agent",
+                f"{agent!r} is neither an entry-point name (letters, digits, '.', '_', '-') nor "
+                "package.module:Class",
+            )
+        ]
+    return []
+
+
+ENTRY_POINT_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+def label_problems(document: dict) -> list[Problem]:
+    """A label's run modes are its runs': a board takes serial, eager runs only (`submit` leaves
+    out --overlap and --compile runs), and `precision=` names the runs' precision."""
+    label, runs = document.get("label"), document.get("runs")
+    if not isinstance(label, str):
+        return []
+    parts = label.split(",")[1:]
+    problems = [
+        Problem(
+            "label",
+            f"{label!r} names --{mode}, which a board does not take: its runs are serial and "
+            "eager, so that a replay can repeat them",
+        )
+        for mode in ("overlap", "compile")
+        if mode in parts
+    ]
+    precisions = {run.get("precision", "fp32") for run in runs if isinstance(run, dict)}
+    said = next((p.partition("=")[2] for p in parts if p.startswith("precision=")), "fp32")
+    if len(precisions) == 1 and said not in precisions:
+        problems.append(
+            Problem(
+                "label",
+                f"{label!r} says precision {said}, but the runs are {precisions.pop()}",
+            )
+        )
+    return problems
 
 
 def _unmeasured(at: str, records: Any, agent_name: str) -> list[Problem]:
@@ -749,10 +882,10 @@ def _unmeasured(at: str, records: Any, agent_name: str) -> list[Problem]:
 
 
 def claimed_builtin(name: Any) -> str | None:
-    """The built-in agent a board name reads as (`her`, `HER`, `br_mher-n3`), if any."""
+    """The built-in agent a board name reads as (`her`, `HER`, `br_mher-n3`, `her_`), if any."""
     if not isinstance(name, str):
         return None
-    return builtin_labelled(re.sub(r"[-_.]+", "-", name).lower())
+    return builtin_labelled(re.sub(r"[-_.]+", "-", name).strip("-").lower())
 
 
 def builtin_labelled(label: str) -> str | None:

@@ -5,6 +5,7 @@ import copy
 import json
 import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -35,9 +36,12 @@ VERSIONS = {name: "1.0" for name in PACKAGES}
 
 
 # -- submissions made up, consistent with their track --------------------------------------------
-def synthetic_run(track, task: str, seed: int, success: float, isb: float | None = 1.0) -> dict:
+def synthetic_run(
+    track, task: str, seed: int, success: float, isb: float | None = 1.0, offset: float = 0.0
+) -> dict:
     """A run entry whose counters, records and wall time are what `track` implies (the success
-    numbers are made up): a linear success curve from 0 to `success`."""
+    numbers are made up): a linear success curve from 0 to `success`, losses that `offset` sets
+    apart from another submission's."""
     budget, spec = track.resolved_budget(), task_spec(task)
     n = budget.test_episodes  # a success rate counts test episodes
     curve = [round(x * n) / n for x in np.linspace(0.0, success, budget.epochs)]
@@ -53,7 +57,7 @@ def synthetic_run(track, task: str, seed: int, success: float, isb: float | None
                 "wall_time": steps / 500.0,
                 "bias": {} if isb is None else synthetic_bias(isb, round(rate * n), n),
                 # each run's losses its own
-                "train": {"critic": 0.01 * seed + 0.001 * epoch + track.tasks.index(task)},
+                "train": {"critic": 0.01 * seed + 0.001 * epoch + track.tasks.index(task) + offset},
             }
         )
     last = records[-1]
@@ -92,8 +96,9 @@ def synthetic_bias(isb: float, successes: int, episodes: int) -> dict:
 
 def synthetic_submission(name: str, success, track=PAPER, isb: float | None = 1.0) -> dict:
     """success(task index, seed index) -> final success; every task and seed of the track."""
+    offset = sum(map(ord, name)) / 1e4  # each submission's runs their own losses
     runs = [
-        synthetic_run(track, task, seed, success(t, s), isb)
+        synthetic_run(track, task, seed, success(t, s), isb, offset)
         for t, task in enumerate(track.tasks)
         for s, seed in enumerate(track.seeds)
     ]
@@ -106,7 +111,7 @@ def synthetic_submission(name: str, success, track=PAPER, isb: float | None = 1.
         "authors": ["A. Person"],
         "link": "https://example.org/paper",
         "description": "synthetic",
-        "created": "2026-01-01T00:00:00+00:00",
+        "created": "2026-12-15T00:00:00+00:00",
         "runs": runs,
     }
 
@@ -258,9 +263,12 @@ def test_a_bf16_run_is_no_run_of_a_built_in_under_its_name(real):
     for run in document["runs"]:
         run["precision"] = "bf16"
     assert _messages(document) == [
-        f"runs[{i}].precision: 'bf16', but under the name 'her' the built-in 'her' runs the "
-        "study's fp32; a bf16 run goes under a name of its own, such as 'her-bf16'"
-        for i in range(len(document["runs"]))
+        "label: 'her' says precision fp32, but the runs are bf16",
+        *(
+            f"runs[{i}].precision: 'bf16', but under the name 'her' the built-in 'her' runs the "
+            "study's fp32; a bf16 run goes under a name of its own, such as 'her-bf16'"
+            for i in range(len(document["runs"]))
+        ),
     ]
 
 
@@ -497,11 +505,17 @@ def test_a_wall_time_too_short_for_the_env_steps_is_refused(valid):
     for record in run["epoch_records"]:
         record["wall_time"] /= 1000
     run["wall_time"] = run["epoch_records"][-1]["wall_time"]
-    message = _messages(valid)
-    assert message == [
-        "runs[2].wall_time: 3.01 s for 1,505,400 env steps is 500,000 steps/s, over the 30,000 "
-        "that no fetch task reaches; these are not this run's steps"
+    assert _messages(valid) == [
+        "runs[2].epoch_records[0].wall_time: 0.0708 s for epoch 1's 35,400 env steps is 500,000 "
+        "steps/s, over the 30,000 that no fetch task reaches; these are not this run's steps"
     ]
+    # before: only the last epoch was checked, so one impossible epoch among plausible ones passed
+    valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
+    valid["runs"][2]["epoch_records"][9]["wall_time"] = (
+        valid["runs"][2]["epoch_records"][8]["wall_time"] + 1e-9
+    )
+    (message,) = _messages(valid)
+    assert message.startswith("runs[2].epoch_records[9].wall_time: 1e-09 s for epoch 10's ")
 
 
 def test_wall_times_that_do_not_add_up_are_refused(valid):
@@ -597,6 +611,83 @@ def test_runs_of_a_built_in_agent_hold_its_settings_and_label_under_any_name(rea
     ]
 
 
+def test_a_built_in_s_settings_under_a_name_of_its_own_are_in_its_ranges(real):
+    # before: under a name of its own, relabel_prob 1.5 validated (no replay could run it) and
+    # clip_target "False" validated and replayed as clip_target=True
+    document = json.loads(real.read_text())
+    document["name"] = "mine"
+    document["runs"][0]["config"]["relabel_prob"] = 1.5
+    document["runs"][1]["config"]["clip_target"] = "False"
+    messages = _messages(document)
+    assert (
+        "runs[0].config: her refuses it: relabel_prob = 1.5 is out of range; valid: 0 <= "
+        "relabel_prob <= 1" in messages
+    )
+    assert (
+        "runs[1].config: her refuses it: clip_target = 'False' is not a flag; valid: true or "
+        "false" in messages
+    )
+
+
+@pytest.mark.parametrize(
+    ("agent", "message"),
+    [
+        ("HER", "agent: 'HER' is no agent; the built-in is 'her'"),
+        ("her-n3", "agent: 'her-n3' is no agent; the built-in is 'her'"),
+        (
+            "my agent",
+            "agent: 'my agent' is neither an entry-point name (letters, digits, '.', '_', "
+            "'-') nor package.module:Class",
+        ),
+        ("pkg:mod:Agent", "agent: 'pkg:mod:Agent' is not package.module:Class"),
+    ],
+)
+def test_an_agent_that_no_run_could_have_named_is_refused(valid, agent, message):
+    valid["agent"] = agent
+    assert _messages(valid) == [message]
+
+
+def test_a_label_names_the_runs_modes(real):
+    # before: `her,overlap` and a bf16 label on fp32 runs validated; a board takes serial,
+    # eager runs, and the label says their precision
+    document = json.loads(real.read_text())
+    document["name"] = "mine"
+    document["label"] = "her,overlap,compile"
+    assert _messages(document) == [
+        f"label: 'her,overlap,compile' names --{mode}, which a board does not take: its runs are "
+        "serial and eager, so that a replay can repeat them"
+        for mode in ("overlap", "compile")
+    ]
+    document["label"] = "her,precision=bf16"
+    assert _messages(document) == [
+        "label: 'her,precision=bf16' says precision bf16, but the runs are fp32"
+    ]
+
+
+def test_a_mean_of_absolute_biases_is_at_least_the_absolute_mean(real):
+    document = json.loads(real.read_text())
+    record = document["runs"][0]["epoch_records"][0]
+    for group in ("", "_success", "_failure"):  # negative, and still split as the rate says
+        if record["bias"][f"tsb_abs{group}"] is not None:
+            record["bias"][f"tsb_abs{group}"] *= -1
+    (message,) = _messages(document)
+    assert message.startswith("runs[0].epoch_records[0].bias.tsb_abs: ")
+    assert message.endswith("a mean of absolute values is at least the absolute value of the mean")
+
+
+def test_earlier_setups_stop_in_order_within_the_run(valid):
+    valid["runs"][0]["earlier_setups"] = [{"epochs": 3}, {"epochs": 3}, {"epochs": 7}]
+    assert _messages(valid) == []  # a setup resumed and stopped within an epoch made none
+    valid["runs"][0]["earlier_setups"] = [{"epochs": 7}, {"epochs": 3}]
+    valid["runs"][1]["earlier_setups"] = [{"epochs": 99}]
+    assert _messages(valid) == [
+        "runs[0].earlier_setups: stopped after 7, 3 epochs; an earlier setup stops after no "
+        "fewer epochs than the one before it, and by the run's last (50)",
+        "runs[1].earlier_setups: stopped after 99 epochs; an earlier setup stops after no fewer "
+        "epochs than the one before it, and by the run's last (50)",
+    ]
+
+
 def test_a_built_in_s_records_hold_its_bias_and_losses(real):
     # before: with bias and losses emptied, no check compared its seeds' records
     document = json.loads(real.read_text())
@@ -678,8 +769,8 @@ def test_one_run_s_records_under_two_seeds_are_refused(valid):
     source, target = _index(valid, "HandReach", 111), _index(valid, "HandReach", 444)
     valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
     assert _messages(valid) == [
-        f"runs[{target}].epoch_records: the same as runs[{source}]'s (HandReach seed 111); each "
-        "run makes records of its own"
+        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
+        "(HandReach seed 111): a copy; each run makes records of its own"
     ]
 
 
@@ -689,9 +780,44 @@ def test_a_copy_with_its_last_digits_changed_is_a_copy(valid):
     copied["epoch_records"][-1]["train"]["critic"] += 1e-12
     valid["runs"][target] = copied
     assert _messages(valid) == [
-        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchSlide seed 222); each "
-        "run makes records of its own"
+        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
+        "(FetchSlide seed 222): a copy; each run makes records of its own"
     ]
+
+
+def test_a_copy_is_refused_with_a_loss_added_dropped_or_changed(real):
+    # before: one extra loss key, or one loss times 1.001, made a copy a run of its own
+    document = json.loads(real.read_text())
+    honest = document["runs"][0]
+    for change in ("add", "drop", "scale"):
+        copied = {**copy.deepcopy(honest), "seed": document["runs"][1]["seed"]}
+        train = copied["epoch_records"][0]["train"]
+        if change == "add":
+            train["x"] = 0.5
+        elif change == "drop":
+            del train["q"]
+        else:
+            train["critic_loss"] *= 1.001
+        document["runs"][1] = copied
+        (message,) = _messages(document)
+        assert message.startswith("runs[1].epoch_records: ") and message.endswith(
+            "measured numbers are runs[0]'s (FetchReach seed 111): a copy; each run makes "
+            "records of its own"
+        ), change
+
+
+def test_honest_runs_share_few_of_their_measured_numbers(smoke_results):
+    # what keeps the copy check from refusing honest runs: on the committed board's 90 runs
+    # (9 agents, 2 tasks, 5 seeds) two share at most 3% of them
+    board = Path(__file__).parents[1] / "leaderboard" / "submissions"
+    runs = [run for path in board.glob("*/*.json") for run in json.loads(path.read_text())["runs"]]
+    numbers = [validation.measured_numbers(run) for run in runs]
+    assert len(runs) == 90 and min(map(len, numbers)) >= 30
+    most = max(
+        len(a & b) / min(len(a), len(b)) for i, a in enumerate(numbers) for b in numbers[i + 1 :]
+    )
+    assert most < 0.05
+    assert list(validation.copies(numbers)) == []
 
 
 def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
@@ -703,15 +829,15 @@ def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
     copied["epoch_records"] = [dict(reversed(r.items())) for r in copied["epoch_records"]]
     valid["runs"][target] = copied
     assert _messages(valid) == [
-        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchPickAndPlace seed "
-        "111); each run makes records of its own"
+        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
+        "(FetchPickAndPlace seed 111): a copy; each run makes records of its own"
     ]
     valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
     source, target = _index(valid, "FetchPickAndPlace", 111), _index(valid, "FetchSlide", 111)
     valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "task": "FetchSlide"}
     assert _messages(valid) == [  # the two tasks' counters agree: only the copy check tells
-        f"runs[{target}].epoch_records: the same as runs[{source}]'s (FetchPickAndPlace seed "
-        "111); each run makes records of its own"
+        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
+        "(FetchPickAndPlace seed 111): a copy; each run makes records of its own"
     ]
 
 
@@ -737,7 +863,8 @@ def test_an_epoch_s_bias_splits_its_successful_and_failed_episodes_as_its_rate_s
     k = round(record["success_rate"] * 120)
     assert 0 < k < 120
     split = {"isb_success": 1.0, "isb_failure": 3.0, "isb": (k * 1.0 + (120 - k) * 3.0) / 120}
-    record["bias"] = {**record["bias"], **split}
+    absolute = {key.replace("isb", "isb_abs"): value for key, value in split.items()}
+    record["bias"] = {**record["bias"], **split, **absolute}
     assert _messages(valid) == []
     record["bias"]["isb_failure"] = None  # as if every episode had succeeded: a forged rate
     assert _messages(valid) == [
@@ -776,6 +903,16 @@ def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
     assert "authors[0]: '  ' does not match '\\\\S'" in messages
     assert "description: '\\n' does not match '\\\\S'" in messages
     assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
+    # before: a success rate of 1e308 raised OverflowError where it is counted
+    valid["runs"][1]["epoch_records"][0]["success_rate"] = 1e308
+    valid["runs"][2]["torch_threads"] = 10**9  # a replay would ask torch for as many
+    valid["runs"][3]["wall_time"] = 1e300
+    messages = _messages(valid)
+    assert "runs[1].epoch_records[0].success_rate: 1e+308 is greater than the maximum of 1" in (
+        messages
+    )
+    assert "runs[2].torch_threads: 1000000000 is greater than the maximum of 1024" in messages
+    assert "runs[3].wall_time: 1e+300 is greater than the maximum of 100000000.0" in messages
 
 
 def test_a_link_no_browser_opens_and_an_author_named_twice_are_refused(valid):
@@ -804,6 +941,14 @@ def test_created_must_be_a_time_with_its_utc_offset(valid, created):
     assert _messages(valid) == [
         f"created: {created!r} is not an ISO 8601 time with its UTC offset, such as "
         "'2026-12-15T21:16:22+00:00' (what gcrl-bench submit writes)"
+    ]
+
+
+def test_created_cannot_be_before_gcrl_bench_existed(valid):
+    valid["created"] = "0001-01-01T00:00:00+00:00"
+    assert _messages(valid) == [
+        "created: '0001-01-01T00:00:00+00:00' is before gcrl-bench existed (2026-12-13); submit "
+        "writes the time"
     ]
 
 
@@ -1084,6 +1229,10 @@ def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_p
     assert "exists; pass --force to replace it" in capsys.readouterr().err
     assert (tmp_path / "x.json").read_text() == "keep"
     assert main([*argv, "--out", str(tmp_path / "x.json"), "--force"]) == 0
+    os.mkfifo(tmp_path / "pipe")  # before: --force renamed the submission over it (or /dev/full)
+    assert main([*argv, "--out", str(tmp_path / "pipe"), "--force"]) == 2
+    assert "exists and is not a file" in capsys.readouterr().err
+    assert stat.S_ISFIFO((tmp_path / "pipe").stat().st_mode)
     # before: with --force, a record of the runs being bundled was replaced by the submission
     final = next(smoke_results.glob("runs/*/*/seed111/final.json"))
     before = final.read_bytes()
@@ -1218,7 +1367,10 @@ def test_build_refuses_invalid_submissions_and_lists_every_problem(board_folder)
 
 
 def test_build_refuses_one_submission_s_runs_under_another_name(board_folder):
-    _put(board_folder, synthetic_submission("steady-again", _steady, isb=None))
+    again = {**synthetic_submission("steady", _steady, isb=None), "name": "steady-again"}
+    for run in again["runs"]:  # before: one loss changed in each run made them runs of its own
+        run["epoch_records"][0]["train"]["critic"] *= 1.001
+    _put(board_folder, again)
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.build(board_folder, reps=10)
     assert (
