@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import os
 import re
 import select
 import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -869,6 +871,27 @@ def _stdout_reader_gone() -> bool:
         return False
 
 
+@contextlib.contextmanager
+def _interrupts_held() -> Iterator[None]:
+    """Ctrl-C held back until the block ends, then raised: one that lands while torch's C++ core
+    loads aborts the process instead (pybind11 cannot pass KeyboardInterrupt on)."""
+    pressed = []
+    previous = signal.signal(signal.SIGINT, lambda *_: pressed.append(True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if pressed:
+        raise KeyboardInterrupt
+
+
+def _interrupted(args: argparse.Namespace) -> int:
+    # a run keeps every finished epoch on disk; the other commands have nothing to resume
+    then = "; rerun the same command to resume" if args.handler is _run else ""
+    print(f"gcrl-bench: interrupted{then}", file=sys.stderr)
+    return 130
+
+
 def main(argv: list[str] | None = None) -> int:
     args, unknown = build_parser().parse_known_args(argv)
     if unknown:  # said by the command's own parser, so that its --help is the one named
@@ -881,10 +904,16 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     signal.signal(signal.SIGTERM, _interrupt)
-    from gcrl_bench.leaderboard import LeaderboardError
-    from gcrl_bench.plugins import PluginError
-    from gcrl_bench.records import RecordError
+    try:
+        with _interrupts_held():  # the imports of every command
+            from gcrl_bench.leaderboard import LeaderboardError
+            from gcrl_bench.plugins import PluginError
+            from gcrl_bench.records import RecordError
 
+            if importlib.util.find_spec("torch") is not None:
+                import torch  # noqa: F401
+    except KeyboardInterrupt:
+        return _interrupted(args)
     try:
         return args.handler(args)
     except BrokenPipeError as error:
@@ -903,10 +932,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        # a run keeps every finished epoch on disk; the other commands have nothing to resume
-        then = "; rerun the same command to resume" if args.handler is _run else ""
-        print(f"gcrl-bench: interrupted{then}", file=sys.stderr)
-        return 130
+        return _interrupted(args)
 
 
 if __name__ == "__main__":

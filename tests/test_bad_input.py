@@ -9,6 +9,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -614,3 +615,16 @@ def test_a_reader_that_goes_away_ends_the_listing_quietly():
     stderr = process.stderr.read().decode()
     assert process.wait() == 141, stderr
     assert stderr == ""
+
+
+def test_a_ctrl_c_while_the_imports_load_is_held_until_they_are_in():
+    # before: one that landed while torch's C++ core loaded aborted the process (SIGABRT, from
+    # pybind11), and one during scipy's import printed a traceback
+    reached_the_end = False
+    with pytest.raises(KeyboardInterrupt):
+        with cli._interrupts_held():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)  # the handler runs here: it must not raise
+            reached_the_end = True
+    assert reached_the_end
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
