@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from gcrl_bench import __version__
 from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import PRECISIONS, cpu_has_bf16_units
 
@@ -737,6 +738,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="gcrl-bench",
         description="Benchmark suite for multi-step off-policy goal-conditioned RL.",
     )
+    parser.add_argument("--version", action="version", version=f"gcrl-bench {__version__}")
     verbs = parser.add_subparsers(dest="verb", required=True, metavar="COMMAND")
     listing = verbs.add_parser("list", help="list the tasks, suites and agents")
     listing.set_defaults(handler=_list, parser=listing)

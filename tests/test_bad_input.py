@@ -27,6 +27,7 @@ from gcrl_bench.records import (
     RecordError,
     RunFolder,
     open_results,
+    versions,
     write_json,
 )
 from gcrl_bench.runner import run_one
@@ -628,3 +629,10 @@ def test_a_ctrl_c_while_the_imports_load_is_held_until_they_are_in():
             reached_the_end = True
     assert reached_the_end
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_version_is_the_one_the_records_name(capsys):
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out == f"gcrl-bench {versions()['gcrl-bench']}\n"
