@@ -2,10 +2,11 @@
 
 `validate` checks the schema with jsonschema and then the track's tasks, seeds and budget;
 counters (env steps, updates) that are what that budget implies on the task; records that agree
-with each other; a plausible wall time; success rates that count test episodes; no run's records
-under two seeds; the versions that shape results, and one version of the packages defining the
-tasks across a task's runs; a built-in agent's name used for that agent's own code, with its
-defaults, only. Every problem comes back at once, each with its path in the file
+with each other; a plausible wall time in every epoch; success rates that count test episodes; no
+run's biases and losses under two names; the versions that shape results, and one version of the
+packages defining the tasks across a task's runs; a built-in agent's name used for that agent's
+own code, with its defaults, only, and its settings in their ranges under any name; an agent and
+a label that a run could have. Every problem comes back at once, each with its path in the file
 (`runs[3].seed`).
 """
 
@@ -576,8 +577,7 @@ def repeat_problems(runs: list) -> list[Problem]:
                 Problem(
                     f"runs[{i}].epoch_records",
                     f"{shared} of its {len(numbers[i])} measured numbers are runs[{j}]'s ({task} "
-                    f"seed {seed!r}): a copy; "
-                    "each run makes records of its own",
+                    f"seed {seed!r}): a copy; each run makes records of its own",
                 )
             )
     return problems
