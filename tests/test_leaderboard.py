@@ -806,7 +806,7 @@ def test_a_copy_is_refused_with_a_loss_added_dropped_or_changed(real):
         ), change
 
 
-def test_honest_runs_share_few_of_their_measured_numbers(smoke_results):
+def test_honest_runs_share_few_of_their_measured_numbers():
     # what keeps the copy check from refusing honest runs: on the committed board's 90 runs
     # (9 agents, 2 tasks, 5 seeds) two share at most 3% of them
     board = Path(__file__).parents[1] / "leaderboard" / "submissions"
