@@ -6,7 +6,8 @@ RESULTS/runs/<task>/<agent>/seed<seed>/
     epochs.json        one record per finished epoch
     progress.csv       the same records as a flat CSV log
     tensorboard/       the same as TensorBoard scalars, where tensorboard is installed
-    checkpoint.pkl     everything needed to resume after the last finished epoch
+    checkpoint.npz     everything needed to resume after the last epoch, or continue a
+                       finished run with more epochs: data only (gcrl_bench.checkpoints)
     final.json         written last: the run is complete
     error.txt          why the run's last attempt failed, if it did (gone once it is retried)
 """
@@ -15,11 +16,11 @@ from __future__ import annotations
 
 import csv
 import functools
+import hashlib
 import io
 import json
 import math
 import os
-import pickle
 import re
 import secrets
 import subprocess
@@ -29,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from gcrl_bench.budgets import Budget
+from gcrl_bench.checkpoints import CheckpointError, decode, encode
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
 ROOT_ORPHAN_AGE_S = 600.0  # a temp file beside the marker older than this is an orphan
@@ -248,7 +250,7 @@ _RUN_FILES = (
     "config.json",
     "epochs.json",
     "progress.csv",
-    "checkpoint.pkl",
+    "checkpoint.npz",
     "final.json",
     "error.txt",
 )
@@ -295,7 +297,8 @@ class RunFolder:
     config = property(lambda self: self.path / "config.json")
     epochs = property(lambda self: self.path / "epochs.json")
     csv = property(lambda self: self.path / "progress.csv")
-    checkpoint = property(lambda self: self.path / "checkpoint.pkl")
+    checkpoint = property(lambda self: self.path / "checkpoint.npz")
+    pickled_checkpoint = property(lambda self: self.path / "checkpoint.pkl")  # before 2026-12-24
     final = property(lambda self: self.path / "final.json")
     error = property(lambda self: self.path / "error.txt")
 
@@ -303,7 +306,8 @@ class RunFolder:
         return self.final.exists()
 
     def has_records(self) -> bool:
-        return any(p.exists() for p in (self.epochs, self.checkpoint, self.final))
+        files = (self.epochs, self.checkpoint, self.pickled_checkpoint, self.final)
+        return any(p.exists() for p in files)
 
     def remove_orphans(self) -> None:
         remove_orphans(self.path, _RUN_FILES)
@@ -395,24 +399,56 @@ class RunFolder:
         write_json(self.epochs, {"format": FORMAT, "epochs": records})
         write_atomic(self.csv, _as_csv(records).encode())
 
-    def save_checkpoint(self, state: dict) -> None:
-        write_atomic(self.checkpoint, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+    def save_checkpoint(self, state: dict, run: dict) -> None:
+        """Writes the trainer's state and the records so far, naming the `run` they belong to
+        (`run_identity`)."""
+        write_atomic(self.checkpoint, encode({"run": run, **state}))
 
-    def load_checkpoint(self) -> dict | None:
+    def load_checkpoint(self, run: dict | None = None) -> dict | None:
+        """The checkpoint's {"trainer", "records"}, if there is one; a RecordError if it is
+        unreadable or, where `run` is given, belongs to another run."""
+        restart = "delete it to restart the run from its first epoch"
         if not self.checkpoint.exists():
+            if self.pickled_checkpoint.exists():
+                raise RecordError(
+                    f"{self.pickled_checkpoint}: a checkpoint of an older gcrl-bench, a pickle, "
+                    f"which this one never loads (loading a pickle can run any code); {restart}, "
+                    "or resume it with the gcrl-bench that wrote it"
+                )
             return None
         try:
-            with open(self.checkpoint, "rb") as f:
-                state = pickle.load(f)
-        except Exception as error:  # a truncated pickle raises many kinds of errors
+            state = decode(self.checkpoint)
+        except CheckpointError as error:
             raise RecordError(
-                f"{self.checkpoint}: unreadable checkpoint ({error}); delete it to restart the run"
+                f"{self.checkpoint}: unreadable checkpoint ({error}); {restart}"
             ) from None
-        if not isinstance(state, dict) or {"trainer", "records"} - state.keys():
+        if not isinstance(state, dict) or {"run", "trainer", "records"} - state.keys():
+            raise RecordError(f"{self.checkpoint}: partial checkpoint; {restart}")
+        if run is not None and state["run"] != run:
+            theirs = state["run"] if isinstance(state["run"], dict) else {}
             raise RecordError(
-                f"{self.checkpoint}: partial checkpoint; delete it to restart the run"
+                f"{self.checkpoint}: the checkpoint of another run ({_whose(theirs)}), not of "
+                f"{_whose(run)}; it was copied there, so {restart}"
             )
         return state
+
+
+def run_identity(resolved: dict) -> dict:
+    """What a checkpoint names of its run: task, label, seed and a digest of the resolved run
+    (`specs.resolved_config`) less the budget's epochs, which a continuation raises."""
+    budget = {k: v for k, v in resolved["budget"].items() if k != "epochs"}
+    text = json.dumps({**resolved, "budget": budget}, sort_keys=True)
+    return {
+        "task": resolved["task"],
+        "label": resolved["label"],
+        "seed": resolved["seed"],
+        "config_digest": hashlib.sha256(text.encode()).hexdigest(),
+    }
+
+
+def _whose(run: dict) -> str:
+    digest = str(run.get("config_digest", "?"))[:12]
+    return f"{run.get('label')!r} on {run.get('task')!r}, seed {run.get('seed')!r}, config {digest}"
 
 
 def flatten(record: dict, prefix: str = "") -> dict:

@@ -17,6 +17,7 @@ from gcrl_bench.records import (
     differing_fields,
     flatten,
     loaded_code,
+    run_identity,
     versions,
     write_atomic,
     write_json,
@@ -74,8 +75,10 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         )
     if folder.is_finished():
         final = folder.read_final()
-        report({"kind": "skip", "run": spec.describe(), "final": final})
-        return final
+        if final["epochs"] == wanted["budget"]["epochs"]:
+            report({"kind": "skip", "run": spec.describe(), "final": final})
+            return final
+        _open_for_more_epochs(folder, final["epochs"], spec)
     setup = {
         "versions": versions(),
         "code": loaded_code(),
@@ -93,6 +96,17 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
     agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
     with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision, spec.compiled) as trainer:
         return _train(trainer, folder, wanted, spec, marker, report, earlier)
+
+
+def _open_for_more_epochs(folder: RunFolder, epochs: int, spec: RunSpec) -> None:
+    """Makes a finished run unfinished again, to continue from its last checkpoint: its first
+    epochs stay as they are, since nothing a run computes depends on its number of epochs."""
+    if not folder.checkpoint.exists():
+        raise RecordError(
+            f"{spec.describe()} finished its {epochs} epochs without keeping its checkpoint, so "
+            f"it cannot continue; delete {folder.path} to recompute it"
+        )
+    folder.final.unlink()  # before config.json names the new budget: a kill leaves a resumable run
 
 
 # what fixes a run's numbers besides its config and seed
@@ -124,7 +138,8 @@ def _train(
     `earlier` is the config.json of its last attempt, if any."""
     budget = trainer.budget
     records: list[dict] = []
-    checkpoint = folder.load_checkpoint()
+    identity = run_identity(wanted)
+    checkpoint = folder.load_checkpoint(identity)
     if checkpoint is not None:
         trainer.load_state_dict(checkpoint["trainer"])
         records = checkpoint["records"]
@@ -140,7 +155,7 @@ def _train(
             _check_finite(record, spec)
             records.append(record)
             _check_still_there(folder, wanted, spec, marker)
-            folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records})
+            folder.save_checkpoint({"trainer": trainer.state_dict(), "records": records}, identity)
             folder.write_epochs(records)
             tensorboard.write(record)
             report({"kind": "epoch", "run": spec.describe(), "record": record})
@@ -156,8 +171,7 @@ def _train(
         "success_curve": [r["success_rate"] for r in records],
     }
     _check_still_there(folder, wanted, spec, marker)
-    write_json(folder.final, final)
-    folder.checkpoint.unlink(missing_ok=True)  # the replay is large; a finished run needs none
+    write_json(folder.final, final)  # the checkpoint stays: a later budget may add epochs
     report({"kind": "done", "run": spec.describe(), "final": final})
     return final
 
@@ -181,13 +195,23 @@ def config_conflict(spec: RunSpec, root: Path) -> str | None:
 
 
 def _config_conflict(folder: RunFolder, wanted: dict, spec: RunSpec) -> str | None:
+    """Why the run on disk is not `wanted` or its start: another configuration, or more epochs
+    than asked (fewer are a run to continue)."""
     on_disk = folder.read_json_config()
     differences = [
         f"{field}: {a!r} on disk, {b!r} asked"
         for field, a, b in differing_fields({key: on_disk.get(key) for key in wanted}, wanted)
+        if field != "budget.epochs"
     ]
     if not differences:
-        return None
+        done, asked = len(folder.read_epochs()), wanted["budget"]["epochs"]
+        if done <= asked:
+            return None
+        return (
+            f"{folder.path} holds {done} epochs of {spec.describe()}, more than the {asked} "
+            "asked; a track that scores the first epochs reads them from the longer run, so ask "
+            f"for {done} or more, or use another --out folder"
+        )
     shown = "; ".join(differences[:3]) + ("; ..." if len(differences) > 3 else "")
     return (
         f"{folder.path} holds {spec.describe()} made with another configuration ({shown}); "

@@ -32,14 +32,15 @@ def test_records_round_trip_and_corruption_is_reported(tmp_path):
         "epoch,success_rate,bias.isb,bias.isb_success",
         "1,0.5,1.0,",
     ]
-    folder.save_checkpoint({"trainer": {"epoch": 1}, "records": records})
-    assert folder.load_checkpoint()["records"] == records
+    run = {"task": "FetchReach", "label": "her", "seed": 1, "config_digest": "d"}
+    folder.save_checkpoint({"trainer": {"epoch": 1}, "records": records}, run)
+    assert folder.load_checkpoint(run)["records"] == records
 
     folder.epochs.write_text('{"format": 1, "epochs": [{"epo')  # a partial write by hand
     with pytest.raises(RecordError, match="epochs.json: unreadable record"):
         folder.read_epochs()
     folder.checkpoint.write_bytes(folder.checkpoint.read_bytes()[:20])
-    with pytest.raises(RecordError, match="checkpoint.pkl: unreadable checkpoint"):
+    with pytest.raises(RecordError, match="checkpoint.npz: unreadable checkpoint.*delete it"):
         folder.load_checkpoint()
     write_json(folder.final, {"success_rate": 1.0})
     with pytest.raises(RecordError, match="final.json: partial record, missing epochs"):
@@ -82,7 +83,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task, stop_run_afte
     assert _without_wall_time(folder.read_epochs()) == _without_wall_time(
         RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
     )
-    assert not folder.checkpoint.exists()  # finished runs keep no replay
+    assert folder.checkpoint.exists()  # kept, so that a larger budget continues the run
 
 
 def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_good_epoch(
