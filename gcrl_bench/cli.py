@@ -571,7 +571,7 @@ def _leaderboard_tracks(args: argparse.Namespace) -> int:
     for track in TRACKS.values():
         print(f"{track.name}: {track.about}")
         print(
-            f"  tasks {', '.join(track.tasks)}; budget {track.budget}; seeds "
+            f"  tasks {', '.join(track.tasks)}; budget {track.budget_text}; seeds "
             f"{', '.join(map(str, track.seeds))}"
         )
         print(f"  score: {SCORES[track.score]}")

@@ -408,7 +408,8 @@ def track_note(board: TrackBoard, reps: int, seed: int) -> str:
     track = board.track
     return (
         f"Track **{track.name}** ({track.about}): tasks {', '.join(track.tasks)} at the "
-        f"{track.budget} budget, seeds "
+        f"{track.budget} budget{f' for its first {track.epochs} epochs' if track.epochs else ''}, "
+        "seeds "
         f"{', '.join(map(str, track.seeds))}. Score: {SCORES[track.score]}. IQM, mean, median "
         "and optimality gap (the mean shortfall from a score of 1; lower is better) are rliable's "
         f"aggregates over every run, with 95% stratified-bootstrap intervals ({reps} resamples, "

@@ -1,7 +1,7 @@
 """Leaderboard tracks: which tasks, budget and seeds a submission runs, and how it is scored.
 
-A track is data: one entry in TRACKS. A new track (say a `lite` one on a few tasks) is one more
-line; validation, the board and verification read everything they need from here.
+A track is data: one entry in TRACKS. A new track is one more line; validation, the board and
+verification read everything they need from here.
 """
 
 from __future__ import annotations
@@ -31,10 +31,16 @@ SCORES: dict[str, str] = {
 class Track:
     name: str
     suite: str  # its tasks as `gcrl-bench run --task` takes them: a suite name or a,b
-    budget: str  # a budget of gcrl_bench.budgets.BUDGETS, unchanged
+    budget: str  # a budget of gcrl_bench.budgets.BUDGETS
     seeds: tuple[int, ...]  # exactly these seeds on every task
     score: Score
     about: str
+    epochs: int | None = None  # the budget's first epochs only; None: all of them
+
+    @property
+    def budget_text(self) -> str:
+        """ "paper", or "paper (first 10 epochs)"."""
+        return self.budget + (f" (first {self.epochs} epochs)" if self.epochs else "")
 
     @property
     def score_label(self) -> str:
@@ -45,7 +51,8 @@ class Track:
         return tuple(resolve_tasks(self.suite))
 
     def resolved_budget(self) -> Budget:
-        return get_budget(self.budget)
+        budget = get_budget(self.budget)
+        return dataclasses.replace(budget, epochs=self.epochs) if self.epochs else budget
 
     def budget_record(self) -> dict:
         """The budget as a run's config.json records it."""
@@ -54,9 +61,10 @@ class Track:
     def command(self, agent: str = "NAME") -> str:
         """The command that runs a submission for this track."""
         seeds = ",".join(map(str, self.seeds))
+        epochs = f" --set epochs={self.epochs}" if self.epochs else ""
         return (
-            f"gcrl-bench run --agent {agent} --task {self.suite} --budget {self.budget} "
-            f"--seeds {seeds}"
+            f"gcrl-bench run --agent {agent} --task {self.suite} --budget {self.budget}"
+            f"{epochs} --seeds {seeds}"
         )
 
 
@@ -64,11 +72,20 @@ TRACKS: dict[str, Track] = {
     track.name: track
     for track in (
         Track("paper", "suite", "paper", STUDY_SEEDS, "final", "the study's protocol"),
+        Track(
+            "lite",
+            "FetchPickAndPlace",
+            "paper",
+            STUDY_SEEDS,
+            "auc",
+            "the study's protocol on one task that separates the agents early",
+            epochs=10,
+        ),
         Track("quick", "quick", "quick", STUDY_SEEDS, "auc", "minutes per run on two cores"),
         Track("smoke", "FetchReach", "smoke", (111, 222), "auc", "seconds per run; tests only"),
     )
 }
-LISTED = ("paper", "quick")  # the tracks the public board always shows, pending or not
+LISTED = ("paper", "lite", "quick")  # the tracks the public board always shows, pending or not
 
 
 def get_track(name: str) -> Track:

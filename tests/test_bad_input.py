@@ -195,21 +195,20 @@ def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(place, capsys, extr
 
 def test_a_run_made_with_another_budget_is_refused_before_any_run_starts(place, capsys):
     """A rerun with a changed budget cannot resume the run on disk: every such run is named,
-    with the fields that differ, before the command trains anything."""
+    with the fields that differ, before the command trains anything. (More epochs alone
+    continue it: tests/test_checkpoints.py.)"""
     root = open_results(place / "results")
     spec = RunSpec("her", "GridEmpty25", 222, "smoke")
     recorded = resolved_config(spec)
-    recorded["budget"]["epochs"] = 1
+    recorded["budget"]["batches_per_cycle"] = 1
     write_json(RunFolder(root, "GridEmpty25", "her", 222).config, recorded)
     before = _snapshot(place)
     status, err = _cli([*SMOKE, "--seeds", "111,222", "--out", str(root)], capsys)
     assert status == 2
-    assert err == (
-        "gcrl-bench: error: 1 run cannot resume:\n"
-        f"  {root}/runs/GridEmpty25/her/seed222 holds her on GridEmpty25, seed 222 made with "
-        "another configuration (budget.epochs: 1 on disk, 2 asked); use another --out folder, "
-        "or delete that run to recompute it\n"
-    )
+    assert err.startswith("gcrl-bench: error: 1 run cannot resume:\n")
+    assert f"{root}/runs/GridEmpty25/her/seed222" in err
+    assert "budget.batches_per_cycle: 1 on disk, 2 asked" in err  # the field and both values
+    assert "use another --out folder, or delete that run" in err  # the fix
     assert _snapshot(place) == before  # seed 111 did not start either
 
 
