@@ -47,6 +47,23 @@ case ${1:-} in
       cp "$run"/config.json "$run"/epochs.json "$run"/progress.csv "$run"/final.json "$target"/
     done
     cp "$results/gcrl-bench.json" "$records/"
+    # when each run finished (its final.json's time), which the frozen code's records lack
+    python3 - "$results" "$records" "$commit" <<'PY'
+import datetime, json, pathlib, sys
+results, records, commit = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2]), sys.argv[3]
+runs = []
+for final in sorted(results.glob("runs/*/*/seed*/final.json")):
+    config = json.loads((final.parent / "config.json").read_text())
+    finished = datetime.datetime.fromtimestamp(final.stat().st_mtime, datetime.timezone.utc)
+    runs.append({
+        "run": str(final.parent.relative_to(results / "runs")),
+        "finished": finished.isoformat(timespec="seconds"),
+        "cpu": config["cpu"],
+        "commit": config["code"]["commit"],
+    })
+manifest = {"commit": commit, "command": "bash benchmarks/campaigns/lite.sh start", "runs": runs}
+(records / "campaign.json").write_text(json.dumps(manifest, indent=1) + "\n")
+PY
     echo "$(find "$records/runs" -name final.json | wc -l) finished runs in $records"
     ;;
   status)
