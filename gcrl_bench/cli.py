@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib.util
+import inspect
 import os
 import re
 import select
@@ -452,14 +453,16 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 
 def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
-    from gcrl_bench.plugins import agent_class, agent_source
+    from gcrl_bench.plugins import agent_class, agent_source, is_builtin_name
     from gcrl_bench.records import loaded_code, versions, write_json
     from gcrl_bench.submission import SubmissionError, load_submission
     from gcrl_bench.validation import validate
     from gcrl_bench.verify import (
+        CHECKS,
         agent_code_notes,
         code_notes,
         cpu_notes,
+        mode_for,
         resume_notes,
         select_runs,
         settings_problems,
@@ -476,6 +479,12 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     problems = validate(document)
     if problems:
         _print_problems(f"{args.file} is not a valid submission; not replayed", problems)
+        return 1
+    if not is_builtin_name(document["agent"]) and not args.trust_code:  # before any import
+        print(
+            f"{args.file}: its agent {document['agent']!r} is a plug-in, and replaying it "
+            "imports that code and runs it as you; read it first, then rerun with --trust-code"
+        )
         return 1
     if problems := settings_problems(document):
         print(f"{args.file}: its runs are no one config of {document['agent']}; not replayed:")
@@ -497,19 +506,28 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         )
 
     def show(replay) -> None:
+        run, check = f"{replay.task} seed {replay.seed}", f"{replay.check} check"
         if replay.matches:
-            print(f"{replay.task} seed {replay.seed}, {replay.epochs} epoch(s): match", flush=True)
-            return
-        print(
-            f"{replay.task} seed {replay.seed}: MISMATCH in epoch {replay.epochs} "
-            f"({len(replay.differences)} values); its replay stops there",
-            flush=True,
-        )
+            print(f"{run}: {replay.epochs} epoch(s) match ({check}: {CHECKS[replay.check]})")
+        elif replay.check == "exact":
+            print(
+                f"{run}: MISMATCH in epoch {replay.epochs}, {len(replay.differences)} value(s) "
+                f"differ ({check}); its replay stops there"
+            )
+        else:
+            print(
+                f"{run}: MISMATCH over {replay.epochs} epoch(s), {len(replay.differences)} "
+                f"value(s) beyond the tolerances ({check})"
+            )
         for difference in replay.differences[:5]:
             print(f"  {difference}")
+        sys.stdout.flush()
 
     def show_epoch(task: str, seed: int, epoch: int) -> None:
-        print(f"{task} seed {seed}: epoch {epoch} of {epochs} identical", flush=True)
+        print(f"{task} seed {seed}: epoch {epoch} of {epochs} replayed", flush=True)
+
+    here = cpu()
+    mode = (lambda run: mode_for(run, here)) if args.check == "auto" else (lambda run: args.check)
 
     chosen = select_runs(document, seeds, tasks)
     epochs = min(args.epochs, max(len(run["epoch_records"]) for run in chosen))
@@ -521,12 +539,17 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
     )
     notes = cpu_notes(chosen, cpu()) + version_notes(chosen, versions())
     notes += code_notes(chosen, loaded_code())
-    notes += agent_code_notes(chosen, agent_source(agent_class(document["agent"])))
+    plugin = agent_source(agent_class(document["agent"]))
+    if plugin:
+        where = inspect.getsourcefile(agent_class(document["agent"])) or "no file"
+        print(f"running plug-in code: {plugin['agent']} from {where}")
+    notes += agent_code_notes(chosen, plugin)
     for note in notes + resume_notes(chosen):
         print(f"note: {note}")
-    replays = verify(document, args.epochs, seeds, tasks, show, args.jobs, show_epoch)
+    replays = verify(document, args.epochs, seeds, tasks, show, args.jobs, show_epoch, mode)
     matched = sum(r.matches for r in replays)
-    print(f"{matched} of {len(replays)} runs match")
+    checks = sorted({r.check for r in replays})
+    print(f"{matched} of {len(replays)} runs match ({', '.join(checks)} check)")
     if matched < len(replays):
         print(
             "a mismatch means other code, config or seed than the submission says, or other "
@@ -631,6 +654,20 @@ def _add_leaderboard_verbs(verbs) -> None:
         default=1,
         help="runs replayed at a time, one process each, each with the torch threads its run "
         "recorded (default: %(default)s)",
+    )
+    replay.add_argument(
+        "--check",
+        choices=("auto", "exact", "tolerance"),
+        default="auto",
+        help="exact: every epoch record identical, as on the CPU kernels a run was made with; "
+        "tolerance: success rates within a binomial interval of the test episodes and biases "
+        "within 25%% (docs/metrics.md), for other kernels; auto (default): exact where a run "
+        "recorded this CPU, elsewhere exact if its records come back identical, else tolerance",
+    )
+    replay.add_argument(
+        "--trust-code",
+        action="store_true",
+        help="replay a plug-in agent's submission, which imports and runs its code as you",
     )
     replay.add_argument("--seeds", help="which seeds, e.g. 111,222 (default: all)")
     replay.add_argument("--tasks", help="which tasks, comma-separated (default: all)")

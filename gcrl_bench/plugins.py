@@ -121,6 +121,12 @@ def builtin_agents() -> dict[str, type]:
     return {name: load_agent(builtins[name]) for name in names}
 
 
+def is_builtin_name(name: str) -> bool:
+    """Whether `name` names a built-in agent, decided without loading any agent's code."""
+    entry = agent_entry_points().get(name)
+    return entry is not None and is_builtin(entry)
+
+
 def plugin_agents() -> dict[str, metadata.EntryPoint]:
     """The agent entry points of other distributions (not loaded)."""
     return {name: e for name, e in agent_entry_points().items() if not is_builtin(e)}

@@ -1,10 +1,16 @@
 """Replay verification: re-run a submission's runs for their first epochs and compare the records.
 
-A run is deterministic per seed for given library versions, torch thread count and CPU, so an
-honest submission's epoch records come back identical (wall times aside) on a CPU like its runs'.
-A mismatch means the records were not made by this agent's code with this config and seed, or
-that the replay ran other versions of the libraries, or on another CPU, than the run did (the
-submission records both; `cpu_notes` says where this machine differs).
+Two checks:
+- exact: a run is deterministic per seed for given library versions, torch thread count and CPU
+  kernels, so an honest submission's epoch records come back identical, wall times aside. A
+  mismatch means the records were not made by this agent's code with this config and seed, or
+  the replay ran other library versions than the run.
+- tolerance, for other kernels, whose float results can differ in their last bits, which training
+  amplifies: each epoch's success rate and mean biases must lie within `success_tolerance` and
+  `bias_tolerance` of the submitted ones, and its counters must be equal. It catches numbers
+  that no run of this agent, config and seed produced, not small edits.
+A run that recorded this CPU gets the exact check; any other gets the exact check where its
+records come back identical (other kernels often compute the same), else the tolerance check.
 """
 
 from __future__ import annotations
@@ -13,28 +19,109 @@ import dataclasses
 import datetime
 import hashlib
 import json
+import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
+from statistics import NormalDist
+from typing import Any, Literal
 
 from gcrl_bench.records import describe_cpu, differing_fields, loaded_code, versions
 
 IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
+Check = Literal["exact", "tolerance"]
+Mode = Literal["exact", "tolerance", "auto"]  # auto: exact if identical, else tolerance
+CHECKS = {
+    "exact": "identical records",
+    "tolerance": "success and biases within tolerances",
+}
+FAMILY_LEVEL = 0.05  # an honest run fails the tolerance check's success test this rarely
+BIAS_RELATIVE, BIAS_ABSOLUTE = 0.25, 0.05  # of the submitted bias; of the task's 1 / (1 - gamma)
 
 
 @dataclass(frozen=True)
 class Replay:
     task: str
     seed: int
-    epochs: int  # replayed: all that were asked for, or up to the first that differs
+    epochs: int  # replayed: all that were asked for, or (exact) up to the first that differs
     differences: tuple[str, ...]  # "epoch 2 success_rate: submitted 0.9, replayed 0.8"
+    check: Check = "exact"
 
     @property
     def matches(self) -> bool:
         return not self.differences
+
+
+def mode_for(run: dict, here: dict[str, str]) -> Mode:
+    """Exact where the run recorded this CPU (model and kernels); elsewhere exact if its records
+    come back identical, else within tolerances."""
+    return "exact" if run.get("cpu") == here else "auto"
+
+
+def success_tolerance(submitted: float, replayed: float, episodes: int, epochs: int) -> float:
+    """The largest |submitted - replayed| test success rate that the test episodes' sampling
+    explains: a two-sample binomial interval of `episodes` episodes each, two-sided at level
+    FAMILY_LEVEL / `epochs` (Bonferroni over the epochs compared), around the pooled rate with
+    one success and one failure added (so that it is never 0 or 1), plus one episode."""
+    z = NormalDist().inv_cdf(1 - FAMILY_LEVEL / (2 * epochs))
+    pooled = (episodes * (submitted + replayed) + 1) / (2 * episodes + 2)
+    return z * math.sqrt(2 * pooled * (1 - pooled) / episodes) + 1 / episodes
+
+
+def bias_tolerance(submitted: float, gamma: float, success_shift: float = 0.0) -> float:
+    """How far a replay's mean ISB or TSB may lie from the submitted one: BIAS_RELATIVE of it,
+    and at least BIAS_ABSOLUTE of the largest return, 1 / (1 - gamma) (2.5 at T = 50), plus
+    `success_shift`, what the difference in success rates moves the mean by."""
+    return max(BIAS_RELATIVE * abs(submitted), BIAS_ABSOLUTE / (1 - gamma)) + success_shift
+
+
+def success_shift(key: str, theirs: dict, ours: dict) -> float:
+    """How far the mean bias `key` moves when the share of successful test episodes moves from
+    the submitted run's to the replay's: the mean is s b_success + (1 - s) b_failure, so
+    |delta s| |b_failure - b_success|, the split means taken from the submitted epoch where it
+    has both, else from the replay's (0 where neither has both)."""
+    for record in (theirs, ours):
+        bias = record.get("bias") or {}
+        success, failure = bias.get(f"{key}_success"), bias.get(f"{key}_failure")
+        if success is not None and failure is not None:
+            moved = abs(theirs["success_rate"] - ours["success_rate"])
+            return moved * abs(failure - success)
+    return 0.0
+
+
+def tolerance_differences(
+    submitted: Sequence[dict], replayed: Sequence[dict], episodes: int, gamma: float
+) -> tuple[str, ...]:
+    """The epochs' values beyond the tolerance check's bounds: counters unequal, success rate or
+    mean bias (ISB, TSB) too far from the submitted one."""
+    found = []
+    for epoch, (theirs, ours) in enumerate(zip(submitted, replayed, strict=True), 1):
+        for key in ("env_steps", "updates"):
+            if theirs.get(key) != ours.get(key):
+                found.append(
+                    f"epoch {epoch} {key}: submitted {theirs.get(key)!r}, replayed {ours[key]!r}"
+                )
+        a, b = theirs["success_rate"], ours["success_rate"]
+        bound = success_tolerance(a, b, episodes, len(submitted))
+        if abs(a - b) > bound:
+            found.append(
+                f"epoch {epoch} success_rate: submitted {a!r}, replayed {b!r}, more than "
+                f"{bound:.3f} apart"
+            )
+        for key in ("isb", "tsb"):
+            a, b = (theirs.get("bias") or {}).get(key), (ours.get("bias") or {}).get(key)
+            if (a is None) != (b is None):
+                found.append(f"epoch {epoch} bias.{key}: submitted {a!r}, replayed {b!r}")
+            elif a is not None and abs(a - b) > (
+                bound := bias_tolerance(a, gamma, success_shift(key, theirs, ours))
+            ):
+                found.append(
+                    f"epoch {epoch} bias.{key}: submitted {a!r}, replayed {b!r}, more than "
+                    f"{bound:.3g} apart"
+                )
+    return tuple(found)
 
 
 def digest(path: Path) -> str:
@@ -100,13 +187,20 @@ def settings_problems(document: dict) -> list[str]:
 
 
 def replay(
-    agent: str, run: dict, epochs: int, on_epoch: Callable[[int], None] = lambda epoch: None
+    agent: str,
+    run: dict,
+    epochs: int,
+    on_epoch: Callable[[int], None] = lambda epoch: None,
+    mode: Mode = "exact",
 ) -> Replay:
     """Re-runs one submitted run, up to its first `epochs` epochs, with its recorded config, seed,
-    budget, thread count and precision, comparing each epoch's record as it ends with the
-    submitted one, all but the wall time (on runs that recorded no code commit, the actor loss
-    as they recorded it). It stops at the first epoch that differs: training amplifies a
-    difference, so later epochs would only differ more. `on_epoch` hears of each identical one."""
+    budget, thread count and precision. The exact check compares each epoch's record as it ends
+    with the submitted one, all but the wall time (on runs that recorded no code commit, the
+    actor loss as they recorded it), and stops at the first epoch that differs: training
+    amplifies a difference, so later epochs would only differ more. The tolerance check replays
+    every epoch, then compares them (`tolerance_differences`); mode auto makes the exact check
+    where every epoch came back identical, else the tolerance one. `on_epoch` hears of each
+    epoch replayed."""
     import torch
 
     from gcrl_bench.budgets import get_budget
@@ -128,29 +222,34 @@ def replay(
     try:
         agent = cls(task_spec(run["task"]), config, seed=run["seed"])
         precision = run.get("precision", "fp32")
-        epoch, differences = 0, ()
+        epoch, differences, replayed = 0, (), []
         with Trainer(agent, budget, run["seed"], precision=precision) as trainer:
             for epoch, record in enumerate(submitted, 1):
                 got = _as_json(trainer.run_epoch().to_dict())
                 if factor is not None and "actor_loss" in got.get("train", {}):
                     got["train"]["actor_loss"] *= factor
-                differences = tuple(
+                replayed.append(got)
+                differences += tuple(
                     f"epoch {epoch} {field}: submitted {a!r}, replayed {b!r}"
                     for field, a, b in differing_fields(record, got, ignored)
                 )
-                if differences:
-                    break
                 on_epoch(epoch)
+                if differences and mode == "exact":
+                    break
     finally:
         torch.set_num_threads(threads)
-    return Replay(run["task"], run["seed"], epoch, differences)
+    if mode == "exact" or (mode == "auto" and not differences):
+        return Replay(run["task"], run["seed"], epoch, differences, "exact")
+    gamma = task_spec(run["task"]).gamma
+    differences = tolerance_differences(submitted, replayed, budget.test_episodes, gamma)
+    return Replay(run["task"], run["seed"], epoch, differences, "tolerance")
 
 
-def _replay_posting(agent: str, run: dict, epochs: int) -> Replay:
-    """`replay` in a pool worker, which posts each identical epoch to the driver."""
+def _replay_posting(agent: str, run: dict, epochs: int, mode: Mode) -> Replay:
+    """`replay` in a pool worker, which posts each epoch replayed to the driver."""
     from gcrl_bench.executors import post
 
-    return replay(agent, run, epochs, lambda epoch: post((run["task"], run["seed"], epoch)))
+    return replay(agent, run, epochs, lambda epoch: post((run["task"], run["seed"], epoch)), mode)
 
 
 def actor_loss_before_code(config: Any, batches_per_cycle: int) -> float | None:
@@ -176,14 +275,15 @@ def cpu_notes(runs: Sequence[dict], here: dict[str, str]) -> list[str]:
         if "cpu" in run and run["cpu"] != here:
             elsewhere.setdefault(describe_cpu(run["cpu"]), []).append(run)
     notes = [
-        f"{_count(group)} ran on {where}, this replay runs on {describe_cpu(here)}: they can "
-        "mismatch however honest; replay them on a CPU like theirs"
+        f"{_count(group)} ran on {where}, this replay runs on {describe_cpu(here)}: each is "
+        "replayed for all its epochs, then checked exactly if they come back identical, else "
+        "within tolerances"
         for where, group in elsewhere.items()
     ]
     if unrecorded:
         notes.append(
-            f"{_count(unrecorded)} recorded no CPU (made before gcrl-bench recorded it): on "
-            "another CPU than theirs they can mismatch however honest"
+            f"{_count(unrecorded)} recorded no CPU (made before gcrl-bench recorded it): each is "
+            "checked exactly if its records come back identical, else within tolerances"
         )
     return notes
 
@@ -277,21 +377,24 @@ def verify(
     report: Callable[[Replay], None] = lambda r: None,
     jobs: int = 1,
     on_epoch: Callable[[str, int, int], None] = lambda task, seed, epoch: None,
+    mode: Callable[[dict], Mode] = lambda run: "exact",
 ) -> list[Replay]:
     """Replays the chosen runs of a valid submission, `jobs` at a time (each in a process of its
-    own where more than one), and returns them in the file's order. `report` hears of each as it
-    ends, `on_epoch(task, seed, epoch)` of each epoch found identical."""
+    own where more than one), each in the mode `mode(run)` names, and returns them in the file's
+    order. `report` hears of each as it ends, `on_epoch(task, seed, epoch)` of each epoch
+    replayed."""
     chosen, agent = select_runs(document, seeds, tasks), document["agent"]
     if jobs == 1:
         replays = []
         for run in chosen:
-            replays.append(replay(agent, run, epochs, partial(on_epoch, run["task"], run["seed"])))
+            on_run_epoch = partial(on_epoch, run["task"], run["seed"])
+            replays.append(replay(agent, run, epochs, on_run_epoch, mode(run)))
             report(replays[-1])
         return replays
     from gcrl_bench.executors import WorkerPool
 
     with WorkerPool(min(jobs, len(chosen))) as workers:
-        futures = [workers.submit(_replay_posting, agent, run, epochs) for run in chosen]
+        futures = [workers.submit(_replay_posting, agent, run, epochs, mode(run)) for run in chosen]
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
@@ -318,7 +421,13 @@ def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) 
         **({"agent_code": plugin} if plugin else {}),
         "cpu": cpu(),
         "runs": [
-            {"task": r.task, "seed": r.seed, "epochs": r.epochs, "matches": r.matches}
+            {
+                "task": r.task,
+                "seed": r.seed,
+                "epochs": r.epochs,
+                "matches": r.matches,
+                "check": r.check,
+            }
             for r in replays
         ],
     }

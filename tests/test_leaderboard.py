@@ -23,10 +23,13 @@ from gcrl_bench.records import PACKAGES, source_commit, write_json
 from gcrl_bench.tracks import TRACKS, run_score
 from gcrl_bench.verify import (
     agent_code_notes,
+    bias_tolerance,
     code_notes,
     cpu_notes,
     digest,
     settings_problems,
+    success_shift,
+    success_tolerance,
     verify,
     version_notes,
 )
@@ -177,27 +180,28 @@ def test_replays_in_parallel_come_back_as_serial_ones_in_the_file_s_order(real, 
     assert main([*argv, "--jobs", "1"]) == 0
     serial = capsys.readouterr().out.splitlines()
     assert serial[-7:] == [
-        "FetchReach seed 111: epoch 1 of 2 identical",
-        "FetchReach seed 111: epoch 2 of 2 identical",
-        "FetchReach seed 111, 2 epoch(s): match",
-        "FetchReach seed 222: epoch 1 of 2 identical",
-        "FetchReach seed 222: epoch 2 of 2 identical",
-        "FetchReach seed 222, 2 epoch(s): match",
-        "2 of 2 runs match",
+        "FetchReach seed 111: epoch 1 of 2 replayed",
+        "FetchReach seed 111: epoch 2 of 2 replayed",
+        "FetchReach seed 111: 2 epoch(s) match (exact check: identical records)",
+        "FetchReach seed 222: epoch 1 of 2 replayed",
+        "FetchReach seed 222: epoch 2 of 2 replayed",
+        "FetchReach seed 222: 2 epoch(s) match (exact check: identical records)",
+        "2 of 2 runs match (exact check)",
     ]
     write_json(real, document)
     assert main([*argv, "--jobs", "3"]) == 1
     out = capsys.readouterr().out.splitlines()
     assert "replaying 2 run(s) of her (her) for 2 epoch(s) each, 2 at a time" in out
-    assert "FetchReach seed 111: MISMATCH in epoch 1 (1 values); its replay stops there" in out
-    assert "FetchReach seed 111: epoch 1 of 2 identical" not in out
+    mismatch = "FetchReach seed 111: MISMATCH in epoch 1, 1 value(s) differ (exact check)"
+    assert f"{mismatch}; its replay stops there" in out
+    assert "FetchReach seed 111: epoch 2 of 2 replayed" not in out  # it stopped at epoch 1
     seed_222 = [line for line in out if line.startswith("FetchReach seed 222")]
     assert seed_222 == [
-        "FetchReach seed 222: epoch 1 of 2 identical",
-        "FetchReach seed 222: epoch 2 of 2 identical",
-        "FetchReach seed 222, 2 epoch(s): match",
+        "FetchReach seed 222: epoch 1 of 2 replayed",
+        "FetchReach seed 222: epoch 2 of 2 replayed",
+        "FetchReach seed 222: 2 epoch(s) match (exact check: identical records)",
     ]
-    assert out[-2] == "1 of 2 runs match"
+    assert out[-2] == "1 of 2 runs match (exact check)"
     replays = verify(document, epochs=2, jobs=2)
     assert [(r.seed, r.epochs, r.matches) for r in replays] == [(111, 1, False), (222, 2, True)]
 
@@ -218,7 +222,7 @@ def test_a_tampered_epoch_is_a_mismatch_and_recording_is_refused(real, tmp_path,
     board = tmp_path / "board"
     assert _record_seed_222(real, board) == 1
     out = capsys.readouterr().out
-    assert "FetchReach seed 222: MISMATCH in epoch 1 (1 values); its replay stops there" in out
+    assert "FetchReach seed 222: MISMATCH in epoch 1" in out and "replay stops there" in out
     assert "epoch 1 train.critic_loss: submitted" in out and "0 of 1 runs match" in out
     assert not (board / "verified").exists()
 
@@ -305,19 +309,71 @@ def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monk
     ]
 
 
-def test_a_replay_on_another_cpu_than_the_runs_says_so_first(real, capsys):
+def test_a_replay_on_another_cpu_checks_exactly_what_comes_back_identical(real, capsys):
     document = json.loads(real.read_text())
     document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
     write_json(real, document)
-    argv = ["leaderboard", "verify", str(real), "--epochs", "1", "--seeds", "222"]
-    assert main(argv) == 0  # the note warns; the replay decides
+    argv = ["leaderboard", "verify", str(real), "--epochs", "2", "--seeds", "222"]
+    assert main(argv) == 0
     out = capsys.readouterr().out.splitlines()
-    here = f"{cpu()['model']} ({cpu()['kernels']} kernels)"
-    assert out[1] == (
-        f"note: 1 run ran on Elsewhere 9000 (AVX512 kernels), this replay runs on {here}: they "
-        "can mismatch however honest; replay them on a CPU like theirs"
-    )
-    assert out[-1] == "1 of 1 runs match"
+    assert out[1].startswith("note: 1 run ran on Elsewhere 9000 (AVX512 kernels), this replay")
+    assert "checked exactly if they come back identical, else within tolerances" in out[1]
+    assert out[-1] == "1 of 1 runs match (exact check)"  # its records did come back identical
+    assert main([*argv, "--check", "tolerance"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "FetchReach seed 222: 2 epoch(s) match (tolerance check: success and biases" in out[-2]
+    assert out[-1] == "1 of 1 runs match (tolerance check)"
+
+
+def test_where_kernels_differ_a_loss_edit_passes_the_tolerance_check_and_says_so(real, capsys):
+    document = json.loads(real.read_text())
+    document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
+    document["runs"][1]["epoch_records"][0]["train"]["critic_loss"] *= 1.01  # as drift would be
+    write_json(real, document)
+    assert main(["leaderboard", "verify", str(real), "--epochs", "2", "--seeds", "222"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == "1 of 1 runs match (tolerance check)"
+
+
+def test_the_tolerance_check_refuses_numbers_no_replay_comes_near(real, capsys):
+    document = json.loads(real.read_text())
+    run = document["runs"][1]
+    first = run["epoch_records"][0]
+    first["success_rate"] = 1.0 - first["success_rate"]  # 2 test episodes: allowed
+    first["bias"]["isb"] = first["bias"]["isb"] + 40.0  # far beyond 25% and 2.5
+    run["epoch_records"][1]["env_steps"] += 100
+    (replay,) = verify(document, epochs=2, seeds=[222], mode=lambda run: "tolerance")
+    assert replay.check == "tolerance" and replay.epochs == 2 and not replay.matches
+    assert [d.split(":")[0] for d in replay.differences] == [
+        "epoch 1 bias.isb",
+        "epoch 2 env_steps",
+    ]
+    quarter = 0.25 * first["bias"]["isb"]  # a quarter of the submitted bias, beyond 2.5
+    assert f"more than {quarter:.3g} apart" in replay.differences[0]
+
+
+def test_success_tolerance_is_a_binomial_interval_over_the_epochs_compared():
+    # 120 episodes at 0.5: sd of a difference sqrt(2 * 0.25 / 120) = 0.0645; z(0.05 / 2) = 1.96
+    assert success_tolerance(0.5, 0.5, 120, 1) == pytest.approx(1.96 * 0.06455 + 1 / 120, 1e-3)
+    # ten epochs: Bonferroni, z(0.0025) = 2.807
+    assert success_tolerance(0.5, 0.5, 120, 10) == pytest.approx(2.807 * 0.06455 + 1 / 120, 1e-3)
+    assert 0.02 < success_tolerance(1.0, 1.0, 120, 1) < 0.05  # never zero at a rate of 1
+    assert success_tolerance(0.5, 0.5, 30, 1) > success_tolerance(0.5, 0.5, 120, 1)
+
+
+def test_bias_tolerance_is_a_quarter_of_the_bias_and_at_least_a_twentieth_of_the_return():
+    assert bias_tolerance(-80.0, 1 - 1 / 50) == pytest.approx(20.0)
+    assert bias_tolerance(0.3, 1 - 1 / 50) == pytest.approx(2.5)
+    assert bias_tolerance(0.3, 1 - 1 / 100) == pytest.approx(5.0)
+    assert bias_tolerance(0.3, 1 - 1 / 50, success_shift=4.5) == pytest.approx(7.0)
+
+
+def test_the_bias_bound_allows_what_a_change_in_success_moves_the_mean_by():
+    # 27 of 30 successful at TSB -0.3, 3 failed at +45.9: mean 4.32; all 30 successful: -0.3
+    theirs = {"success_rate": 0.9, "bias": {"tsb_success": -0.3, "tsb_failure": 45.9}}
+    ours = {"success_rate": 1.0, "bias": {"tsb_success": -0.3, "tsb_failure": None}}
+    assert success_shift("tsb", theirs, ours) == pytest.approx(0.1 * 46.2)
+    assert success_shift("tsb", ours, theirs) == pytest.approx(0.1 * 46.2)  # the replay's splits
+    assert success_shift("isb", theirs, ours) == 0.0  # no split of isb: nothing to allow
 
 
 def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys):
@@ -362,12 +418,10 @@ def test_cpu_notes_name_each_other_cpu_and_the_runs_that_recorded_none():
     other = {"model": "B", "kernels": "AVX512"}
     assert cpu_notes([{"cpu": here}, {"cpu": dict(here)}], here) == []
     notes = cpu_notes([{"cpu": other}, {}, {"cpu": other}, {}, {"cpu": here}], here)
-    assert notes == [
-        "2 runs ran on B (AVX512 kernels), this replay runs on A (AVX2 kernels): they can "
-        "mismatch however honest; replay them on a CPU like theirs",
-        "2 runs recorded no CPU (made before gcrl-bench recorded it): on another CPU than "
-        "theirs they can mismatch however honest",
-    ]
+    assert len(notes) == 2
+    assert notes[0].startswith("2 runs ran on B (AVX512 kernels), this replay runs on A (AVX2")
+    assert notes[1].startswith("2 runs recorded no CPU")
+    assert all("within tolerances" in note for note in notes)  # what the auto check then does
 
 
 def test_version_notes_name_each_package_the_replay_runs_at_another_version():

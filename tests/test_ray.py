@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from gcrl_bench import executors
+from gcrl_bench.checkpoints import decode
 from gcrl_bench.cli import main
 from gcrl_bench.locks import holder
 from gcrl_bench.records import RunFolder, open_results
@@ -51,6 +52,15 @@ def _without_wall_time(value):
     return value
 
 
+def _as_comparable(value: object) -> object:
+    """A checkpoint's state with its arrays and tensors as lists, so that == compares them."""
+    if isinstance(value, dict):
+        return {key: _as_comparable(v) for key, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_as_comparable(v) for v in value]
+    return value.tolist() if hasattr(value, "tolist") else value
+
+
 def _records(root: Path) -> dict[str, object]:
     """Every file of every run, wall times aside (TensorBoard's event files: how many)."""
     found: dict[str, object] = {}
@@ -67,6 +77,8 @@ def _records(root: Path) -> dict[str, object]:
             rows = [line.split(",") for line in path.read_text().splitlines()]
             wall = rows[0].index("wall_time")
             found[name] = [row[:wall] + row[wall + 1 :] for row in rows]
+        elif path.suffix == ".npz":  # a checkpoint: its state as it loads, less its wall times
+            found[name] = _without_wall_time(_as_comparable(decode(path)))
         else:
             found[name] = path.read_bytes()
     return found
