@@ -1705,3 +1705,12 @@ def test_the_empty_page_loads_in_headless_chromium(tmp_path):
     leaderboard.build(tmp_path)
     rows = _table_rows(_dump_dom(tmp_path / "index.html"), "board-paper")
     assert rows == [["No submissions yet."]]
+
+
+def test_verify_runs_no_plug_in_code_without_trust_code(valid, tmp_path, capsys):
+    path = tmp_path / "plugin.json"
+    write_json(path, valid)  # agent pkg.mod:Agent, a plug-in
+    assert main(["leaderboard", "verify", str(path), "--epochs", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "'pkg.mod:Agent' is a plug-in" in out and "--trust-code" in out
+    assert "pkg" not in sys.modules and "pkg.mod" not in sys.modules  # nothing was imported
