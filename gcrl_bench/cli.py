@@ -254,7 +254,7 @@ def _run(args: argparse.Namespace) -> int:
             specs, root, args.jobs, display, args.backend, args.address, args.cpus_per_run
         )
     failures = [r for r in results if isinstance(r, BaseException)]
-    status = 0 if args.no_report else _write_report(root)
+    status = 0 if args.no_report else _write_report(root, args.reference)
     if failures:
         print(
             f"{len(failures)} of {len(specs)} runs failed, each with its error above; mend what "
@@ -286,13 +286,13 @@ def _memory_problem(specs: list, at_once: int) -> str | None:
     )
 
 
-def _write_report(root: Path) -> int:
+def _write_report(root: Path, reference: str | None = None) -> int:
     """Writes the report; 1 if runs with bad records were left out of it (listed)."""
     from gcrl_bench.records import stray_folders
     from gcrl_bench.report import load_results, render_report
 
     results = load_results(root)
-    print(f"report: {render_report(results)}")
+    print(f"report: {render_report(results, reference=reference)}")
     for stray in stray_folders(root):
         print(f"left out, not a run folder (runs/TASK/AGENT/seedN): {stray}")
     for bad in results.bad:
@@ -306,7 +306,7 @@ def _report(args: argparse.Namespace) -> int:
         raise ValueError(f"the results folder is empty; {advice}")
     if not Path(args.results).exists():
         raise ValueError(f"{args.results} does not exist; {advice}")
-    return _write_report(Path(args.results))
+    return _write_report(Path(args.results), args.reference)
 
 
 def _check(args: argparse.Namespace) -> int:
@@ -770,6 +770,17 @@ def _add_backend_options(run) -> None:
     )
 
 
+def _add_reference_option(parser) -> None:
+    parser.add_argument(
+        "--reference",
+        metavar="AGENT",
+        help="the report's probability of improvement compares every agent with this one (a "
+        "label such as mher-n3, or an agent such as br-mher); default: br-mher where the "
+        "results have it, else the first of the study's agents they have; an agent alone is "
+        "compared with the board's runs of the reference on the results' track",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="gcrl-bench",
@@ -868,10 +879,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_backend_options(run)
     run.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    _add_reference_option(run)
     run.set_defaults(handler=_run, parser=run)
 
     report = verbs.add_parser("report", help="tables and plots from a results folder")
     report.add_argument("results", help="a results folder written by gcrl-bench run")
+    _add_reference_option(report)
     report.set_defaults(handler=_report, parser=report)
     check = verbs.add_parser(
         "check",

@@ -371,7 +371,7 @@ def draw_plots(
     own = [e.document for e in entries if e.document["track"] == board.track.name]
     table = scoring.final_scores(track_scores(own, board.track))
     order = [row.name for row in board.rows]
-    colors = plots.agent_colors(order)
+    styles = plots.agent_styles(order)
     points = {
         r.name: np.array([r.aggregates[m].value for m in scoring.METRICS]) for r in board.rows
     }
@@ -392,12 +392,18 @@ def draw_plots(
             intervals,
             scoring.METRICS,
             order,
-            colors,
+            styles,
             folder / board.plot("aggregates"),
             xlabel=score,
         ),
         plots.plot_profiles(
-            scoring.TAUS, profiles, bands, colors, folder / board.plot("profiles"), xlabel=score
+            scoring.TAUS,
+            profiles,
+            bands,
+            styles,
+            folder / board.plot("profiles"),
+            xlabel=score,
+            order=order,
         ),
     ]
 

@@ -15,6 +15,7 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,7 +28,10 @@ from gcrl_bench.records import (
     run_folders,
     write_atomic,
 )
-from gcrl_bench.tables import fmt, fmt_interval, md_table, md_text, ranked
+from gcrl_bench.tables import fmt, fmt_estimate, fmt_interval, md_table, md_text, ranked
+
+if TYPE_CHECKING:
+    from gcrl_bench.tracks import Track
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
 
@@ -233,8 +237,62 @@ def _bias(run: Run, key: str) -> float | None:
     return (run.final.get("bias") or {}).get(key)
 
 
+SCORE_NAMES = {"final": "final success", "auc": "mean success over the epochs"}
+
+
+@dataclass(frozen=True)
+class Scoring:
+    """How a results folder is scored: as the track its runs' budget is (None: no track's)."""
+
+    track: Track | None
+    score: str  # "final" or "auc" (gcrl_bench.tracks.SCORES): what the report ranks by
+    why: str  # the sentence that says so
+
+    @property
+    def name(self) -> str:
+        return SCORE_NAMES[self.score]
+
+    @property
+    def other(self) -> str:
+        return "final" if self.score == "auc" else "auc"
+
+
+def folder_scoring(runs: Sequence[Run]) -> Scoring:
+    """The track whose budget (epochs included) every run was made with, and its score; final
+    success, the paper track's score, where the runs are of no one track's budget."""
+    from gcrl_bench.tracks import TRACKS
+
+    budgets = sorted({run.budget for run in runs})
+    track = next(
+        (t for t in TRACKS.values() if [_describe_budget(t.budget_record())] == budgets), None
+    )
+    if track is not None:
+        return Scoring(
+            track,
+            track.score,
+            f"The runs' budget, {budgets[0]}, is track {track.name}'s (`gcrl-bench leaderboard "
+            f"tracks`), so this report ranks by its score, {SCORE_NAMES[track.score]}, as the "
+            f"board does, and shows {SCORE_NAMES['final' if track.score == 'auc' else 'auc']} "
+            "beside it.",
+        )
+    what = f"budget {budgets[0]} is" if len(budgets) == 1 else "runs of several budgets are"
+    return Scoring(
+        None,
+        "final",
+        f"The {what} no track's, so this report ranks by final success (the paper track's "
+        "score) and shows mean success over the epochs beside it.",
+    )
+
+
+def run_score(run: Run, score: str) -> float:
+    """A run's final success, or its mean success over its epochs (the area under its curve)."""
+    if score == "final":
+        return run.final["success_rate"]
+    return float(np.mean([epoch["success_rate"] for epoch in run.epochs]))
+
+
 def task_rows(runs: Sequence[Run]) -> list[dict]:
-    """One row per (task, agent): final success mean and CI over seeds, bias means, counts."""
+    """One row per (task, agent): both scores' mean and CI over seeds, bias means, counts."""
     rows = []
     for task, agent in sorted({(r.task, r.agent) for r in runs}):
         group = sorted(
@@ -244,7 +302,8 @@ def task_rows(runs: Sequence[Run]) -> list[dict]:
             "task": task,
             "agent": agent,
             "seeds": [r.seed for r in group],
-            "success": scoring.seed_interval([r.final["success_rate"] for r in group]),
+            "final": scoring.seed_interval([run_score(r, "final") for r in group]),
+            "auc": scoring.seed_interval([run_score(r, "auc") for r in group]),
             "epochs": sorted({r.final["epochs"] for r in group}),
             "env_steps": scoring.mean_or_nan([r.final["env_steps"] for r in group]),
             "minutes": scoring.mean_or_nan([r.final["wall_time"] / 60 for r in group]),
@@ -255,12 +314,110 @@ def task_rows(runs: Sequence[Run]) -> list[dict]:
     return rows
 
 
-def final_success(runs: Sequence[Run]) -> dict[tuple[str, str], dict[int, float]]:
-    """{(task, agent): {seed: final success}}, what scoring.final_scores takes."""
-    finals: dict[tuple[str, str], dict[int, float]] = {}
+def run_scores(runs: Sequence[Run], score: str) -> dict[tuple[str, str], dict[int, float]]:
+    """{(task, agent): {seed: the run's score}}, what scoring.final_scores takes."""
+    scores: dict[tuple[str, str], dict[int, float]] = {}
     for run in runs:
-        finals.setdefault((run.task, run.agent), {})[run.seed] = run.final["success_rate"]
-    return finals
+        scores.setdefault((run.task, run.agent), {})[run.seed] = run_score(run, score)
+    return scores
+
+
+def final_success(runs: Sequence[Run]) -> dict[tuple[str, str], dict[int, float]]:
+    """{(task, agent): {seed: final success}}."""
+    return run_scores(runs, "final")
+
+
+# -- the reference of the comparisons --------------------------------------------------------------
+DEFAULT_REFERENCES = ("br-mher", "her", "mher", "mher-lambda", "mmher", "is-mher")
+DEFAULT_REFERENCES += ("tmher-lambda", "qr-mher", "wgcsl")  # BR-MHER, then the study's order
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The agent the others are compared with: one of the folder's, or the board's runs of a
+    built-in on the folder's track (then `scores` holds them)."""
+
+    label: str
+    scores: dict[tuple[str, str], dict[int, float]] | None = None  # the board's, by task
+
+    @property
+    def from_board(self) -> bool:
+        return self.scores is not None
+
+
+def _base(label: str) -> str:
+    from gcrl_bench.plots import base_name
+
+    return base_name(label)
+
+
+def pick_reference(agents: Sequence[str], wanted: str | None, scored: Scoring) -> Reference | str:
+    """The reference agent: `wanted` (a label, or an agent name such as br-mher), else BR-MHER,
+    else the first of the study's agents present; where the folder has no other agent to
+    compare with, the board's runs of it on the folder's track. A str says why there is none;
+    a ValueError that `wanted` names no agent here or on the board."""
+    if wanted is not None:
+        exact = [a for a in agents if a == wanted] or [a for a in agents if _base(a) == wanted]
+        if len(exact) > 1:
+            raise ValueError(
+                f"--reference {wanted} names {len(exact)} agents here ({', '.join(exact)}); give "
+                "one of these labels"
+            )
+        if exact:
+            return Reference(exact[0])
+        board = _board_reference(wanted, scored)
+        if isinstance(board, Reference):
+            return board
+        raise ValueError(
+            f"--reference {wanted}: no such agent in this results folder (its agents: "
+            f"{', '.join(agents)}), and {board}; give one of its agents"
+        )
+    for name in DEFAULT_REFERENCES:
+        present = sorted(a for a in agents if _base(a) == name)
+        if present and len(agents) > 1:
+            return Reference(present[0])
+    if len(agents) > 1:  # plug-ins only: the first by name
+        return Reference(sorted(agents)[0])
+    board = _board_reference("br-mher", scored)
+    if isinstance(board, Reference):
+        return board
+    return (
+        f"{agents[0]} is the only agent here, and {board}. Run a reference agent on the same "
+        "tasks, budget and seeds into this folder (`gcrl-bench run --agent br-mher ...`), or "
+        "name one with --reference."
+    )
+
+
+def _board_folder() -> Path | None:
+    """The leaderboard of the checkout gcrl-bench runs from; None for an installed wheel."""
+    folder = Path(__file__).resolve().parents[1] / "leaderboard"
+    return folder if (folder / "submissions").is_dir() else None
+
+
+def _board_reference(name: str, scored: Scoring) -> Reference | str:
+    """The board's submission of agent `name` on the folder's track, as a Reference; or a str
+    that says why there is none."""
+    from gcrl_bench.submission import SubmissionError, read_submission
+    from gcrl_bench.tracks import run_score as track_score
+
+    track, board = scored.track, _board_folder()
+    if track is None:
+        return "its runs are of no track's budget, so the board has no runs to compare with"
+    if board is None:
+        return "this gcrl-bench is no checkout of the repository, so it has no leaderboard"
+    for path in sorted((board / "submissions" / track.name).glob("*.json")):
+        try:
+            document = read_submission(path)
+            if _base(document["name"]) != name or document["track"] != track.name:
+                continue
+            scores: dict[tuple[str, str], dict[int, float]] = {}
+            for run in document["runs"]:
+                key = (run["task"], f"{document['name']} (board)")
+                scores.setdefault(key, {})[run["seed"]] = track_score(track, run["success_curve"])
+        except (SubmissionError, KeyError, TypeError):  # not the board's to vouch for
+            continue
+        return Reference(f"{document['name']} (board)", scores)
+    return f"the board has no {name} runs on track {track.name}"
 
 
 def _epoch_values(group: Sequence[Run], length: int, get) -> np.ndarray:
@@ -310,18 +467,18 @@ class _Figures:
     def __init__(self, folder: Path, draw: bool):
         self.folder, self.draw = folder, draw
 
-    def __call__(self, name: str, alt: str, plot, *args) -> list[str]:
+    def __call__(self, name: str, alt: str, plot, *args, **kwargs) -> list[str]:
         if not self.draw:
             return []
-        plot(*args, self.folder / name)
+        plot(*args, self.folder / name, **kwargs)
         return [f"![{alt}](plots/{name})", ""]
 
 
-def _header(results: Results) -> list[str]:
+def _header(results: Results, scored: Scoring) -> list[str]:
     runs = results.runs
     budgets = sorted({r.budget for r in runs})
     failed = sum(bool(u.error) for u in results.unfinished)
-    return [
+    md = [
         "# gcrl-bench report",
         "",
         f"Results folder `{results.root}`: {_count(len(runs), 'finished run')} "
@@ -334,15 +491,20 @@ def _header(results: Results) -> list[str]:
         + (" (each agent label carries its budget)" if len(budgets) > 1 else "")
         + ".",
         "",
-        "**Final success** is the success rate of the deterministic test episodes of a run's last "
-        "epoch (success at the episode's last step). ISB and TSB are the shooting and shifting "
-        'biases (gcrl-bench defines them in docs/metrics.md) of those same episodes; "n/a" where '
-        "an agent has no Q function.",
+        "Two scores per run, from the success rate of its deterministic test episodes after each "
+        "epoch (success at an episode's last step): **final success**, the last epoch's, and "
+        "**mean success over the epochs** (the area under the success curve: how soon an agent "
+        "learns, where final success saturates). ISB and TSB are the shooting and shifting "
+        "biases (gcrl-bench defines them in docs/metrics.md) of the last epoch's test episodes; "
+        '"n/a" where an agent has no Q function.',
         "",
-    ] + (["No finished runs yet.", ""] if not runs else [])
+    ]
+    if not runs:
+        return md + ["No finished runs yet.", ""]
+    return md + [f"**Ranked by {scored.name}.** {scored.why}", ""]
 
 
-def _task_section(rows: list[dict]) -> list[str]:
+def _task_section(rows: list[dict], scored: Scoring) -> list[str]:
     if not rows:
         return []
     t_values = ", ".join(
@@ -351,7 +513,7 @@ def _task_section(rows: list[dict]) -> list[str]:
         if n > 1
     )
     md = [
-        "## Final success per task",
+        "## Scores per task",
         "",
         "Mean over seeds and its 95% confidence interval: Student t, mean ± t·s/√n with s the "
         f"standard deviation over the n seeds ({t_values or 'one seed: no interval'}), clipped to "
@@ -359,36 +521,21 @@ def _task_section(rows: list[dict]) -> list[str]:
         "over seeds of each run's final-epoch mean, and of its mean absolute value (|ISB|, |TSB|).",
         "",
     ]
+    names = {"final": "final success", "auc": "mean success over epochs"}
+    order = [scored.score, scored.other]
+    header = ["task", "agent", "seeds", *(f"{names[k]} [95% CI]" for k in order)]
+    header[3] = f"**{header[3]}** (ranks)"
+
+    def cell(x: scoring.Interval) -> str:
+        return fmt_estimate(x.mean, x.low, x.high) + (" [n/a]" if math.isnan(x.low) else "")
+
     md += md_table(
+        [*header, "ISB", "\\|ISB\\|", "TSB", "\\|TSB\\|", "epochs", "env steps", "min/run"],
         [
-            "task",
-            "agent",
-            "seeds",
-            "final success",
-            "95% CI",
-            "ISB",
-            "\\|ISB\\|",
-            "TSB",
-            "\\|TSB\\|",
-            "epochs",
-            "env steps",
-            "min/run",
-        ],
-        [
-            [
-                r["task"],
-                r["agent"],
-                str(len(r["seeds"])),
-                fmt(r["success"].mean),
-                fmt_interval(r["success"].low, r["success"].high),
-                fmt(r["isb"]),
-                fmt(r["isb_abs"]),
-                fmt(r["tsb"]),
-                fmt(r["tsb_abs"]),
-                "/".join(map(str, r["epochs"])),
-                f"{r['env_steps']:.0f}",
-                fmt(r["minutes"], 1),
-            ]
+            [r["task"], r["agent"], str(len(r["seeds"]))]
+            + [cell(r[k]) for k in order]
+            + [fmt(r[k]) for k in ("isb", "isb_abs", "tsb", "tsb_abs")]
+            + ["/".join(map(str, r["epochs"])), f"{r['env_steps']:.0f}", fmt(r["minutes"], 1)]
             for r in rows
         ],
         [False, False] + [True] * 10,
@@ -396,52 +543,50 @@ def _task_section(rows: list[dict]) -> list[str]:
     return md + [""]
 
 
+def _estimate(points: np.ndarray, intervals: np.ndarray, m: int, interval: bool) -> str:
+    if not interval:
+        return fmt(points[m]) + " [n/a]"
+    return fmt_estimate(points[m], *intervals[:, m])
+
+
 def _aggregate_sections(
-    table: scoring.ScoreTable, figure: _Figures, colors: dict, reps: int, seed: int
+    runs: Sequence[Run],
+    scored: Scoring,
+    reference: str | None,
+    figure: _Figures,
+    styles: dict,
+    reps: int,
+    seed: int,
 ) -> list[str]:
     from gcrl_bench import plots
 
+    table = scoring.final_scores(run_scores(runs, scored.score))
     md = ["## Aggregates across tasks", ""]
     if not table.scores:
         return md + ["None: no task has a finished run of every agent.", ""] + _left_out(table)
     points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
+    other = scoring.final_scores(run_scores(runs, scored.other))
+    other_points, other_intervals = scoring.aggregate_intervals(other.scores, reps, seed)
     order = ranked(list(table.scores), points)
     md += [
-        f"rliable over the final success of every run on the {len(table.tasks)} task(s) every "
-        f"agent has: {', '.join(table.tasks)}. 95% stratified-bootstrap intervals (percentile, "
-        f"{reps} resamples of the seeds within each task; numpy seeded with {seed}, so the same "
-        "records give the same intervals). Ranked by IQM, ties by mean; the optimality gap is "
-        "the mean shortfall from full success (lower is better)."
+        f"rliable over the {scored.name} of every run on the {len(table.tasks)} task(s) every "
+        f"agent has: {', '.join(table.tasks)}. Ranked by IQM, ties by mean; the optimality gap is "
+        f"the mean shortfall from a score of 1 (lower is better). The last column is the IQM of "
+        f"the other score, {SCORE_NAMES[scored.other]}. 95% stratified-bootstrap intervals "
+        f"(percentile, {reps} resamples of the seeds within each task; numpy seeded with {seed}, "
+        "so the same records give the same intervals)."
         + _few_seeds_note(min(len(seeds) for seeds in table.seeds.values())),
         "",
     ]
     md += md_table(
-        [
-            "rank",
-            "agent",
-            "runs",
-            "IQM",
-            "95% CI",
-            "mean",
-            "95% CI",
-            "median",
-            "95% CI",
-            "optimality gap",
-            "95% CI",
-        ],
+        ["rank", "agent", "runs", *scoring.METRICS, f"IQM of {SCORE_NAMES[scored.other]}"],
         [
             [str(i + 1), a, f"{len(table.seeds[a])}x{len(table.tasks)}"]
-            + [
-                cell
-                for m in range(4)
-                for cell in (
-                    fmt(points[a][m]),
-                    fmt_interval(*intervals[a][:, m]) if len(table.seeds[a]) > 1 else "[n/a]",
-                )
-            ]
+            + [_estimate(points[a], intervals[a], m, len(table.seeds[a]) > 1) for m in range(4)]
+            + [_estimate(other_points[a], other_intervals[a], 0, len(table.seeds[a]) > 1)]
             for i, a in enumerate(order)
         ],
-        [True, False] + [True] * 9,
+        [True, False] + [True] * 6,
     )
     md += [""] + _left_out(table)
     md += figure(
@@ -452,44 +597,16 @@ def _aggregate_sections(
         intervals,
         scoring.METRICS,
         order,
-        colors,
+        styles,
+        xlabel=scored.name,
     )
-
-    md += ["## Probability of improvement of BR-MHER", ""]
-    pairs = scoring.improvement_pairs(order)
-    if pairs:
-        p_points, p_intervals = scoring.improvement_intervals(table.scores, pairs, reps, seed)
-        md += [
-            "P(X > Y): the probability that a run of X on a task scores above a run of Y on it, "
-            "averaged over the tasks above; ties count half. 95% stratified independent-bootstrap "
-            "intervals. Above 0.5 favours X.",
-            "",
-        ]
-        md += md_table(
-            ["X", "Y", "P(X > Y)", "95% CI"],
-            [[x, y, fmt(p_points[(x, y)]), fmt_interval(*p_intervals[(x, y)])] for x, y in pairs],
-            [False, False, True, True],
-        )
-        md += [""] + figure(
-            "improvement.png",
-            "probability of improvement",
-            plots.plot_improvement,
-            p_points,
-            p_intervals,
-        )
-    else:
-        md += [
-            "None: no BR-MHER runs (agent labels starting with `br-mher`) on these tasks, or no "
-            "other agent to compare them with.",
-            "",
-        ]
-
+    md += _improvement_section(runs, table, scored, reference, figure, styles, reps, seed)
     profiles, bands = scoring.performance_profiles(table.scores, reps, seed)
     md += [
         "## Performance profiles",
         "",
-        "The fraction of runs (every seed on every task above) whose final success exceeds τ, with "
-        "95% stratified-bootstrap bands.",
+        f"The fraction of runs (every seed on every task above) whose {scored.name} exceeds τ, "
+        "with 95% stratified-bootstrap bands.",
         "",
     ]
     return md + figure(
@@ -499,7 +616,69 @@ def _aggregate_sections(
         scoring.TAUS,
         profiles,
         bands,
-        colors,
+        styles,
+        xlabel=scored.name,
+        order=order,
+    )
+
+
+def _improvement_section(
+    runs: Sequence[Run],
+    table: scoring.ScoreTable,
+    scored: Scoring,
+    wanted: str | None,
+    figure: _Figures,
+    styles: dict,
+    reps: int,
+    seed: int,
+) -> list[str]:
+    from gcrl_bench import plots
+
+    reference = pick_reference(list(table.scores), wanted, scored)
+    if isinstance(reference, str):
+        return ["## Probability of improvement", "", f"None: {reference}", ""]
+    scores = table.scores
+    where = "this folder's runs"
+    if reference.from_board:
+        own = run_scores([r for r in runs if r.agent in table.scores], scored.score)
+        board = {k: v for k, v in reference.scores.items() if k[0] in table.tasks}
+        merged = scoring.final_scores({**own, **board})
+        if reference.label not in merged.scores:
+            return [
+                "## Probability of improvement",
+                "",
+                f"None: the board's {reference.label} has no runs on {', '.join(table.tasks)}.",
+                "",
+            ]
+        scores = merged.scores
+        seeds = ", ".join(map(str, merged.seeds[reference.label]))
+        where = f"the board's runs of track {scored.track.name} (seeds {seeds})"
+    pairs = [(x, reference.label) for x in scores if x != reference.label]
+    md = [f"## Probability of improvement over {reference.label}", ""]
+    p_points, p_intervals = scoring.improvement_intervals(scores, pairs, reps, seed)
+    md += [
+        f"P(X > {reference.label}), the reference agent ({where}; `--reference AGENT` names "
+        f"another): the probability that a run of X on a task has a higher {scored.name} than a "
+        "run of the reference on it, averaged over the tasks above; ties count half. 95% "
+        "stratified independent-bootstrap intervals. Above 0.5 favours X.",
+        "",
+    ]
+    md += md_table(
+        ["X", "Y", "P(X > Y)", "95% CI"],
+        [[x, y, fmt(p_points[(x, y)]), fmt_interval(*p_intervals[(x, y)])] for x, y in pairs],
+        [False, False, True, True],
+    )
+    return (
+        md
+        + [""]
+        + figure(
+            "improvement.png",
+            "probability of improvement",
+            plots.plot_improvement,
+            p_points,
+            p_intervals,
+            styles,
+        )
     )
 
 
@@ -524,7 +703,7 @@ def _left_out(table: scoring.ScoreTable) -> list[str]:
     )
 
 
-def _curve_section(runs: list[Run], figure: _Figures, colors: dict) -> list[str]:
+def _curve_section(runs: list[Run], figure: _Figures, styles: dict) -> list[str]:
     from gcrl_bench import plots
 
     tasks = sorted({r.task for r in runs})
@@ -544,7 +723,7 @@ def _curve_section(runs: list[Run], figure: _Figures, colors: dict) -> list[str]
             plots.plot_task_curves,
             task,
             task_curves(runs, task),
-            colors,
+            styles,
         )
     return md
 
@@ -617,28 +796,36 @@ def _bad_section(bad: list[BadRun]) -> list[str]:
 
 
 def write_report(
-    root: Path, reps: int = REPORT_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
+    root: Path,
+    reps: int = REPORT_REPS,
+    seed: int = scoring.BOOTSTRAP_SEED,
+    draw: bool = True,
+    reference: str | None = None,
 ) -> Path:
     """Writes RESULTS/report.md (and, with `draw`, its PNGs under RESULTS/plots/); returns the
-    report's path. `reps` bootstrap resamples per interval, drawn from `seed`."""
-    return render_report(load_results(Path(root)), reps, seed, draw)
+    report's path. `reps` bootstrap resamples per interval, drawn from `seed`; `reference` the
+    agent the comparisons are with (pick_reference's default where None)."""
+    return render_report(load_results(Path(root)), reps, seed, draw, reference)
 
 
 def render_report(
-    results: Results, reps: int = REPORT_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
+    results: Results,
+    reps: int = REPORT_REPS,
+    seed: int = scoring.BOOTSTRAP_SEED,
+    draw: bool = True,
+    reference: str | None = None,
 ) -> Path:
     """write_report of records already loaded with load_results."""
     from gcrl_bench import plots
 
     runs = results.runs
     figure = _Figures(results.root / "plots", draw)
-    colors = plots.agent_colors(sorted({r.agent for r in runs}))
-    md = _header(results) + _task_section(task_rows(runs))
+    styles = plots.agent_styles(sorted({r.agent for r in runs}))
+    scored = folder_scoring(runs)
+    md = _header(results, scored) + _task_section(task_rows(runs), scored)
     if runs:
-        md += _aggregate_sections(
-            scoring.final_scores(final_success(runs)), figure, colors, reps, seed
-        )
-    md += _curve_section(runs, figure, colors) + _setup_section(runs)
+        md += _aggregate_sections(runs, scored, reference, figure, styles, reps, seed)
+    md += _curve_section(runs, figure, styles) + _setup_section(runs)
     md += _unfinished_section(results.unfinished)
     md += _bad_section(results.bad)
     path = results.root / "report.md"

@@ -195,11 +195,6 @@ def improvement_probability(scores_x: np.ndarray, scores_y: np.ndarray) -> float
     return float(wins.mean())
 
 
-def improvement_pairs(agents: Sequence[str], prefix: str = "br-mher") -> list[tuple[str, str]]:
-    """(X, Y) for every agent X whose label starts with `prefix` and every other agent Y."""
-    return [(x, y) for x in agents if x.startswith(prefix) for y in agents if y != x]
-
-
 def improvement_intervals(
     scores: Mapping[str, np.ndarray],
     pairs: Sequence[tuple[str, str]],

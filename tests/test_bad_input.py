@@ -424,7 +424,7 @@ def test_a_folder_where_a_file_goes_or_a_file_where_a_folder_goes_is_named(tmp_p
 
 def test_report_names_what_it_skips_under_runs(tmp_path, capsys, monkeypatch):
     # before: a run folder renamed to seedabc was left out without a word
-    monkeypatch.setattr(report, "render_report", lambda results: results.root / "report.md")
+    monkeypatch.setattr(report, "render_report", lambda results, **_: results.root / "report.md")
     open_results(tmp_path)
     renamed = _finished_run(tmp_path).path.rename(tmp_path / "runs" / "GridEmpty25" / "her" / "x")
     assert main(["report", str(tmp_path)]) == 0

@@ -52,7 +52,9 @@ def bias(value: float) -> dict:
     }
 
 
-def write_run(root, task, agent, seed, curve, with_bias=True, finished=True) -> RunFolder:
+def write_run(
+    root, task, agent, seed, curve, with_bias=True, finished=True, budget=BUDGET
+) -> RunFolder:
     """A run's records as gcrl_bench.runner writes them, with `curve` its success per epoch."""
     folder = RunFolder(root, task, agent, seed)
     write_json(
@@ -62,7 +64,7 @@ def write_run(root, task, agent, seed, curve, with_bias=True, finished=True) -> 
             "label": agent,
             "task": task,
             "seed": seed,
-            "budget": BUDGET,
+            "budget": budget,
             "config": {},
             "versions": {},
         },
@@ -97,11 +99,20 @@ def write_run(root, task, agent, seed, curve, with_bias=True, finished=True) -> 
     return folder
 
 
-def write_suite(root, success=SUCCESS, no_bias=()) -> None:
+def write_suite(root, success=SUCCESS, no_bias=(), budget=BUDGET) -> None:
     write_json(root / "gcrl-bench.json", {"format": FORMAT, "written_by": "test"})
     for (agent, task), values in success.items():
         for seed, value in zip(SEEDS[: len(values)], values, strict=True):
-            write_run(root, task, agent, seed, [value / 2, value], with_bias=agent not in no_bias)
+            curve = [value / 2, value]
+            write_run(root, task, agent, seed, curve, agent not in no_bias, budget=budget)
+
+
+def row(text: str, *cells: str) -> str:
+    """The table row of a report that starts with these cells."""
+    start = "| " + " | ".join(cells) + " |"
+    found = [line for line in text.splitlines() if line.startswith(start)]
+    assert len(found) == 1, f"no one row starts {start!r}"
+    return found[0]
 
 
 def scores(agent: str) -> np.ndarray:
@@ -141,7 +152,11 @@ def test_iqm_and_ci_are_rliables(suite):
         iqm, ci = rliable_iqm(scores(agent))
         assert points[agent][0] == pytest.approx(iqm)
         np.testing.assert_allclose(intervals[agent][:, 0], ci)
-        assert f"| {agent} | 3x2 | {iqm:.2f} | [{ci[0]:.2f}, {ci[1]:.2f}] |" in text
+        # smoke is track smoke's budget, ranked by mean success over the epochs; the final
+        # success's IQM is the aggregates' last column
+        aggregates = text[text.index("## Aggregates") :]
+        line = next(x for x in aggregates.splitlines() if f"| {agent} | 3x2 |" in x)
+        assert line.endswith(f"| {iqm:.2f} [{ci[0]:.2f}, {ci[1]:.2f}] |")
         # and the other aggregates are rliable's point estimates
         x = scores(agent)
         assert points[agent][1:] == pytest.approx(
@@ -188,8 +203,9 @@ def test_per_task_mean_and_t_interval_by_hand(suite):
     one = scoring.seed_interval([0.4])
     assert one.mean == 0.4 and math.isnan(one.low)
     text = suite[1].read_text()
-    assert "| FetchReach | her | 3 | 0.60 | [0.35, 0.85] |" in text
-    assert "| GridEmpty25 | mher-n3 | 3 | 0.43 | [0.29, 0.58] |" in text
+    # the ranked score first (mean success over the two epochs: 0.75 of the final), then final
+    assert row(text, "FetchReach", "her", "3", "0.45 [0.26, 0.64]", "0.60 [0.35, 0.85]")
+    assert row(text, "GridEmpty25", "mher-n3", "3", "0.33 [0.22, 0.43]", "0.43 [0.29, 0.58]")
 
 
 def test_report_has_every_row_and_plot(suite):
@@ -199,8 +215,8 @@ def test_report_has_every_row_and_plot(suite):
     for agent, task in SUCCESS:
         assert f"| {task} | {agent} | 3 |" in text
     # final ISB/TSB: the last epoch's bias(-1.0): ISB -1, |ISB| 1, TSB -2, |TSB| 2
-    assert (
-        "| FetchReach | her | 3 | 0.60 | [0.35, 0.85] | -1.00 | 1.00 | -2.00 | 2.00 | 2 |" in text
+    assert row(text, "FetchReach", "her", "3").endswith(
+        "| 0.60 [0.35, 0.85] | -1.00 | 1.00 | -2.00 | 2.00 | 2 | 200 | 0.0 |"
     )
     for name in (
         "aggregates",
@@ -211,7 +227,9 @@ def test_report_has_every_row_and_plot(suite):
     ):
         assert (root / "plots" / f"{name}.png").stat().st_size > 1000
         assert f"(plots/{name}.png)" in text
-    assert "| br-mher-n3 | her |" in text and "| br-mher-n3 | mher-n3 |" in text
+    # BR-MHER is the reference where there is one: P(X > BR-MHER) for every other X
+    assert "## Probability of improvement over br-mher-n3" in text
+    assert "| her | br-mher-n3 |" in text and "| mher-n3 | br-mher-n3 |" in text
 
 
 def test_same_records_same_intervals(suite, tmp_path):
@@ -230,6 +248,71 @@ def test_same_records_same_intervals(suite, tmp_path):
     assert rows(first) == rows(report.read_text())  # another folder, drawn: the same numbers
 
 
+QUICK = {**BUDGET, "name": "quick", "epochs": 5, "cycles_per_epoch": 5, "episodes_per_cycle": 12}
+QUICK |= {"batches_per_cycle": 40, "test_episodes": 30, "max_random_episodes": None}
+
+
+def test_the_report_ranks_by_the_score_of_the_track_its_budget_is(tmp_path):
+    # the same records under the quick budget: ranked by mean success over the epochs, as the
+    # quick track and the board are, final success beside it
+    quick = tmp_path / "quick"
+    # her learns late (0.2 then 1.0), mher early (0.9 then 0.9): final success ranks her first,
+    # mean success over the epochs mher
+    success = {("her", "FetchReach"): (1.0, 1.0), ("mher-n3", "FetchReach"): (0.9, 0.9)}
+    write_json(quick / "gcrl-bench.json", {"format": FORMAT, "written_by": "test"})
+    for seed in SEEDS[:2]:
+        write_run(quick, "FetchReach", "her", seed, [0.2, 1.0], budget=QUICK)
+        write_run(quick, "FetchReach", "mher-n3", seed, [0.9, 0.9], budget=QUICK)
+    text = write_report(quick, reps=REPS, draw=False).read_text()
+    assert "Ranked by mean success over the epochs" in text and "track quick" in text
+    assert row(text, "1", "mher-n3", "2x1", "0.90 [0.90, 0.90]")  # the quick track's score ranks
+    assert row(text, "2", "her", "2x1", "0.60 [0.60, 0.60]").endswith(
+        "| 1.00 [1.00, 1.00] |"
+    )  # final beside
+    assert row(text, "FetchReach", "her", "2", "0.60 [0.60, 0.60]", "1.00 [1.00, 1.00]")
+
+    # a budget no track has (the paper budget cut to 20 epochs): final success ranks
+    other = tmp_path / "other"
+    paper20 = {**QUICK, "name": "paper", "epochs": 20, "cycles_per_epoch": None}
+    paper20 |= {"test_episodes": 120}
+    write_suite(other, success, budget=paper20)
+    text = write_report(other, reps=REPS, draw=False).read_text()
+    assert "Ranked by final success" in text and "no track's" in text
+    assert row(text, "1", "her", "2x1", "1.00 [1.00, 1.00]")
+    assert "**final success [95% CI]** (ranks)" in text
+
+
+def test_the_comparisons_take_a_reference_agent(tmp_path):
+    write_suite(tmp_path)
+    text = write_report(tmp_path, reps=REPS, draw=False, reference="her").read_text()
+    assert "## Probability of improvement over her" in text
+    assert "| br-mher-n3 | her |" in text and "| mher-n3 | her |" in text
+    # an agent's name finds its label; a name of no agent here says which there are
+    text = write_report(tmp_path, reps=REPS, draw=False, reference="mher").read_text()
+    assert "## Probability of improvement over mher-n3" in text
+    with pytest.raises(ValueError, match="--reference sac.*br-mher-n3, her, mher-n3"):
+        write_report(tmp_path, reps=REPS, draw=False, reference="sac")
+    # without BR-MHER, the first of the study's agents present
+    write_suite(tmp_path / "no-br", {k: v for k, v in SUCCESS.items() if k[0] != "br-mher-n3"})
+    text = write_report(tmp_path / "no-br", reps=REPS, draw=False).read_text()
+    assert "## Probability of improvement over her" in text
+
+
+def test_a_plugin_alone_is_compared_with_the_boards_reference_runs(tmp_path):
+    # a plug-in's quick-track runs, alone in their folder: P(plug-in > BR-MHER) from the
+    # board's BR-MHER runs of the quick track (this checkout's leaderboard/)
+    write_json(tmp_path / "gcrl-bench.json", {"format": FORMAT, "written_by": "test"})
+    for task in ("FetchReach", "SawyerReachXYZ"):
+        for seed in SEEDS[:2]:
+            write_run(tmp_path, task, "my_agent.Mine", seed, [1.0] * 5, budget=QUICK)
+    text = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    improvement = text[text.index("## Probability of improvement") :]
+    assert "over br-mher-n3 (board)" in improvement and "track quick" in improvement
+    # always at full success beats BR-MHER's runs on every task but ties on FetchReach's best
+    line = row(improvement, "my_agent.Mine", "br-mher-n3 (board)")
+    assert 0.5 < float(line.split("|")[3]) <= 1.0
+
+
 def test_improvement_probability_is_rliables():
     rng = np.random.default_rng(0)
     for n_x, n_y in ((3, 3), (5, 2)):
@@ -239,10 +322,6 @@ def test_improvement_probability_is_rliables():
             metrics.probability_of_improvement(x, y)
         )
     assert scoring.improvement_probability(x, x) == 0.5
-    assert scoring.improvement_pairs(["br-mher-n3", "her", "mher-n3"]) == [
-        ("br-mher-n3", "her"),
-        ("br-mher-n3", "mher-n3"),
-    ]
 
 
 def test_the_report_says_how_the_runs_were_made_one_row_per_setup(tmp_path):
@@ -284,7 +363,7 @@ def test_unfinished_run_is_listed_not_scored(tmp_path):
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
     unfinished = text[text.index("## Unfinished runs") :]
     assert "| FetchReach | her | 444 | 1 of 2 epochs |" in unfinished
-    assert "| FetchReach | her | 3 | 0.60 |" in text  # still three seeds
+    assert row(text, "FetchReach", "her", "3")  # still three seeds
 
 
 def test_a_failed_run_is_listed_with_its_error_until_it_is_retried(tmp_path, capsys, monkeypatch):
@@ -332,7 +411,7 @@ def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tm
         assert len(results.runs) == 17  # every other run is scored
         report = write_report(tmp_path, reps=REPS, draw=False).read_text()
         assert "17 finished runs (3 agents x 2 tasks), 0 unfinished, 1 with bad records" in report
-        assert "| GridEmpty25 | mher-n3 | 2 | 0.45 |" in report  # the two good seeds
+        assert "| 0.45 [" in row(report, "GridEmpty25", "mher-n3", "2")  # the two good seeds
         bad = report[report.index("## Runs with bad records") :]
         assert f"| GridEmpty25 | mher-n3 | 222 | {final}: " in bad
 
@@ -343,7 +422,9 @@ def test_missing_task_single_agent_and_no_bias(tmp_path):
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
     assert "task GridEmpty25: no finished run of her" in text
     assert "on the 1 task(s) every agent has: FetchReach" in text
-    assert "| GridEmpty25 | mher-n3 | 3 | 0.43 | [0.29, 0.58] | n/a | n/a | n/a | n/a |" in text
+    assert row(text, "GridEmpty25", "mher-n3", "3").endswith(
+        "| n/a | n/a | n/a | n/a | 2 | 200 | 0.0 |"
+    )
     # seeds missing on one task leave those runs out of the arrays, and say so
     table = scoring.final_scores({("A", "x"): {1: 0.1, 2: 0.2}, ("B", "x"): {1: 0.3}})
     assert table.seeds == {"x": [1]} and table.scores["x"].shape == (1, 2)
@@ -352,9 +433,12 @@ def test_missing_task_single_agent_and_no_bias(tmp_path):
     single = tmp_path / "single"
     write_suite(single, {("her", "FetchReach"): (0.5,)})
     text = write_report(single, reps=REPS, draw=False).read_text()
-    assert "| FetchReach | her | 1 | 0.50 | [n/a] |" in text
-    assert "| 1 | her | 1x1 | 0.50 | [n/a] |" in text
-    assert "None: no BR-MHER runs" in text
+    assert row(text, "FetchReach", "her", "1", "0.38 [n/a]", "0.50 [n/a]")
+    assert row(text, "1", "her", "1x1", "0.38 [n/a]")
+    # alone, and no board of track smoke: says why there is no comparison, and what would do
+    improvement = text[text.index("## Probability of improvement") :]
+    assert "None: her is the only agent here" in improvement
+    assert "--reference" in improvement and "gcrl-bench run --agent br-mher" in improvement
 
 
 def test_records_no_run_writes_are_bad_records(tmp_path):
@@ -413,3 +497,16 @@ def test_another_tools_runs_folder_is_not_reported_on(tmp_path):
     with pytest.raises(RecordError, match="not a results folder"):
         write_report(tmp_path)
     assert not (tmp_path / "report.md").exists()
+
+
+def test_an_agent_keeps_its_colour_and_marker_in_every_plot():
+    from gcrl_bench.plots import BUILTIN_STYLES, agent_styles
+
+    report = agent_styles(["br-mher-n3", "her", "my_agent.Mine"])
+    board = agent_styles(["her", "mher-n3", "br-mher-n3", "wgcsl", "my_agent.Mine"])
+    assert report["her"] == board["her"] == BUILTIN_STYLES["her"]  # a built-in: its own
+    assert report["br-mher-n3"] == board["br-mher-n3"] == BUILTIN_STYLES["br-mher"]
+    assert report["my_agent.Mine"] == board["my_agent.Mine"]  # another: chosen from its name
+    assert report["my_agent.Mine"] not in BUILTIN_STYLES.values()
+    many = agent_styles(["mher-n3", "mher-n5", "her@quick", "her@paper", *"abcdef"])
+    assert len(set(many.values())) == len(many)  # no two alike while styles last
