@@ -53,11 +53,15 @@ def _list(args: argparse.Namespace) -> int:
     if missing := bench_missing():  # an environments-only install
         print(f"\nagents: need the bench extra ({', '.join(missing)} missing); {INSTALL_BENCH}")
         return 0
-    from gcrl_bench.plugins import builtin_agents, plugin_agents
+    from gcrl_bench.plugins import builtin_entry_points, describe, plugin_agents
 
-    print(f"\nagents: {', '.join(builtin_agents())}")
-    plugins = [f"{name} ({entry.value})" for name, entry in plugin_agents().items()]
-    print(f"plug-in agents: {', '.join(plugins) or 'none installed'}")
+    print("\nagents (--agent NAME):")
+    for name, entry in builtin_entry_points().items():
+        print(f"  {name:<13} {describe(entry)}")
+    plugins = plugin_agents()
+    print("plug-in agents:" + ("" if plugins else " none installed"))
+    for name, entry in plugins.items():
+        print(f"  {name:<13} {describe(entry) or '(no docstring)'} ({entry.value})")
     return 0
 
 
@@ -909,6 +913,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_names(args: argparse.Namespace) -> None:
+    """The agent and task names `run` and `check` were given, checked before anything loads."""
+    from gcrl_bench.envs import resolve_tasks
+    from gcrl_bench.plugins import check_agent_names
+
+    if args.handler in (_run, _check):
+        check_agent_names(args.agent)
+        resolve_tasks(args.task)
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt  # a SIGTERM stops a run as Ctrl-C does, workers included
 
@@ -958,15 +972,17 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         with _interrupts_held():  # the imports of every command
-            from gcrl_bench.leaderboard import LeaderboardError
             from gcrl_bench.plugins import PluginError
             from gcrl_bench.records import RecordError
-
-            if importlib.util.find_spec("torch") is not None:
-                import torch  # noqa: F401
     except KeyboardInterrupt:
         return _interrupted(args)
     try:
+        with _interrupts_held():
+            _check_names(args)  # a typo is said before torch loads, in a second rather than 7
+            if args.handler not in (_list, _leaderboard_tracks) and importlib.util.find_spec(
+                "torch"
+            ):
+                import torch  # noqa: F401
         return args.handler(args)
     except BrokenPipeError as error:
         if not _stdout_reader_gone():  # another pipe broke: an error like any other
@@ -976,13 +992,12 @@ def main(argv: list[str] | None = None) -> int:
         # stdout must not say it either
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 128 + signal.SIGPIPE
-    except LeaderboardError as error:  # a list of problems, one per line
-        print(f"gcrl-bench: error: {error}", file=sys.stderr)
-        return 1
     except (KeyError, ValueError, OSError, RecordError, PluginError) as error:
-        # names, settings, records, files: one line; a traceback is for bugs
+        # names, settings, records, files: one line; a traceback is for bugs; a
+        # LeaderboardError (only where gcrl_bench.leaderboard was imported) lists its problems
+        board = sys.modules.get("gcrl_bench.leaderboard")
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
-        return 2
+        return 1 if board is not None and isinstance(error, board.LeaderboardError) else 2
     except KeyboardInterrupt:
         return _interrupted(args)
 

@@ -8,11 +8,13 @@ the module is imported from sys.path, with the current directory searched last.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import difflib
 import functools
 import hashlib
 import importlib
+import importlib.util
 import inspect
 import json
 import math
@@ -106,9 +108,9 @@ def _check_agent(agent: Any, origin: str) -> type:
     return agent
 
 
-def builtin_agents() -> dict[str, type]:
-    """The agents gcrl-bench itself declares (its own entry points), in the study's order."""
-    from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first
+def builtin_entry_points() -> dict[str, metadata.EntryPoint]:
+    """The entry points gcrl-bench itself declares, in the study's order, none loaded."""
+    from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first; imports no torch
 
     builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
     if not builtins:
@@ -118,7 +120,38 @@ def builtin_agents() -> dict[str, type]:
         )
     order = list(STUDY_ORDER)
     names = sorted(builtins, key=lambda name: order.index(name) if name in order else len(order))
-    return {name: load_agent(builtins[name]) for name in names}
+    return {name: builtins[name] for name in names}
+
+
+def builtin_agents() -> dict[str, type]:
+    """The agents gcrl-bench itself declares (its own entry points), in the study's order."""
+    return {name: load_agent(entry) for name, entry in builtin_entry_points().items()}
+
+
+def describe(entry: metadata.EntryPoint) -> str:
+    """The first line of the docstring of the class an entry point names (else of its module),
+    read from its source without running it: listing agents imports no torch. "" if none."""
+    module, _, qualname = entry.value.partition(":")
+    try:
+        spec = importlib.util.find_spec(module.strip())  # imports the parent packages only
+        source = Path(spec.origin).read_text() if spec and spec.origin else ""
+        tree = ast.parse(source)
+    except (Exception, SystemExit):  # a plug-in that cannot be found says so when it is run
+        return ""
+    name = qualname.strip().split(".")[-1]
+    node = next((n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == name), None)
+    text = (ast.get_docstring(node) if node else None) or ast.get_docstring(tree) or ""
+    return text.strip().split("\n")[0]
+
+
+def check_agent_names(selection: str) -> None:
+    """An UnknownNameError for the first name of `selection` (as resolve_agents takes it) that
+    names no agent, before any agent's code is imported; module:Class paths are checked when
+    they are imported."""
+    entries = agent_entry_points()
+    for part in (p.strip() for p in selection.split(",") if p.strip()):
+        if part != "all" and ":" not in part and part not in entries:
+            raise UnknownNameError("agent", part, list(entries))
 
 
 def is_builtin_name(name: str) -> bool:
@@ -205,6 +238,7 @@ def _one_line(error: BaseException) -> str:
 
 def resolve_agents(selection: str) -> list[str]:
     """Agent names from `all` (the built-in agents), a name, or a comma-separated list."""
+    check_agent_names(selection)  # every name, before the first agent's code loads
     names = []
     for part in (p.strip() for p in selection.split(",") if p.strip()):
         if part == "all":

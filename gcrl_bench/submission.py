@@ -211,7 +211,8 @@ def summary(document: dict) -> str:
     """One line about a valid submission."""
     runs = document["runs"]
     tasks = sorted({r["task"] for r in runs})
+    plural = lambda n, noun: f"{n} {noun}" + ("" if n == 1 else "s")  # noqa: E731
     return (
-        f"{document['name']} ({document['label']}), track {document['track']}: {len(runs)} runs "
-        f"on {len(tasks)} tasks"
+        f"{document['name']} ({document['label']}), track {document['track']}: "
+        f"{plural(len(runs), 'run')} on {plural(len(tasks), 'task')}"
     )

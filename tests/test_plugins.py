@@ -61,7 +61,10 @@ def test_an_installed_plugin_is_found_by_its_entry_point_name(plugin_path, capsy
     assert "random" not in plugins.resolve_agents("all")  # `all` is the built-in agents
     assert plugins.resolve_agents("her,random") == ["her", "random"]
     assert main(["list"]) == 0
-    assert "plug-in agents: random (random_agent:RandomAgent)" in capsys.readouterr().out
+    out = capsys.readouterr().out.splitlines()
+    line = out[out.index("plug-in agents:") + 1]  # its docstring's first line, and where it is
+    assert line.split()[0] == "random" and "uniformly random policy" in line
+    assert line.endswith("(random_agent:RandomAgent)")
 
 
 def test_a_plugins_code_is_named_by_its_class_file_hash_and_distribution(plugin_path):
@@ -293,3 +296,24 @@ def test_the_guides_shared_learner_example_gives_mhers_records(plugin_path):
         with Trainer(agent, get_budget("smoke"), seed=3) as trainer:
             records.append([trainer.run_epoch().to_dict() | {"wall_time": 0} for _ in range(2)])
     assert records[0] == records[1]
+
+
+LIGHT_COMMANDS = """
+import sys
+from gcrl_bench.cli import main
+codes = [main(["list"]), main(["run", "--agent", "her,hre"]), main(["run", "--task", "Fetchreach"])]
+print(codes, sorted(m for m in ("torch", "rliable", "scipy.stats") if m in sys.modules))
+"""
+
+
+def test_listing_and_a_typo_answer_without_importing_torch():
+    # `gcrl-bench list` and a misspelt agent or task took 7 s: torch and rliable loaded first
+    import subprocess
+
+    done = subprocess.run(
+        [sys.executable, "-c", LIGHT_COMMANDS], capture_output=True, text=True, timeout=120
+    )
+    assert done.stdout.splitlines()[-1] == "[0, 2, 2] []", done.stderr[-2000:]
+    assert "unknown agent 'hre'" in done.stderr and "'FetchReach'" in done.stderr
+    # and `list` says what each agent is, from its docstring, without running its code
+    assert "br-mher       BR-MHER: truncated MHER(lambda)" in done.stdout
