@@ -253,7 +253,9 @@ def _run(args: argparse.Namespace) -> int:
         f"{count(threads, 'torch thread')} each{collector}; "
         f"{duration} on a 2-core machine{resumed}; results in {root}"
     )
-    with ProgressDisplay(total_epochs, total_runs=len(specs)) as display:
+    to_train = total_epochs - sum(done)
+    pace = minutes * 60 / to_train if to_train else None  # the plan's seconds per epoch
+    with ProgressDisplay(total_epochs, total_runs=len(specs), planned_pace=pace) as display:
         results = run_many(
             specs, root, args.jobs, display, args.backend, args.address, args.cpus_per_run
         )

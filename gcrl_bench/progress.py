@@ -32,32 +32,54 @@ def format_duration(seconds: float) -> str:
 
 
 class EpochClock:
-    """ETA of the epochs left, from the pace of the epochs trained since the display started.
+    """ETA of the epochs left, from the plan's pace and the pace measured since the display
+    started, blended by the share of the epochs to train that have been measured.
 
-    Epochs found on disk (resumed or skipped runs) count as done but not towards the pace.
+    The first epochs of runs that train side by side end together, so a pace from them alone is
+    far off (twice the plan's with two jobs, after the first epoch): the plan's estimate carries
+    the ETA until measured epochs outweigh it. Epochs found on disk (resumed or skipped runs)
+    count as done but neither towards the pace nor among those to train.
     """
 
-    def __init__(self, total: int, clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        total: int,
+        clock: Callable[[], float] = time.monotonic,
+        planned_pace: float | None = None,
+    ):
         self.total, self.clock = total, clock
+        self.planned_pace = planned_pace  # the plan's seconds per epoch, all jobs together
         self.start = clock()
         self.done = 0  # epochs done, those found on disk included
         self.trained = 0  # epochs trained since the start
+        self.found_on_disk = 0
 
     def found(self, epochs: int) -> None:
         self.done += epochs
+        self.found_on_disk += epochs
 
     def trained_one(self) -> None:
         self.done += 1
         self.trained += 1
 
+    def pace(self) -> float | None:
+        """Seconds per epoch, all jobs together: measured, the plan's, or a blend of both."""
+        if self.trained == 0:
+            return self.planned_pace
+        measured = (self.clock() - self.start) / self.trained
+        if self.planned_pace is None:
+            return measured
+        weight = min(1.0, self.trained / max(1, self.total - self.found_on_disk))
+        return weight * measured + (1.0 - weight) * self.planned_pace
+
     def eta(self) -> str:
         left = max(0, self.total - self.done)
         if left == 0:
             return "none left"
-        if self.trained == 0:
+        pace = self.pace()
+        if pace is None:
             return "ETA after the first epoch"
-        pace = (self.clock() - self.start) / self.trained  # seconds per epoch, all jobs together
-        return f"ETA {format_duration(pace * left)}"
+        return f"ETA {format_duration(pace * left)}" + (" (the plan's)" if not self.trained else "")
 
 
 class ProgressDisplay:
@@ -69,10 +91,11 @@ class ProgressDisplay:
         console: Console | None = None,
         total_runs: int | None = None,
         clock: Callable[[], float] = time.monotonic,
+        planned_pace: float | None = None,
     ):
         self.console = console or Console(stderr=True)
         self.live = self.console.is_terminal
-        self.epochs = EpochClock(total_epochs, clock)
+        self.epochs = EpochClock(total_epochs, clock, planned_pace)
         self.total_runs, self.runs_ended = total_runs, 0
         self.progress = Progress(
             TextColumn("{task.description}"),

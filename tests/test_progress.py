@@ -5,10 +5,11 @@ from __future__ import annotations
 import io
 import os
 
+import pytest
 from rich.console import Console
 
 from gcrl_bench.cli import main
-from gcrl_bench.progress import ProgressDisplay, format_duration
+from gcrl_bench.progress import EpochClock, ProgressDisplay, format_duration
 
 RUN = "her on FetchReach, seed 111"
 OTHER = "mher-n3 on SawyerReachXYZ, seed 222"
@@ -83,6 +84,25 @@ def test_the_eta_counts_only_epochs_trained_here():
     assert console.file.getvalue().rstrip().endswith("9/10 epochs, ETA under a minute")
     display({"kind": "epoch", "run": RUN, "record": _record(10, 0.9)})
     assert console.file.getvalue().rstrip().endswith("10/10 epochs, none left")
+
+
+def test_an_early_eta_leans_on_the_plan_until_measured_epochs_outweigh_it():
+    # the plan: 36 epochs at 60 s each, all jobs together (36 min); two jobs end their first
+    # epochs together, so the first one alone measures 120 s an epoch
+    clock = FakeClock()
+    eta = EpochClock(36, clock, planned_pace=60.0)
+    assert eta.eta() == "ETA 36 min (the plan's)"  # nothing measured: the plan
+    clock.now = 120.0
+    eta.trained_one()
+    # 1 of 36 measured: 1/36 * 120 + 35/36 * 60 = 61.7 s an epoch, 35 left: 36 min, not 70
+    assert eta.pace() == pytest.approx(120 / 36 + 60 * 35 / 36)
+    assert eta.eta() == "ETA 36 min"
+    clock.now = 18 * 90.0  # half trained, at 90 s an epoch: the two weigh the same
+    for _ in range(17):
+        eta.trained_one()
+    assert eta.pace() == pytest.approx(0.5 * 90 + 0.5 * 60)
+    without_plan = EpochClock(36, clock)  # the measured pace alone where there is no plan
+    assert without_plan.eta() == "ETA after the first epoch"
 
 
 def test_durations_read_as_words():
