@@ -420,7 +420,7 @@ def _submit(args: argparse.Namespace) -> int:
             "rebuild the board (gcrl-bench leaderboard build) and open a pull request with both"
             if listed
             else f"track {track.name} is for trying the tools: the public board takes "
-            f"{' and '.join(LISTED)}"
+            f"{', '.join(LISTED[:-1])} and {LISTED[-1]}"
         )
     )
     return 0
@@ -621,7 +621,8 @@ def _add_leaderboard_verbs(verbs) -> None:
     submit.add_argument(
         "--track",
         required=True,
-        help="the leaderboard track: paper or quick (smoke, for trying the tools, is no board's)",
+        help="the leaderboard track: paper, lite or quick (smoke, for trying the tools, is no "
+        "board's); gcrl-bench leaderboard tracks lists them",
     )
     submit.add_argument(
         "--authors",
