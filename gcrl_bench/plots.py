@@ -213,14 +213,15 @@ def plot_profiles(
     order: Sequence[str] | None = None,
 ) -> Path:
     """rliable's performance profiles: the fraction of runs with a score above tau, with its
-    band; the x-axis spans the taus where a profile falls, from a little below the lowest
-    score to a little above the highest."""
+    band; the x-axis spans the scores, from a little below the lowest to a little above the
+    highest."""
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    changing = [  # the taus where some profile steps down
-        i for i in range(1, len(taus)) if any(p[i] != p[i - 1] for p in profiles.values())
-    ] or [1, len(taus) - 1]
-    start = taus[max(0, changing[0] - 3)]
-    end = taus[min(len(taus) - 1, changing[-1] + 2)]
+    # the lowest score is where a profile first leaves 1, the highest where the last leaves 0
+    below = [i for i in range(len(taus)) if any(p[i] < 1.0 for p in profiles.values())]
+    above = [i for i in range(len(taus)) if any(p[i] > 0.0 for p in profiles.values())]
+    start = taus[max(0, below[0] - 2)] if below else taus[0]
+    end = taus[min(len(taus) - 1, above[-1] + 2)] if above else taus[-1]
+    end = max(end, min(taus[-1], start + 0.05))
     shown = [i for i in range(len(taus)) if start <= taus[i] <= end]  # markers where the axis is
     for k, agent in enumerate(order or profiles):  # the legend in `order`
         profile, (color, marker) = profiles[agent], styles[agent]
