@@ -14,15 +14,24 @@ import html
 import math
 import re
 
-from gcrl_bench.leaderboard import Board, Row, TrackBoard, pending_note, track_note
+from gcrl_bench.leaderboard import (
+    Board,
+    Estimate,
+    Row,
+    TrackBoard,
+    pending_note,
+    shared_note,
+    track_note,
+)
 from gcrl_bench.scoring import METRICS
-from gcrl_bench.tables import TIE_DECIMALS, fmt
+from gcrl_bench.tables import TIE_DECIMALS, fmt, fmt_interval
 
 LOWER_IS_BETTER = {"Optimality Gap"}
 
 STYLE = """
-body { font: 14px/1.45 system-ui, sans-serif; margin: 2em auto; max-width: 110em;
+body { font: 14px/1.45 system-ui, sans-serif; margin: 1.5em auto; max-width: 96em;
        padding: 0 1em; color: #222; }
+h2 { margin: 1.2em 0 0.2em; }
 table { border-collapse: separate; border-spacing: 0; margin: 1em 0; }
 th, td { border-bottom: 1px solid #ddd; padding: 0.35em 0.6em; text-align: right;
          white-space: nowrap; background: #fff; }
@@ -36,8 +45,10 @@ th button:focus-visible { outline: 2px solid #369; }
 th[aria-sort="ascending"] button::after { content: " \\25B2"; }
 th[aria-sort="descending"] button::after { content: " \\25BC"; }
 td.text, th.text { text-align: left; }
+td.wrap { white-space: normal; max-width: 15em; }
+.ci { display: block; font-size: 85%; color: #666; }
 tr.empty td { text-align: center; color: #666; font-style: italic; }
-.note { color: #444; max-width: 60em; }
+.note { color: #444; max-width: 70em; margin: 0.3em 0; }
 .scroll { overflow-x: auto; max-width: 100%; }
 figure { display: inline-block; margin: 0 1em 1em 0; }
 figure img { max-width: 40em; width: 100%; }
@@ -114,6 +125,14 @@ def _cell(value: str, shown: str, text: bool = False, title: str = "") -> str:
     return f'<td{attributes} data-value="{html.escape(value)}">{shown}</td>'
 
 
+def _estimate_cell(x: Estimate, raw: float) -> str:
+    """The value, its interval under it in small print (the column stays narrow)."""
+    shown = html.escape(fmt(x.value))
+    if x.low == x.low:  # not nan
+        shown += f' <span class="ci">{html.escape(fmt_interval(x.low, x.high))}</span>'
+    return _cell(_raw(raw), shown)
+
+
 def _bias_cell(x: float) -> str:
     return _cell(_raw(abs(x)), html.escape(fmt(x)), title="sorted by distance from 0")
 
@@ -123,20 +142,20 @@ def _row(row: Row, tasks: tuple[str, ...]) -> str:
     about = f"{row.description} (label {row.label}, --agent {row.agent})"
     cells = [_cell(str(row.rank), str(row.rank)), _cell(row.name, link, text=True, title=about)]
     cells += [  # equal to TIE_DECIMALS, the page's sort leaves a tie in rank order
-        _cell(
-            _raw(round(row.aggregates[m].value, TIE_DECIMALS)), html.escape(str(row.aggregates[m]))
-        )
+        _estimate_cell(row.aggregates[m], round(row.aggregates[m].value, TIE_DECIMALS))
         for m in METRICS
     ]
     cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
-    cells += [_cell(_raw(row.tasks[t].value), html.escape(str(row.tasks[t]))) for t in tasks]
+    cells += [_estimate_cell(row.tasks[t], row.tasks[t].value) for t in tasks]
     verified = row.verified.coverage if row.verified else "no"
     replayed = row.verified.share if row.verified else 0.0  # sorted by the share made again
     authors = ", ".join(row.authors)
     cells += [
         _cell(str(row.seeds), str(row.seeds)),
         _cell(_raw(replayed), html.escape(verified), title=str(row.verified or "")),
-        _cell(authors, html.escape(authors), text=True),
+        _cell(authors, html.escape(authors), text=True).replace(
+            'class="text"', 'class="text wrap"'
+        ),
     ]
     return f'<tr data-name="{html.escape(row.name)}">' + "".join(cells) + "</tr>"
 
@@ -165,7 +184,8 @@ def _section(tb: TrackBoard, board: Board) -> list[str]:
     return [
         f'<section id="track-{html.escape(name)}">',
         f"<h2>Track: {html.escape(name)}</h2>",
-        f'<p class="note">{_code(track_note(tb, board.reps, board.seed))}</p>',
+        f'<p class="note">{_code(track_note(tb))} <a href="#how-to-read">How to read the '
+        "table</a>.</p>",
         f'<div class="scroll"><table class="board" id="board-{html.escape(name)}">',
         "<thead><tr>" + "".join(headers) + "</tr></thead>",
         "<tbody>",
@@ -195,5 +215,11 @@ def page(board: Board) -> str:
     ]
     for tb in board.tracks:
         lines += _section(tb, board)
+    lines += [
+        '<section id="how-to-read">',
+        "<h2>How to read the tables</h2>",
+        f'<p class="note">{_code(shared_note(board.reps, board.seed))}</p>',
+        "</section>",
+    ]
     lines += [f"<script>{SCRIPT}</script>", "</body>", "</html>"]
     return "\n".join(line for line in lines if line) + "\n"

@@ -533,8 +533,10 @@ def test_a_budget_other_than_the_track_s_is_refused(valid):
 
 
 def test_an_unknown_track_is_named(valid):
-    valid["track"] = "lite"
-    assert _messages(valid) == ["track: 'lite' is not a track; the tracks are paper, quick, smoke"]
+    valid["track"] = "lyte"
+    assert _messages(valid) == [
+        "track: 'lyte' is not a track; the tracks are paper, lite, quick, smoke"
+    ]
 
 
 # -- forgeries -------------------------------------------------------------------------------------
@@ -1229,8 +1231,8 @@ def test_submit_writes_nothing_invalid(smoke_results, tmp_path, capsys):
         printed
     )
     assert not out.exists() and not out.parent.exists()
-    assert main([*argv, "--track", "lite"]) == 2
-    assert "unknown track 'lite'" in capsys.readouterr().err
+    assert main([*argv, "--track", "lyte"]) == 2
+    assert "unknown track 'lyte'" in capsys.readouterr().err
 
 
 def test_submit_leaves_out_the_seeds_the_track_does_not_have(smoke_results, tmp_path, capsys):
@@ -1269,7 +1271,9 @@ def test_submit_of_a_missing_folder_says_it_is_missing_and_smoke_is_not_for_the_
     assert (
         capsys.readouterr()
         .out.rstrip()
-        .endswith("track smoke is for trying the tools: the public board takes paper and quick")
+        .endswith(
+            "track smoke is for trying the tools: the public board takes paper, lite and quick"
+        )
     )
 
 
@@ -1358,7 +1362,8 @@ def test_build_ranks_each_track_by_iqm_and_writes_the_tables_and_plots(board_fol
         "quick-profiles.png",
     ]
     board = leaderboard.compute(leaderboard.load_entries(board_folder), reps=200)
-    paper, quick = board.tracks
+    paper, quick, lite = board.tracks  # the tracks with submissions first
+    assert not lite.rows and lite.track.name == "lite"
     assert [row.name for row in paper.rows] == ["steady", "mean-heavy"]  # the mean says otherwise
     steady, heavy = paper.rows
     assert steady.aggregates["IQM"].value == pytest.approx(0.30)
@@ -1375,14 +1380,20 @@ def test_build_ranks_each_track_by_iqm_and_writes_the_tables_and_plots(board_fol
     assert run_score(QUICK, [0.0, 0.25, 0.5, 0.75, 1.0]) == 0.5
 
     readme = (board_folder / "README.md").read_text()
-    assert "## Track: paper" in readme and "## Track: quick" in readme
+    # the tracks with submissions first, the explanation once, each track's own line short
+    assert readme.index("## Track: paper") < readme.index("## Track: quick")
+    assert readme.index("## Track: quick") < readme.index("## Track: lite")
+    assert readme.count("stratified-bootstrap") == 1
+    assert readme.count("Ranked by the IQM of") == 3
+    assert all(len(line) < 400 for line in readme.splitlines() if "Ranked by the IQM" in line)
     rows = [line for line in readme.splitlines() if line.startswith(("| 1 ", "| 2 "))]
     assert rows[0].startswith("| 1 | [steady](https://example.org/paper) | 0.30 [")
     assert rows[1].startswith("| 2 | [mean-heavy](https://example.org/paper) | 0.25 [")
     assert "| 0.38 [" in rows[1] and "| 1.00 | -1.00 |" in rows[1] and "| n/a | n/a |" in rows[0]
     assert rows[2].startswith("| 1 | [fast](https://example.org/paper) | 0.50 ")
     assert "![paper aggregates](plots/paper-aggregates.png)" in readme
-    assert "Pending on track paper, no submission yet: her, mher, " in readme
+    paper_section = readme[readme.index("## Track: paper") : readme.index("## Track: quick")]
+    assert "Pending, no submission yet: her, mher, " in paper_section
     page = (board_folder / "index.html").read_text()
     assert page.index('data-name="steady"') < page.index('data-name="mean-heavy"')
     assert '<img src="plots/quick-profiles.png"' in page
@@ -1461,10 +1472,15 @@ def test_an_empty_leaderboard_lists_every_built_in_as_pending(tmp_path):
     (tmp_path / "submissions").mkdir()
     leaderboard.build(tmp_path)
     readme = (tmp_path / "README.md").read_text()
-    assert readme.count("No submissions yet.") == 2  # paper and quick
+    assert readme.count("No submissions yet.") == 3  # paper, lite and quick
     assert f"no submission yet: {', '.join(builtin_agents())}." in readme
     assert "No submissions yet." in (tmp_path / "index.html").read_text()
     assert not (tmp_path / "plots").exists()
+
+
+def _smoke_rows(board: Path) -> tuple:
+    tracks = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks
+    return next(tb for tb in tracks if tb.track.name == "smoke").rows
 
 
 def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tmp_path, capsys):
@@ -1475,7 +1491,7 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--record", "--dir", str(board)]
     assert main(argv) == 0
     assert "2 of 2 runs match" in capsys.readouterr().out
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    (row,) = _smoke_rows(board)
     assert str(row.verified).startswith("2 of 2 runs x 1 of 2 epochs (torch ")
     code = source_commit()  # the checkout the tests run from, if it is one
     tail = f", gcrl-bench {code['commit'][:7]})" if code else ")"
@@ -1485,7 +1501,7 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     document = json.loads(path.read_text())
     document["description"] = "changed after the replay"
     write_json(path, document)
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    (row,) = _smoke_rows(board)
     assert row.verified is None
 
 
@@ -1514,10 +1530,10 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
     assert replayed() == [(111, 1), (222, 2)]  # in the file's order
     assert main([*replay, "--epochs", "1"]) == 0
     assert replayed() == [(111, 1), (222, 2)]  # a shorter replay keeps the longer one
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    (row,) = _smoke_rows(board)
     assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # the fewest epochs of any run
     assert main([*replay, "--seeds", "111", "--epochs", "2"]) == 0
-    (row,) = leaderboard.compute(leaderboard.load_entries(board), reps=10).tracks[-1].rows
+    (row,) = _smoke_rows(board)
     assert row.verified.coverage == "yes"  # every run to its last epoch, in three replays
     elsewhere = json.loads(record_path.read_text())
     elsewhere["cpu"] = {"model": "another CPU", "kernels": "AVX512"}
