@@ -407,7 +407,7 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
     assert (tmp_path / "report.md").stat().st_mode & 0o777 == 0o666 & ~umask  # not 0600
     text = (tmp_path / "report.md").read_text()
     assert "1 finished run (1 agent x 1 task), 0 unfinished, 1 with bad records" in text
-    assert "| GridEmpty25 | her | 1 | 0.50 |" in text  # seed 2, scored
+    assert "| GridEmpty25 | her | 1 | 0.38 [n/a] | 0.50 [n/a] |" in text  # seed 2, scored
     assert f"| GridEmpty25 | her | 1 | {bad.final}: success_rate is 1.0" in text  # the bad one
 
 
