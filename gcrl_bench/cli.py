@@ -924,6 +924,17 @@ def _check_names(args: argparse.Namespace) -> None:
     if args.handler in (_run, _check):
         check_agent_names(args.agent)
         resolve_tasks(args.task)
+    if args.handler is _run and args.reference is not None:  # said now, not after the runs
+        from gcrl_bench.plots import base_name
+        from gcrl_bench.plugins import agent_entry_points
+
+        run = [part.strip().replace(":", ".") for part in args.agent.split(",")]
+        known = list(dict.fromkeys([*agent_entry_points(), *run]))
+        if base_name(args.reference) not in known and args.reference not in run:
+            raise ValueError(
+                f"--reference {args.reference} is no agent of this run nor a built-in; give one "
+                f"of {', '.join(known)}"
+            )
 
 
 def _interrupt(signum, frame) -> None:

@@ -510,3 +510,10 @@ def test_an_agent_keeps_its_colour_and_marker_in_every_plot():
     assert report["my_agent.Mine"] not in BUILTIN_STYLES.values()
     many = agent_styles(["mher-n3", "mher-n5", "her@quick", "her@paper", *"abcdef"])
     assert len(set(many.values())) == len(many)  # no two alike while styles last
+
+
+def test_run_refuses_a_reference_it_could_not_compare_with_before_training(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke"]
+    assert main([*argv, "--reference", "brmher", "--out", str(out)]) == 2
+    assert "--reference brmher" in capsys.readouterr().err and not out.exists()
