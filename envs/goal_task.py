@@ -18,11 +18,12 @@ class GoalTask(gym.Wrapper):
 
     - observations are Dicts of float arrays `observation`, `achieved_goal`, `desired_goal`;
     - `compute_reward(achieved_goal, desired_goal, info)` works on any leading batch shape and
-      returns float32 sparse rewards (0 on success, -1 otherwise);
+      returns float32 sparse rewards (0 on success, -1 otherwise; a goal with a NaN or infinite
+      component is never reached);
     - `info["is_success"]` is a float after every reset and step and agrees with the reward;
     - episodes never terminate early and are truncated after exactly `spec.horizon` steps;
     - actions are checked: a wrong shape, a NaN or infinite component or an out-of-range discrete
-      action raises ValueError, and so does a step before the first reset;
+      action raises ValueError, and a step or a render before the first reset RuntimeError;
     - `make(name, seed=s)` seeds the first reset and the action space; seeds, there and in
       `reset`, are whole numbers of at least 0, numpy's included;
     - `spec` is the task's Gymnasium registration (max_episode_steps its horizon), so that
@@ -80,6 +81,11 @@ class GoalTask(gym.Wrapper):
         truncated = bool(truncated) or self._elapsed >= self.task.horizon
         return obs, float(reward) + 0.0, False, truncated, info
 
+    def render(self):
+        if not self._was_reset:  # Fetch and Hand would fail inside their renderer, unexplained
+            raise RuntimeError(f"{self.task.name}: call reset() before render()")
+        return self.env.render()
+
     @property
     def spec(self) -> EnvSpec | None:
         """The task's registration `gcrl_bench/<Task>-v0` with the kwargs the env was built with;
@@ -108,8 +114,11 @@ class GoalTask(gym.Wrapper):
         flat = self._goal_env.compute_reward(
             achieved_goal.reshape(-1, goal_dim), desired_goal.reshape(-1, goal_dim), None
         )
+        rewards = np.asarray(flat, dtype=np.float32).reshape(batch_shape)
+        # Fetch and HandReach compare a distance with a threshold, which a NaN passes
+        finite = np.isfinite(achieved_goal).all(axis=-1) & np.isfinite(desired_goal).all(axis=-1)
         # + 0 turns gymnasium-robotics' -0.0 on success (it negates the failures) into 0.0
-        return np.asarray(flat, dtype=np.float32).reshape(batch_shape) + np.float32(0)
+        return np.where(finite, rewards, np.float32(-1)) + np.float32(0)
 
     # -- checks --------------------------------------------------------------------------------
     def _check_action(self, action):

@@ -95,6 +95,23 @@ def test_compute_reward_is_vectorized_over_any_batch_shape(env):
     assert not np.signbit(reached).any()  # 0.0, not gymnasium-robotics' -0.0
 
 
+@pytest.mark.parametrize("name", ALL_TASKS)
+def test_a_goal_with_a_nan_or_an_infinity_is_never_reached(name):
+    # before: Fetch and HandReach returned success (0.0) for NaN goals, -1 elsewhere
+    env = envs.make(name)  # its own: a reset changes the Hand's later steps in their last bits
+    obs, _ = env.reset(seed=0)
+    goal = obs["achieved_goal"]
+    for bad in (np.nan, np.inf):
+        broken = goal.copy()
+        broken[0] = bad
+        assert env.compute_reward(broken, goal, None) == -1.0
+        assert env.compute_reward(goal, broken, None) == -1.0
+        assert env.compute_reward(broken, broken, None) == -1.0
+        batch = np.stack([goal, broken, goal])
+        np.testing.assert_array_equal(env.compute_reward(batch, batch, None), [0.0, -1.0, 0.0])
+    env.close()
+
+
 def test_same_seed_same_trajectory(env):
     first_obs, first_rewards = _rollout(env, seed=3, steps=20)
     again_obs, again_rewards = _rollout(env, seed=3, steps=20)
@@ -136,6 +153,15 @@ def test_a_step_before_the_first_reset_is_a_clear_error():
             env.step(env.action_space.sample())
         env.reset()
         env.step(env.action_space.sample())
+
+
+@pytest.mark.parametrize("name", ALL_TASKS)
+def test_a_render_before_the_first_reset_is_a_clear_error(name):
+    # before: Fetch failed with a broadcasting error, Hand with a bare AssertionError
+    env = envs.make(name, render_mode="rgb_array")
+    with pytest.raises(RuntimeError, match=f"^{name}: call reset\\(\\) before render\\(\\)$"):
+        env.render()
+    env.close()
 
 
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach", "GridEmpty25", "SawyerReachXYZ"])
