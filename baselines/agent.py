@@ -61,8 +61,10 @@ class LearnerConfig(AgentConfig):
         super().__post_init__()
         check_range(self, "hidden_size", 1, integer=True, none="256 robotics, 512 grid")
         check_range(self, "hidden_layers", 0, integer=True)
-        for name in ("actor_lr", "critic_lr", "noise_eps", "norm_eps", "norm_clip", "obs_clip"):
+        for name in ("actor_lr", "critic_lr", "noise_eps"):
             check_range(self, name, 0, above=True)
+        for name in ("norm_eps", "norm_clip", "obs_clip"):  # 1e6 already disables a clip
+            check_range(self, name, 0, 1e6, above=True)
         check_range(self, "batch_size", 1, integer=True)
         check_range(self, "buffer_size", 1, integer=True)
         for name in ("tau", "random_eps", "relabel_prob"):

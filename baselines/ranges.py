@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 import numbers
 
+FLOAT32_MAX = 3.4028234663852886e38  # torch computes in float32: a setting beyond overflows there
+
 
 def check_range(
     config: object,
@@ -23,7 +25,7 @@ def check_range(
     """Raises ValueError unless low <= config.name <= high (low < value with `above`).
 
     `integer` asks for a whole number; `none`, when given, says what None means and allows it.
-    NaN and non-numbers (bools included) are never in range.
+    NaN and non-numbers (bools included) are never in range, nor a fraction beyond float32's.
     """
     value = getattr(config, name)
     if value is None and none is not None:
@@ -32,7 +34,8 @@ def check_range(
     if integer:
         is_number = is_number and isinstance(value, numbers.Integral)
     # written so that NaN, which compares false with everything, fails
-    if is_number and (low < value if above else low <= value) and value <= high:
+    in_range = is_number and (low < value if above else low <= value) and value <= high
+    if in_range and (integer or abs(value) <= FLOAT32_MAX):
         return
     if high == math.inf:
         valid = f"{name} {'>' if above else '>='} {low:g}"
@@ -42,6 +45,8 @@ def check_range(
     valid += ", a whole number" if integer else ""
     if none is not None:
         valid += f", or None ({none})"
+    if in_range:
+        valid += f", at most {FLOAT32_MAX:.4g} in size (float32's range, in which torch computes)"
     raise ValueError(f"{name} = {value!r} is out of range; valid: {valid}")
 
 

@@ -176,6 +176,14 @@ BAD_RUNS = {
         ["--set", "buffer_size=1000000000000"],
         "(buffer_size = 1,000,000,000,000 transitions) would take",
     ),
+    "a clip beyond float32": (  # before: accepted, then an overflow inside torch, unnamed
+        ["--set", "norm_clip=1e308"],
+        "norm_clip = 1e+308 is out of range; valid: 0 < norm_clip <= 1e+06",
+    ),
+    "a fraction beyond float32": (
+        ["--agent", "wgcsl", "--set", "adv_clip=1e300"],
+        "adv_clip = 1e+300 is out of range; valid: adv_clip > 0, at most 3.403e+38 in size",
+    ),
     "n twice": (
         ["--agent", "mher", "--steps", "3", "--set", "n_steps=4"],
         "--steps 3 and --set n_steps=4 both set n; give one of them",

@@ -83,6 +83,15 @@ BAD = [
     ("wgcsl", "eps_min", math.nan, "0 <= eps_min <= 1"),
     ("wgcsl", "baw_step", -0.01, "0 <= baw_step <= 100, or None (per task, as the WGCSL code)"),
     ("wgcsl", "baw_max", 101.0, "0 <= baw_max <= 100"),
+    ("her", "norm_clip", 1e308, "0 < norm_clip <= 1e+06"),  # beyond, torch's float32 overflows
+    ("her", "obs_clip", 1e7, "0 < obs_clip <= 1e+06"),
+    ("her", "norm_eps", 1e200, "0 < norm_eps <= 1e+06"),
+    (
+        "her",
+        "actor_lr",
+        1e39,
+        "actor_lr > 0, at most 3.403e+38 in size (float32's range, in which torch computes)",
+    ),
 ]
 
 
