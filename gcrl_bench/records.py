@@ -23,8 +23,10 @@ import math
 import os
 import re
 import secrets
+import stat
 import subprocess
 import time
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,8 @@ from gcrl_bench.budgets import Budget
 from gcrl_bench.checkpoints import CheckpointError, decode, encode
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
+MAX_RECORD_BYTES = 8 * 2**20  # a paper run's epochs.json is about 50 kB; a bigger one is not ours
+QUOTE_CHARS = 80  # the most of a record's value a message quotes
 ROOT_ORPHAN_AGE_S = 600.0  # a temp file beside the marker older than this is an orphan
 FORMAT = 1  # bump when the layout or a record's fields change incompatibly
 PACKAGES = (
@@ -208,13 +212,64 @@ def loads_strict(text: str) -> Any:
     )
 
 
+def quoted(value: Any, limit: int = QUOTE_CHARS) -> str:
+    """`repr(value)`, cut to `limit` characters with "...": a hand-edited record can hold a
+    megabyte where a name goes, and a message should not print it whole."""
+    return clipped(repr(value), limit)
+
+
+def clipped(text: str, limit: int = 3 * QUOTE_CHARS) -> str:
+    """`text` cut to `limit` characters with "...", for a message that quotes another's."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def read_bytes(path: Path, limit: int | None = None) -> bytes:
+    """The bytes of a regular file of at most `limit` bytes (MAX_RECORD_BYTES), else an OSError
+    saying why. A pipe or a device in a record's place is refused before it is read: reading it
+    could wait for ever, or never end."""
+    limit = MAX_RECORD_BYTES if limit is None else limit
+    # O_NONBLOCK: opening a pipe that no one writes returns at once, so fstat can refuse it
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    with os.fdopen(fd, "rb") as file:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise OSError("not a regular file: a pipe, a device or a folder is in its place")
+        data = file.read(limit + 1)  # the size a stat gives can change while it is read
+    if len(data) > limit:
+        raise OSError(f"over the {limit:,} bytes a record of gcrl-bench may have")
+    return data
+
+
+def non_texts(value: Any, at: str = "") -> Iterator[tuple[str, str]]:
+    """(its path, such as "runs[3].label", and the string) of each key or string in `value` that
+    is no Unicode text: one holding a lone surrogate such as '\\udce9', which Python makes of a
+    byte that is not UTF-8 (a Latin-1 terminal's é, a file name's), and UTF-8 cannot write."""
+    if isinstance(value, str):
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            yield at or "(top level)", value
+    elif isinstance(value, (dict, list)):
+        for key, item in value.items() if isinstance(value, dict) else enumerate(value):
+            path = f"{at}[{key}]" if isinstance(key, int) else f"{at}.{key}".lstrip(".")
+            if isinstance(key, str):
+                yield from non_texts(key, path)
+            yield from non_texts(item, path)
+
+
 def read_json(path: Path, required: tuple[str, ...] = (), advice: str = RERUN) -> Any:
-    """A record gcrl-bench wrote: strict JSON (`loads_strict`) holding at least the `required`
-    keys, else a RecordError ending in `advice`."""
+    """A record gcrl-bench wrote: a regular file (`read_bytes`) of strict UTF-8, strict JSON
+    (`loads_strict`) of text only (`non_texts`), holding at least the `required` keys, else a
+    RecordError ending in `advice`."""
     try:
-        value = loads_strict(path.read_text())
+        value = loads_strict(read_bytes(path).decode("utf-8"))
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as error:
-        raise RecordError(f"{path}: unreadable record ({error}); {advice}") from None
+        why = error.strerror if isinstance(error, OSError) and error.strerror else error
+        raise RecordError(f"{path}: unreadable record ({clipped(str(why))}); {advice}") from None
+    if found := next(non_texts(value), None):
+        raise RecordError(
+            f"{path}: {found[0]} holds {quoted(found[1])}, which is no text (a lone surrogate, "
+            f"which UTF-8 cannot write); {advice}"
+        )
     missing = [key for key in required if not isinstance(value, dict) or key not in value]
     if missing:
         raise RecordError(f"{path}: partial record, missing {', '.join(missing)}; {advice}")
@@ -257,6 +312,12 @@ _RUN_FILES = (
 
 
 _SEED_DIR = re.compile(r"seed(-?\d+)")
+# what a run's folder may hold: its files, their temp files, its lock (gcrl_bench.locks), an
+# older run's pickled checkpoint, its TensorBoard log
+_OWN_NAME = re.compile(
+    "|".join(rf"\.?{re.escape(name)}(\.[a-z0-9_]{{8}})?" for name in _RUN_FILES)
+    + r"|checkpoint\.pkl|tensorboard|\.lock(\.holder(\.\d+)?)?"
+)
 
 
 def run_folders(root: Path, label: str | None = None) -> list[tuple[str, str, int]]:
@@ -291,7 +352,7 @@ class RunFolder:
     """The files of one run."""
 
     def __init__(self, root: Path, task: str, agent_label: str, seed: int):
-        self.task, self.label, self.seed = task, agent_label, seed
+        self.root, self.task, self.label, self.seed = root, task, agent_label, seed
         self.path = root / "runs" / task / agent_label / f"seed{seed}"
 
     config = property(lambda self: self.path / "config.json")
@@ -312,12 +373,29 @@ class RunFolder:
     def remove_orphans(self) -> None:
         remove_orphans(self.path, _RUN_FILES)
 
+    def check_own_folder(self) -> None:
+        """A RecordError if a link puts the run's folder in a place that holds what no run
+        writes: its files would go, and its orphans be deleted, among another's."""
+        own = self.root.resolve() / "runs" / self.task / self.label / f"seed{self.seed}"
+        if not self.path.is_dir() or self.path.resolve() == own:
+            return
+        foreign = sorted(p.name for p in self.path.iterdir() if not _OWN_NAME.fullmatch(p.name))
+        if foreign:
+            listed = ", ".join(quoted(name) for name in foreign[:3])
+            raise RecordError(
+                f"{self.path} leads through a link to {self.path.resolve()}, which holds {listed}"
+                f"{', ...' if len(foreign) > 3 else ''}: no run's files; a run writes only into "
+                "a folder of its own: point the link to an empty folder, or remove it"
+            )
+
     def read_error(self) -> str | None:
         """The one line error.txt holds, if the run's last attempt failed."""
         try:
-            return self.error.read_text().strip()
+            return read_bytes(self.error).decode("utf-8").strip()
         except FileNotFoundError:
             return None
+        except (OSError, UnicodeDecodeError) as error:
+            return f"{self.error}: unreadable ({error})"
 
     def read_json_config(self) -> dict:
         """config.json, checked against the folder it is in: a run moved or copied under another
@@ -325,22 +403,25 @@ class RunFolder:
         config = read_json(self.config, tuple(_CONFIG_KINDS))
         for key, (kind, named) in _CONFIG_KINDS.items():
             if not isinstance(config[key], kind) or isinstance(config[key], bool):
-                raise RecordError(f"{self.config}: {key} is {config[key]!r}, not {named}; {RERUN}")
+                shown = quoted(config[key])
+                raise RecordError(f"{self.config}: {key} is {shown}, not {named}; {RERUN}")
         try:
             Budget(**config["budget"])
         except (TypeError, ValueError) as error:
-            raise RecordError(f"{self.config}: not a budget ({error}); {RERUN}") from None
+            raise RecordError(
+                f"{self.config}: not a budget ({clipped(str(error))}); {RERUN}"
+            ) from None
         label = config.get("label", self.label)  # the agent, n, then settings (RunSpec.label)
         agent = re.escape(config["agent"].replace(":", "."))
         if not (isinstance(label, str) and re.fullmatch(rf"{agent}(-n\d+)?(,.*)?", label)):
             raise RecordError(
-                f"{self.config}: agent {config['agent']!r} is no agent of the label {label!r}; "
-                f"{RERUN}"
+                f"{self.config}: agent {quoted(config['agent'])} is no agent of the label "
+                f"{quoted(label)}; {RERUN}"
             )
         folder = {"task": self.task, "label": self.label, "seed": self.seed}
         said = {key: config.get(key, value) for key, value in folder.items()}  # older: no label
         if wrong := [key for key in folder if said[key] != folder[key]]:
-            shown = ", ".join(f"{key} {said[key]!r}" for key in wrong)
+            shown = ", ".join(f"{key} {quoted(said[key])}" for key in wrong)
             raise RecordError(
                 f"{self.config}: says {shown}, but the run's folder is {self.task}/{self.label}/"
                 f"seed{self.seed}; it was moved or copied there, so {RERUN}"
@@ -353,8 +434,8 @@ class RunFolder:
         record = read_json(self.epochs, ("epochs",))
         if record.get("format", FORMAT) != FORMAT:
             raise RecordError(
-                f"{self.epochs}: records of format {record.get('format')!r}, and this gcrl-bench "
-                f"reads format {FORMAT}; use the gcrl-bench that wrote them, or {RERUN}"
+                f"{self.epochs}: records of format {quoted(record.get('format'))}, and this "
+                f"gcrl-bench reads format {FORMAT}; use the gcrl-bench that wrote them, or {RERUN}"
             )
         epochs = record["epochs"]
         if not isinstance(epochs, list) or not all(isinstance(e, dict) for e in epochs):
@@ -362,7 +443,7 @@ class RunFolder:
         numbers = [e.get("epoch") for e in epochs]
         if numbers != list(range(1, len(epochs) + 1)) or any(isinstance(n, bool) for n in numbers):
             raise RecordError(
-                f"{self.epochs}: epochs numbered {numbers}, not 1, 2, 3, ...; {RERUN}"
+                f"{self.epochs}: epochs numbered {quoted(numbers)}, not 1, 2, 3, ...; {RERUN}"
             )
         return epochs
 
@@ -376,7 +457,8 @@ class RunFolder:
         epochs = self.read_epochs()
         if final["epochs"] != len(epochs) or not epochs:
             raise RecordError(
-                f"{self.final}: epochs says {final['epochs']!r}, epochs.json holds {len(epochs)}; "
+                f"{self.final}: epochs says {quoted(final['epochs'])}, epochs.json holds "
+                f"{len(epochs)}; "
                 f"{RERUN}"
             )
         last = epochs[-1]
@@ -390,9 +472,10 @@ class RunFolder:
         for key, value in expected.items():
             if final.get(key) != value:
                 raise RecordError(
-                    f"{self.final}: {key} is {final.get(key)!r}, but epochs.json gives {value!r}; "
-                    f"one of the two was changed; {RERUN}"
+                    f"{self.final}: {key} is {quoted(final.get(key))}, but epochs.json gives "
+                    f"{quoted(value)}; one of the two was changed; {RERUN}"
                 )
+        check_numbers(self, final, epochs)
         return final
 
     def write_epochs(self, records: list[dict]) -> None:
@@ -408,6 +491,11 @@ class RunFolder:
         """The checkpoint's {"trainer", "records"}, if there is one; a RecordError if it is
         unreadable or, where `run` is given, belongs to another run."""
         restart = "delete it to restart the run from its first epoch"
+        if self.checkpoint.exists() and not self.checkpoint.is_file():  # np.load would wait
+            raise RecordError(
+                f"{self.checkpoint}: not a regular file: a pipe, a device or a folder is in its "
+                f"place; {restart}"
+            )
         if not self.checkpoint.exists():
             if self.pickled_checkpoint.exists():
                 raise RecordError(
@@ -433,6 +521,64 @@ class RunFolder:
         return state
 
 
+def check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
+    """The fields that the report, the board and a rerun's skip read are numbers (a success rate
+    in [0, 1]), else a RecordError: `run` and `report` call a run bad alike."""
+
+    def number(value) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+    rate = final.get("success_rate")
+    if not number(rate) or not 0.0 <= rate <= 1.0:
+        raise RecordError(
+            f"{folder.final}: success_rate {quoted(rate)} is not a rate in [0, 1]; {RERUN}"
+        )
+    for key in ("env_steps", "wall_time"):
+        if not number(final.get(key)):
+            raise RecordError(
+                f"{folder.final}: {key} {quoted(final.get(key))} is not a number; {RERUN}"
+            )
+    if not _are_numbers(final.get("bias")):
+        raise RecordError(
+            f"{folder.final}: bias {quoted(final.get('bias'))} is not a dict of numbers; {RERUN}"
+        )
+    for record in epochs:
+        epoch = quoted(record.get("epoch"))
+        if not all(number(record.get(key)) for key in ("success_rate", "env_steps")):
+            raise RecordError(
+                f"{folder.epochs}: epoch record {quoted(record)} lacks its numbers; {RERUN}"
+            )
+        if not 0.0 <= record["success_rate"] <= 1.0:
+            raise RecordError(
+                f"{folder.epochs}: epoch {epoch} has success_rate "
+                f"{quoted(record['success_rate'])}, not a rate in [0, 1]; {RERUN}"
+            )
+        wall_time = record.get("wall_time")
+        if not (number(wall_time) and wall_time > 0):
+            raise RecordError(
+                f"{folder.epochs}: epoch {epoch} has wall_time {quoted(wall_time)}, not a time "
+                f"in seconds; {RERUN}"
+            )
+        for key in ("bias", "train"):
+            if not _are_numbers(record.get(key)):
+                raise RecordError(
+                    f"{folder.epochs}: epoch {epoch} has {key} {quoted(record.get(key))}, not a "
+                    f"dict of numbers; {RERUN}"
+                )
+
+
+def _are_numbers(values) -> bool:
+    """None, or {name: number or None}: a bias summary (None where no episode of that kind
+    ran) or the mean losses of an epoch's updates."""
+    return values is None or (
+        isinstance(values, dict)
+        and all(
+            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+            for v in values.values()
+        )
+    )
+
+
 def run_identity(resolved: dict) -> dict:
     """What a checkpoint names of its run: task, label, seed and a digest of the resolved run
     (`specs.resolved_config`) less the budget's epochs, which a continuation raises."""
@@ -448,7 +594,8 @@ def run_identity(resolved: dict) -> dict:
 
 def _whose(run: dict) -> str:
     digest = str(run.get("config_digest", "?"))[:12]
-    return f"{run.get('label')!r} on {run.get('task')!r}, seed {run.get('seed')!r}, config {digest}"
+    label, task, seed = (quoted(run.get(key)) for key in ("label", "task", "seed"))
+    return f"{label} on {task}, seed {seed}, config {digest}"
 
 
 def flatten(record: dict, prefix: str = "") -> dict:

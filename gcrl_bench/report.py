@@ -136,9 +136,8 @@ def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
     budget = config["budget"]
     if not (isinstance(budget, dict) and isinstance(budget.get("name"), str)):
         raise RecordError(f"{folder.config}: budget {budget!r} is not a named budget's fields")
-    final = folder.read_final()  # checks epochs.json against it
+    final = folder.read_final()  # checks epochs.json against it, and their numbers
     epochs = folder.read_epochs()
-    _check_numbers(folder, final, epochs)
     budget_text = _describe_budget(config["budget"])
     return Run(task, label, seed, budget_text, final, epochs, _setup(config))
 
@@ -168,56 +167,6 @@ def _setup(config: dict) -> Setup:
         epochs = ", ".join(str(e.get("epochs")) for e in earlier if isinstance(e, dict))
         setup = dataclasses.replace(setup, resumed_from=f"after epoch {epochs}")
     return setup
-
-
-def _check_numbers(folder: RunFolder, final: dict, epochs: list[dict]) -> None:
-    """The fields the report reads are numbers (a success rate in [0, 1]), else RecordError."""
-
-    def number(value) -> bool:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-    rate = final.get("success_rate")
-    if not number(rate) or not 0.0 <= rate <= 1.0:
-        raise RecordError(f"{folder.final}: success_rate {rate!r} is not a rate in [0, 1]")
-    for key in ("env_steps", "wall_time"):
-        if not number(final.get(key)):
-            raise RecordError(f"{folder.final}: {key} {final.get(key)!r} is not a number")
-    if not _are_numbers(final.get("bias")):
-        raise RecordError(f"{folder.final}: bias {final.get('bias')!r} is not a dict of numbers")
-    for record in epochs:
-        if not isinstance(record, dict) or not all(
-            number(record.get(key)) for key in ("success_rate", "env_steps")
-        ):
-            raise RecordError(f"{folder.epochs}: epoch record {record!r} lacks its numbers")
-        if not 0.0 <= record["success_rate"] <= 1.0:
-            raise RecordError(
-                f"{folder.epochs}: epoch {record.get('epoch')!r} has success_rate "
-                f"{record['success_rate']!r}, not a rate in [0, 1]"
-            )
-        wall_time = record.get("wall_time")
-        if not (number(wall_time) and wall_time > 0):
-            raise RecordError(
-                f"{folder.epochs}: epoch {record.get('epoch')!r} has wall_time {wall_time!r}, "
-                "not a time in seconds"
-            )
-        for key in ("bias", "train"):
-            if not _are_numbers(record.get(key)):
-                raise RecordError(
-                    f"{folder.epochs}: epoch {record.get('epoch')!r} has {key} "
-                    f"{record.get(key)!r}, not a dict of numbers"
-                )
-
-
-def _are_numbers(values) -> bool:
-    """None, or {name: number or None}: a bias summary (None where no episode of that kind
-    ran) or the mean losses of an epoch's updates."""
-    return values is None or (
-        isinstance(values, dict)
-        and all(
-            v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-            for v in values.values()
-        )
-    )
 
 
 def _progress(folder: RunFolder) -> str:

@@ -17,6 +17,7 @@ from gcrl_bench.records import (
     differing_fields,
     flatten,
     loaded_code,
+    quoted,
     run_identity,
     versions,
     write_atomic,
@@ -37,6 +38,7 @@ def run_one(spec: RunSpec, root: Path, report: Callable[[Event], None] = lambda 
     record is read or written, if another process holds the run's lock. A failure is also
     written to the run's error.txt, for the report; a retry removes it."""
     folder = RunFolder(root, spec.task, spec.label, spec.seed)
+    folder.check_own_folder()  # before the lock, which is a file in it
     with run_lock(folder.path, spec.describe()):
         folder.error.unlink(missing_ok=True)
         try:
@@ -199,7 +201,7 @@ def _config_conflict(folder: RunFolder, wanted: dict, spec: RunSpec) -> str | No
     than asked (fewer are a run to continue)."""
     on_disk = folder.read_json_config()
     differences = [
-        f"{field}: {a!r} on disk, {b!r} asked"
+        f"{field}: {quoted(a)} on disk, {quoted(b)} asked"
         for field, a, b in differing_fields({key: on_disk.get(key) for key in wanted}, wanted)
         if field != "budget.epochs"
     ]

@@ -3,6 +3,7 @@ value, corruption and vanished folders detected, one bad run not hiding the othe
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import cli, executors, report
+from gcrl_bench import cli, executors, records, report
 from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.cli import main
 from gcrl_bench.executors import LocalExecutor
@@ -643,3 +644,148 @@ def test_version_is_the_one_the_records_name(capsys):
         main(["--version"])
     assert done.value.code == 0
     assert capsys.readouterr().out == f"gcrl-bench {versions()['gcrl-bench']}\n"
+
+
+# -- untrusted files stay data (issue 44) ---------------------------------------------------------
+@contextlib.contextmanager
+def _no_hang(seconds: int = 30):
+    """Fails, rather than hangs, a command that waits on a pipe."""
+
+    def hung(signum, frame):
+        raise TimeoutError(f"still waiting after {seconds} s")
+
+    before = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, before)
+
+
+def _fifo_in_place_of(path: Path) -> None:
+    path.unlink()
+    os.mkfifo(path)
+
+
+@pytest.mark.parametrize("name", ["final.json", "epochs.json", "config.json", "error.txt"])
+def test_a_pipe_in_place_of_a_run_s_record_is_a_bad_record_not_a_hang(tmp_path, name):
+    # before: report (and run) waited for ever for a writer to the pipe
+    run = _finished_run(tmp_path)
+    if name == "error.txt":
+        run.error.write_text("an error\n")
+    _fifo_in_place_of(run.path / name)
+    with _no_hang():
+        results = report.load_results(tmp_path)
+        if name == "error.txt":
+            assert "not a regular file" in run.read_error()
+            return
+    (bad,) = results.bad
+    assert bad.problem.startswith(f"{run.path / name}: unreadable record (not a regular file")
+
+
+def test_a_pipe_in_place_of_the_marker_is_named_not_waited_on(tmp_path, capsys):
+    open_results(tmp_path)
+    _fifo_in_place_of(tmp_path / MARKER)
+    with _no_hang():
+        status, err = _cli(["report", str(tmp_path)], capsys)
+        assert status == 2 and f"{tmp_path / MARKER}: unreadable record (not a regular f" in err
+        status, err = _cli([*SMOKE, "--out", str(tmp_path)], capsys)
+        assert status == 2 and f"{tmp_path / MARKER}: unreadable record (not a regular f" in err
+
+
+def test_a_record_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch):
+    run = _finished_run(tmp_path)
+    monkeypatch.setattr(records, "MAX_RECORD_BYTES", 100)
+    with pytest.raises(RecordError, match=rf"^{run.final}: unreadable record \(over the 100 bytes"):
+        run.read_final()
+
+
+def test_a_record_holding_no_text_is_a_bad_record_naming_the_field(tmp_path):
+    run = _finished_run(tmp_path)
+    run.config.write_text(run.config.read_text().replace('"agent": "her"', '"agent": "h\\udce9"'))
+    with pytest.raises(RecordError) as error:
+        run.read_json_config()
+    assert str(error.value).startswith(f"{run.config}: agent holds 'h\\udce9', which is no text")
+
+
+GRID_SPEC = RunSpec("her", "GridEmpty25", 1, "smoke")
+
+
+@pytest.fixture(scope="module")
+def finished_grid_run(tmp_path_factory) -> Path:
+    """A results folder with one finished smoke run of HER on GridEmpty25, seed 1."""
+    root = open_results(tmp_path_factory.mktemp("grid") / "results")
+    run_one(GRID_SPEC, root)
+    return root
+
+
+def _copy_of(root: Path, tmp_path: Path) -> tuple[Path, RunFolder]:
+    copy = tmp_path / "results"
+    shutil.copytree(root, copy)
+    return copy, RunFolder(copy, "GridEmpty25", GRID_SPEC.label, 1)
+
+
+def _run_argv(root: Path) -> list[str]:
+    return [*SMOKE, "--agent", "her", "--seed", "1", "--out", str(root)]
+
+
+def test_run_refuses_a_pipe_in_place_of_final_json_naming_it(finished_grid_run, tmp_path, capsys):
+    root, run = _copy_of(finished_grid_run, tmp_path)
+    _fifo_in_place_of(run.final)
+    with _no_hang():
+        assert main(_run_argv(root)) == 1
+    assert f"{run.final}: unreadable record (not a regular file" in capsys.readouterr().err
+
+
+def test_run_refuses_a_run_that_report_calls_bad_with_report_s_message(
+    finished_grid_run, tmp_path, capsys, monkeypatch
+):
+    # before: a success rate of 7.0 in final.json and epochs.json alike was skipped as finished
+    monkeypatch.setattr(report, "render_report", lambda results: results.root / "report.md")
+    root, run = _copy_of(finished_grid_run, tmp_path)
+    epochs = run.read_epochs()
+    epochs[-1]["success_rate"] = 7.0
+    run.write_epochs(epochs)
+    final = json.loads(run.final.read_text())
+    write_json(run.final, {**final, "success_rate": 7.0, "success_curve": [0.0, 7.0]})
+    assert main(["report", str(root)]) == 1
+    said = f"{run.final}: success_rate 7.0 is not a rate in [0, 1]; delete the run's folder"
+    assert said in capsys.readouterr().out
+    assert main([*_run_argv(root), "--no-report"]) == 1
+    assert said in capsys.readouterr().err
+    assert said in run.read_error()
+
+
+def test_a_run_folder_linked_into_a_foreign_folder_is_refused_not_written_into(tmp_path):
+    # before: the run wrote its records and lock among the thesis's files
+    foreign = tmp_path / "thesis"
+    foreign.mkdir()
+    (foreign / "thesis.tex").write_text("\\begin{document}")
+    root = open_results(tmp_path / "results")
+    run = RunFolder(root, "GridEmpty25", GRID_SPEC.label, 1)
+    run.path.parent.mkdir(parents=True)
+    run.path.symlink_to(foreign)
+    with pytest.raises(RecordError) as error:
+        run_one(GRID_SPEC, root)
+    assert str(error.value).startswith(f"{run.path} leads through a link to {foreign}")
+    assert "'thesis.tex'" in str(error.value) and "point the link to an empty folder" in str(
+        error.value
+    )
+    assert [p.name for p in foreign.iterdir()] == ["thesis.tex"]
+    empty = tmp_path / "scratch"
+    empty.mkdir()
+    run.path.unlink()
+    run.path.symlink_to(empty)
+    run.check_own_folder()  # a link to a folder of its own is fine
+
+
+def test_a_huge_label_in_config_json_is_quoted_short(finished_grid_run, tmp_path, capsys):
+    # before: the whole 2 MB label was printed on the terminal
+    root, run = _copy_of(finished_grid_run, tmp_path)
+    config = json.loads(run.config.read_text())
+    write_json(run.config, {**config, "label": "her," + "x" * 2_000_000})
+    assert main([*_run_argv(root), "--no-report"]) == 1
+    err = capsys.readouterr().err
+    line = next(line for line in err.splitlines() if str(run.config) in line)
+    assert len(line) < 1000 and "'her,xxxx" in line and "...," in line
