@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gcrl_bench.bias import SUMMARY_KEYS
-from gcrl_bench.records import PACKAGES
+from gcrl_bench.records import PACKAGES, non_texts, quoted
 from gcrl_bench.submission import LINK_PATTERN, is_link, load_schema
 from gcrl_bench.tracks import TRACKS, Track
 
@@ -41,8 +41,8 @@ class Problem:
     message: str
 
     def __post_init__(self) -> None:  # a forged field can be a megabyte, and messages quote it
-        object.__setattr__(self, "path", _shorten(self.path, 200))
-        object.__setattr__(self, "message", _shorten(self.message, 600))
+        object.__setattr__(self, "path", _shorten(_printable(self.path), 200))
+        object.__setattr__(self, "message", _shorten(_printable(self.message), 600))
 
     def __str__(self) -> str:
         return f"{self.path}: {self.message}"
@@ -74,6 +74,12 @@ def _is_json_integer(_checker: Any, value: Any) -> bool:
     return _is_int(value)
 
 
+def _printable(text: str) -> str:
+    """`text` with any lone surrogate (a key that is no text, quoted) as its escape, '\\udce9',
+    so that a terminal can print it."""
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
 def _shorten(text: str, limit: int) -> str:
     """The head and the tail of a long text: the value quoted, then what is wrong with it."""
     if len(text) <= limit:
@@ -86,6 +92,7 @@ def _shorten(text: str, limit: int) -> str:
 def validate(document: Any, schema: dict | None = None) -> list[Problem]:
     """All problems of a submission: the schema's, then the leaderboard's rules. Empty: valid."""
     problems = schema_problems(document, load_schema() if schema is None else schema)
+    problems += non_text_problems(document)
     if not isinstance(document, dict) or not isinstance(document.get("runs"), list):
         return problems
     name = document.get("track")
@@ -152,6 +159,22 @@ def text_problems(document: dict) -> list[Problem]:
             problems.append(
                 Problem(path, f"holds the control character {bad[0]!r}; write plain text")
             )
+    return problems
+
+
+def non_text_problems(document: Any) -> list[Problem]:
+    """Every key and string is Unicode text, which the board's pages can be written in."""
+    problems = []
+    for path, text in non_texts(document):
+        bad = next(c for c in text if unicodedata.category(c) == "Cs")
+        problems.append(
+            Problem(
+                path,
+                f"{quoted(text)} holds {bad!r}, a lone surrogate: what Python makes of a byte that "
+                "is not UTF-8, as a Latin-1 terminal sends for an accented letter; write the text "
+                "in UTF-8",
+            )
+        )
     return problems
 
 

@@ -1730,3 +1730,38 @@ def test_verify_runs_no_plug_in_code_without_trust_code(valid, tmp_path, capsys)
     out = capsys.readouterr().out
     assert "'pkg.mod:Agent' is a plug-in" in out and "--trust-code" in out
     assert "pkg" not in sys.modules and "pkg.mod" not in sys.modules  # nothing was imported
+
+
+# -- untrusted files stay data (issue 44) ---------------------------------------------------------
+def test_a_lone_surrogate_is_refused_by_submit_and_validate_naming_the_field(
+    smoke_results, valid, tmp_path, capsys
+):
+    # before: `--description $'caf\xe9'` on a Latin-1 terminal was written, and validated
+    out = tmp_path / "her.json"
+    argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", "--out", str(out)]
+    meta = ["--authors", "me", "--link", "https://example.org", "--description", "caf\udce9"]
+    assert main([*argv, *meta]) == 1
+    printed = capsys.readouterr().out
+    assert "description: 'caf\\udce9' holds '\\udce9', a lone surrogate" in printed
+    assert "write the text in UTF-8" in printed and not out.exists()
+    write_json(out, {**valid, "description": "caf\udce9"})  # as JSON: "caf\udce9"
+    assert main(["leaderboard", "validate", str(out)]) == 1
+    assert "description: 'caf\\udce9' holds '\\udce9'" in capsys.readouterr().out
+
+
+def test_build_names_the_file_it_could_not_write_and_keeps_the_page_it_had(board_folder):
+    # before: "'utf-8' codec can't encode character '\udce9' in position 9210", naming no file
+    leaderboard.build(board_folder, reps=10, draw=False)
+    pages = {name: (board_folder / name).read_bytes() for name in ("README.md", "index.html")}
+    bad = _put(
+        board_folder, {**synthetic_submission("cafe", _steady, QUICK), "description": "\udce9"}
+    )
+    with pytest.raises(leaderboard.LeaderboardError) as error:
+        leaderboard.build(board_folder, reps=10, draw=False)
+    assert f"{bad}: description: '\\udce9' holds '\\udce9', a lone surrogate" in str(error.value)
+    bad.unlink()
+    record = board_folder / "verified" / "quick" / "fast.json"
+    write_json(record, {"sha256": "0" * 64, "runs": [], "versions": {"torch": "2\udce9"}})
+    with pytest.raises(leaderboard.LeaderboardError, match=f"^{record}: versions.torch holds '2"):
+        leaderboard.build(board_folder, reps=10, draw=False)
+    assert {name: (board_folder / name).read_bytes() for name in pages} == pages
