@@ -13,6 +13,7 @@ pending there, never given numbers.
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -519,7 +520,9 @@ def build(
     folder: Path, reps: int = BUILD_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
 ) -> list[Path]:
     """Writes folder/README.md and folder/index.html, and folder/plots/ when there are
-    submissions and `draw`; returns the paths written."""
+    submissions and `draw`; returns the paths written. Each file is written atomically, only
+    inside `folder`, and only once every submission has been read and every page made: a
+    problem leaves the board as it was."""
     from gcrl_bench.leaderboard_html import page
     from gcrl_bench.records import write_atomic
 
@@ -527,15 +530,36 @@ def build(
         raise ValueError(f"--reps {reps}: the bootstrap needs at least 1 resample (2000 default)")
     folder = Path(folder)
     entries = load_entries(folder)
+    _check_plots_folder(folder)
     board = compute(entries, reps, seed)
+    pages = {"README.md": markdown(board).encode(), "index.html": page(board).encode()}
     written = []
-    for name, text in (("README.md", markdown(board)), ("index.html", page(board))):
-        write_atomic(folder / name, text.encode())
+    for name, data in pages.items():
+        write_atomic(folder / name, data)
         written.append(folder / name)
     for tb in board.tracks:
         if not tb.rows:
             for kind in ("aggregates", "profiles"):
-                (folder / tb.plot(kind)).unlink(missing_ok=True)  # no submission: no stale plot
+                stale = folder / tb.plot(kind)
+                if stale.is_file() and not stale.is_symlink():  # no submission: no stale plot
+                    stale.unlink()
         elif draw:
-            written += draw_plots(entries, tb, folder, reps, seed)
+            # drawn aside, then each moved into place whole: a reader never sees half a plot
+            with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as drawn:
+                for path in draw_plots(entries, tb, Path(drawn), reps, seed):
+                    target = folder / path.relative_to(drawn)
+                    write_atomic(target, path.read_bytes())
+                    written.append(target)
     return written
+
+
+def _check_plots_folder(folder: Path) -> None:
+    """plots/ is a folder of the board's own: a link would take the plots, and their removal,
+    out of it."""
+    plots = folder / "plots"
+    if plots.is_symlink() or (plots.exists() and not plots.is_dir()):
+        what = f"a link to {plots.resolve()}" if plots.is_symlink() else "not a folder"
+        raise ValueError(
+            f"{plots} is {what}; build writes only inside {folder}: replace it with a folder "
+            "(or remove it, and build makes one)"
+        )

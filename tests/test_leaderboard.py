@@ -1765,3 +1765,28 @@ def test_build_names_the_file_it_could_not_write_and_keeps_the_page_it_had(board
     with pytest.raises(leaderboard.LeaderboardError, match=f"^{record}: versions.torch holds '2"):
         leaderboard.build(board_folder, reps=10, draw=False)
     assert {name: (board_folder / name).read_bytes() for name in pages} == pages
+
+
+def test_build_writes_only_inside_its_folder_whole_files(board_folder, tmp_path):
+    # before: a plots/ linked elsewhere got the PNGs there, written in place, and lost a file
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "quick-aggregates.png").write_text("keep")
+    (board_folder / "plots").symlink_to(outside)
+    with pytest.raises(ValueError, match=f"^{board_folder / 'plots'} is a link to {outside}; bu"):
+        leaderboard.build(board_folder, reps=10)
+    assert [p.name for p in outside.iterdir()] == ["quick-aggregates.png"]
+    assert (outside / "quick-aggregates.png").read_text() == "keep"
+    assert not (board_folder / "README.md").exists()
+    (board_folder / "plots").unlink()
+    (board_folder / "plots").mkdir()
+    os.link(outside / "quick-aggregates.png", board_folder / "plots" / "quick-aggregates.png")
+    leaderboard.build(board_folder, reps=10)
+    assert (outside / "quick-aggregates.png").read_text() == "keep"  # replaced, not written into
+    assert (board_folder / "plots" / "quick-aggregates.png").read_bytes()[:4] == b"\x89PNG"
+    assert sorted(p.name for p in board_folder.iterdir()) == [
+        "README.md",
+        "index.html",
+        "plots",
+        "submissions",
+    ]  # no temp files left
