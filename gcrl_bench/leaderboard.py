@@ -5,9 +5,10 @@ leaderboard verify --record) in verified/<track>/<name>.json. Each submission is
 (gcrl_bench.validation); one invalid file stops the build with every problem of every file. The
 board has one ranked table per track, scored by the track's score (gcrl_bench.tracks): per task
 the mean over seeds with its Student-t interval, across tasks rliable's IQM, mean, median and
-optimality gap with stratified-bootstrap intervals, ranked by IQM. Writes README.md, plots/
-(gcrl_bench.plots) and index.html (gcrl_bench.leaderboard_html), all deterministic: the same
-files give the same board. Built-in agents without a submission on a listed track are named as
+optimality gap with stratified-bootstrap intervals, ranked by IQM, an entry that no replay
+verified (self-reported) below every verified one. Writes README.md, plots/ (gcrl_bench.plots)
+and index.html (gcrl_bench.leaderboard_html), all deterministic: the same files give the same
+board. Built-in agents without a submission on a listed track are named as
 pending there, never given numbers.
 """
 
@@ -29,6 +30,7 @@ from gcrl_bench.validation import claimed_builtin, copies, grouped, measured_num
 from gcrl_bench.verify import digest
 
 BUILD_REPS = 2000  # bootstrap resamples per interval
+SELF_REPORTED = "self-reported"  # the verified cell of an entry no replay has verified
 
 
 class LeaderboardError(ValueError):
@@ -93,11 +95,16 @@ class Row:
     tsb: float
     verified: Verification | None
 
+    @property
+    def verified_cell(self) -> str:
+        """The board's verified cell: yes, the share a replay made again, or self-reported."""
+        return self.verified.coverage if self.verified else SELF_REPORTED
+
 
 @dataclass(frozen=True)
 class TrackBoard:
     track: Track
-    rows: tuple[Row, ...]  # ranked by IQM
+    rows: tuple[Row, ...]  # verified ones first, each group ranked by IQM
     pending: tuple[str, ...]  # built-in agents with no submission on this track yet
 
     def plot(self, kind: str) -> str:
@@ -315,8 +322,9 @@ def _rows(entries: Sequence[Entry], track: Track, reps: int, seed: int) -> tuple
         return ()
     table = scoring.final_scores(track_scores(_docs(entries), track))  # every task is there
     points, intervals = scoring.aggregate_intervals(table.scores, reps, seed)
-    order = ranked([e.document["name"] for e in entries], points)
     by_name = {e.document["name"]: e for e in entries}
+    # a self-reported entry never ranks above a verified one: its numbers are only its word
+    order = sorted(ranked(list(by_name), points), key=lambda name: by_name[name].verified is None)
     return tuple(
         _row(rank, by_name[name], track, table, points, intervals)
         for rank, name in enumerate(order, 1)
@@ -434,8 +442,12 @@ def shared_note(reps: int, seed: int) -> str:
         "a critic started (WGCSL's near -T), so read them with the success rate, not as a "
         "ranking (docs/metrics.md); n/a for agents without a Q function. Verified: yes where "
         "`gcrl-bench leaderboard verify` replayed every run of the submission to its last epoch "
-        "with identical epoch records (wall times aside), otherwise the share of runs and epochs "
-        "it replayed; what is not replayed is as submitted."
+        "with identical epoch records (wall times aside) or, on other CPU kernels, within the "
+        "tolerance check's bounds, otherwise the share of runs and epochs it replayed; what is "
+        f"not replayed is as submitted. {SELF_REPORTED.capitalize()}: no replay has verified it; "
+        "such an entry ranks below every verified one. A replay shows that the code makes the "
+        "records from the track's seeds; it cannot rule out a seed (or a setting) picked from "
+        "many tries."
     )
 
 
@@ -479,7 +491,7 @@ def _track_section(tb: TrackBoard, board: Board) -> list[str]:
                 fmt(r.tsb),
                 *(str(r.tasks[t]) for t in tb.track.tasks),
                 str(r.seeds),
-                r.verified.coverage if r.verified else "no",
+                r.verified_cell,
             ]
             for r in tb.rows
         ]
@@ -499,7 +511,7 @@ def _details(tb: TrackBoard) -> list[str]:
             md_text(r.agent),
             md_text(", ".join(r.authors)),
             md_text(r.description),
-            md_text(str(r.verified) if r.verified else "no"),
+            md_text(str(r.verified) if r.verified else SELF_REPORTED),
         ]
         for r in tb.rows
     ]

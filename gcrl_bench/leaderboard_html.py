@@ -147,7 +147,7 @@ def _row(row: Row, tasks: tuple[str, ...]) -> str:
     ]
     cells += [_bias_cell(row.isb), _bias_cell(row.tsb)]
     cells += [_estimate_cell(row.tasks[t], row.tasks[t].value) for t in tasks]
-    verified = row.verified.coverage if row.verified else "no"
+    verified = row.verified_cell
     replayed = row.verified.share if row.verified else 0.0  # sorted by the share made again
     authors = ", ".join(row.authors)
     cells += [

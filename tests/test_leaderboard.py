@@ -1790,3 +1790,36 @@ def test_build_writes_only_inside_its_folder_whole_files(board_folder, tmp_path)
         "plots",
         "submissions",
     ]  # no temp files left
+
+
+def test_an_unverified_entry_is_self_reported_and_ranks_below_every_verified_one():
+    # before: a copy with noise on its numbers ranked first, shown only as "verified: no"
+    from gcrl_bench.leaderboard_html import page
+
+    better = synthetic_submission("better", lambda t, s: 1.0, track=QUICK)
+    worse = synthetic_submission("worse", lambda t, s: 0.5, track=QUICK)
+    replayed = leaderboard.Verification(2, 10, 5, 5, "torch 2.13.0")
+    entries = [leaderboard.Entry(better, None), leaderboard.Entry(worse, replayed)]
+    quick = next(tb for tb in leaderboard.compute(entries, reps=10).tracks if tb.track == QUICK)
+    assert [(row.rank, row.name, row.verified_cell) for row in quick.rows] == [
+        (1, "worse", "2/10 runs, 5/5 epochs"),
+        (2, "better", "self-reported"),
+    ]
+    board = leaderboard.compute(entries, reps=10)
+    readme = leaderboard.markdown(board)
+    assert next(line for line in readme.splitlines() if line.startswith("| 2 |")).endswith(
+        "| self-reported |"
+    )
+    assert "Self-reported: no replay has verified it; such an entry ranks below every" in readme
+    assert ">self-reported</td>" in page(board)
+
+
+def test_the_board_and_the_guide_say_a_replay_cannot_rule_out_a_picked_seed(board_folder):
+    leaderboard.build(board_folder, reps=10, draw=False)
+    guide = Path(__file__).resolve().parents[1] / "docs" / "writing-an-agent.md"
+    for text in (
+        (board_folder / "README.md").read_text(),
+        (board_folder / "index.html").read_text(),
+        " ".join(guide.read_text().split()),
+    ):
+        assert "cannot rule out a seed" in text and "picked from many tries" in text
