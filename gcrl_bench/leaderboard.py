@@ -57,13 +57,17 @@ class Verification:
     epochs: int  # the fewest any replayed run was replayed for
     total_epochs: int
     setup: str  # what replayed them: "torch 2.13.0+cpu, mujoco 3.3.0, numpy 2.4.6, AVX2 kernels"
+    exact: bool = True  # every replayed run came back identical, not only within tolerances
 
     @property
     def coverage(self) -> str:
-        """The board's cell: yes for every run to its last epoch, else the share replayed."""
+        """The board's cell: yes for every run to its last epoch, else the share replayed; with
+        "within tolerances" where some came back close rather than identical."""
         if (self.runs, self.epochs) == (self.total_runs, self.total_epochs):
-            return "yes"
-        return f"{self.runs}/{self.total_runs} runs, {self.epochs}/{self.total_epochs} epochs"
+            share = "yes"
+        else:
+            share = f"{self.runs}/{self.total_runs} runs, {self.epochs}/{self.total_epochs} epochs"
+        return share if self.exact else f"{share} (within tolerances)"
 
     @property
     def share(self) -> float:
@@ -236,12 +240,16 @@ def verification(folder: Path, path: Path, document: dict) -> Verification | Non
     code = record.get("code")  # nor this
     if isinstance(code, dict) and isinstance(code.get("commit"), str):
         setup += f", gcrl-bench {code['commit'][:7]}"
+    tolerant = sum(r.get("check") == "tolerance" for r in runs)  # older records: exact
+    if tolerant:
+        setup += f"; {tolerant} of {len(runs)} checked within tolerances, not exactly"
     return Verification(
         runs=len(runs),
         total_runs=len(document["runs"]),
         epochs=min(r["epochs"] for r in runs),
         total_epochs=max(epochs_of.values()),
         setup=setup,
+        exact=not tolerant,
     )
 
 
@@ -267,6 +275,8 @@ def _verification_problems(runs: object, epochs_of: dict[tuple[str, int], int]) 
             )
         if not isinstance(run.get("matches"), bool):
             problems.append(f"runs[{i}].matches: {run.get('matches')!r}, not true or false")
+        if run.get("check", "exact") not in ("exact", "tolerance"):
+            problems.append(f"runs[{i}].check: {run.get('check')!r}, not exact or tolerance")
         seen.add(key)
     return problems
 

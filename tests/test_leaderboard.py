@@ -1505,6 +1505,19 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
     assert row.verified is None
 
 
+def test_the_board_says_where_a_replay_matched_within_tolerances_only(real, tmp_path, capsys):
+    board = tmp_path / "board"
+    path = board / "submissions" / "smoke" / "her.json"
+    path.parent.mkdir(parents=True)
+    shutil.copy(real, path)
+    argv = ["leaderboard", "verify", str(path), "--epochs", "2", "--record", "--dir", str(board)]
+    assert main([*argv, "--check", "tolerance"]) == 0
+    capsys.readouterr()
+    (row,) = _smoke_rows(board)
+    assert row.verified.coverage == "yes (within tolerances)"
+    assert str(row.verified).endswith("; 2 of 2 checked within tolerances, not exactly)")
+
+
 def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
     real, tmp_path, capsys, monkeypatch
 ):
