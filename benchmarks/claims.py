@@ -663,18 +663,23 @@ def claim_section(
             "",
         ]
     if missing:
-        lines += [
-            f"To settle it, the runs at the study's protocol that no counted record holds "
-            f"({len(missing)} agent-task pairs, five seeds each):",
-            "",
-            "```bash",
-            *commands(missing),
-            "```",
-            "",
-            f"Planned: {cost_text(missing)}.",
-            "",
-        ]
+        lines += settling(missing, "To settle it, the runs")
     return lines
+
+
+def settling(missing: Sequence[tuple[str, str]], opening: str) -> list[str]:
+    """The commands that would make the `missing` runs, and their planned cost."""
+    return [
+        f"{opening} at the study's protocol that no counted record holds "
+        f"({len(missing)} agent-task pairs, five seeds each):",
+        "",
+        "```bash",
+        *commands(missing),
+        "```",
+        "",
+        f"Planned: {cost_text(missing)}.",
+        "",
+    ]
 
 
 def stale_text(stale: Sequence[tuple[str, str, int]], groups: Sequence[tuple[str, str]]) -> str:
@@ -828,19 +833,7 @@ def settle_all(claims: Sequence[Claim], index: dict) -> list[str]:
     )
     if not missing:
         return []
-    return [
-        "## Settling every claim",
-        "",
-        f"The runs at the study's protocol that the claims need and no counted record holds "
-        f"({len(missing)} agent-task pairs, five seeds each):",
-        "",
-        "```bash",
-        *commands(missing),
-        "```",
-        "",
-        f"Planned: {cost_text(missing)}.",
-        "",
-    ]
+    return ["## Settling every claim", "", *settling(missing, "The runs the claims need")]
 
 
 def render(evidence: Evidence, claims: Sequence[Claim] = CLAIMS) -> str:
