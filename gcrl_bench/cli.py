@@ -100,7 +100,12 @@ def _check_out(text: str) -> Path:
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {text}: a file, not a folder; give a results folder")
     if out.is_dir():
-        others = sorted(p.name for p in out.iterdir() if p.name not in (MARKER, "runs"))
+        # the marker's temp file: another command is writing the marker this moment
+        others = sorted(
+            p.name
+            for p in out.iterdir()
+            if p.name not in (MARKER, "runs") and not p.name.startswith(f".{MARKER}.")
+        )
         if not (out / MARKER).exists() and others and run_folders(out):  # a report beside runs
             raise ValueError(
                 f"--out {text}: holds gcrl-bench runs, but not their marker {MARKER}; if it is a "

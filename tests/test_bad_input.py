@@ -742,7 +742,7 @@ def test_run_refuses_a_run_that_report_calls_bad_with_report_s_message(
     finished_grid_run, tmp_path, capsys, monkeypatch
 ):
     # before: a success rate of 7.0 in final.json and epochs.json alike was skipped as finished
-    monkeypatch.setattr(report, "render_report", lambda results: results.root / "report.md")
+    monkeypatch.setattr(report, "render_report", lambda results, **_: results.root / "report.md")
     root, run = _copy_of(finished_grid_run, tmp_path)
     epochs = run.read_epochs()
     epochs[-1]["success_rate"] = 7.0

@@ -208,7 +208,9 @@ def write_run(root: Path, label: str, seed: int, commit: str, finished=True, **e
             "success_rate": 0.1 * e,
             "env_steps": 600 * e,
             "updates": 2000 * e,
+            "wall_time": 60.0 * e,
             "bias": {"isb_abs": 1.0, "tsb_abs": 2.0},
+            "train": {},
         }
         for e in (1, 2)
     ]
@@ -224,6 +226,7 @@ def write_run(root: Path, label: str, seed: int, commit: str, finished=True, **e
                 "updates": last["updates"],
                 "success_curve": [0.1, 0.2],
                 "bias": last["bias"],
+                "wall_time": last["wall_time"],
             },
         )
 
