@@ -863,12 +863,12 @@ def test_a_copy_is_refused_with_a_loss_added_dropped_or_changed(real):
 
 
 def test_honest_runs_share_few_of_their_measured_numbers():
-    # what keeps the copy check from refusing honest runs: on the committed board's 90 runs
-    # (9 agents, 2 tasks, 5 seeds) two share at most 3% of them
+    # what keeps the copy check from refusing honest runs: on the committed board's runs (the
+    # quick track's 90, then the lite track's) two share at most 3% of them
     board = Path(__file__).parents[1] / "leaderboard" / "submissions"
     runs = [run for path in board.glob("*/*.json") for run in json.loads(path.read_text())["runs"]]
     numbers = [validation.measured_numbers(run) for run in runs]
-    assert len(runs) == 90 and min(map(len, numbers)) >= 30
+    assert len(runs) >= 90 and min(map(len, numbers)) >= 30
     most = max(
         len(a & b) / min(len(a), len(b)) for i, a in enumerate(numbers) for b in numbers[i + 1 :]
     )
