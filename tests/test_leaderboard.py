@@ -1483,11 +1483,17 @@ def _smoke_rows(board: Path) -> tuple:
     return next(tb for tb in tracks if tb.track.name == "smoke").rows
 
 
-def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tmp_path, capsys):
+def _smoke_board(real: Path, tmp_path: Path) -> tuple[Path, Path]:
+    """A board folder holding the real smoke submission: (the board, the submission's path)."""
     board = tmp_path / "board"
     path = board / "submissions" / "smoke" / "her.json"
     path.parent.mkdir(parents=True)
     shutil.copy(real, path)
+    return board, path
+
+
+def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tmp_path, capsys):
+    board, path = _smoke_board(real, tmp_path)
     argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--record", "--dir", str(board)]
     assert main(argv) == 0
     assert "2 of 2 runs match" in capsys.readouterr().out
@@ -1506,10 +1512,7 @@ def test_a_recorded_verification_marks_the_entry_until_the_file_changes(real, tm
 
 
 def test_the_board_says_where_a_replay_matched_within_tolerances_only(real, tmp_path, capsys):
-    board = tmp_path / "board"
-    path = board / "submissions" / "smoke" / "her.json"
-    path.parent.mkdir(parents=True)
-    shutil.copy(real, path)
+    board, path = _smoke_board(real, tmp_path)
     argv = ["leaderboard", "verify", str(path), "--epochs", "2", "--record", "--dir", str(board)]
     assert main([*argv, "--check", "tolerance"]) == 0
     capsys.readouterr()
@@ -1523,10 +1526,7 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
 ):
     code = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": False}
     monkeypatch.setattr("gcrl_bench.verify.loaded_code", lambda: code)  # a clean checkout's
-    board = tmp_path / "board"
-    path = board / "submissions" / "smoke" / "her.json"
-    path.parent.mkdir(parents=True)
-    shutil.copy(real, path)
+    board, path = _smoke_board(real, tmp_path)
     record_path = board / "verified" / "smoke" / "her.json"
     replay = ["leaderboard", "verify", str(path), "--record", "--dir", str(board)]
 
@@ -1567,10 +1567,7 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
 def test_a_verification_record_of_runs_or_epochs_the_submission_lacks_stops_the_build(
     real, tmp_path
 ):
-    board = tmp_path / "board"
-    path = board / "submissions" / "smoke" / "her.json"
-    path.parent.mkdir(parents=True)
-    shutil.copy(real, path)
+    board, path = _smoke_board(real, tmp_path)
     forged = [
         {"task": "FetchReach", "seed": 111, "epochs": 2, "matches": True},
         {"task": "FetchReach", "seed": 111, "epochs": 2, "matches": True},
