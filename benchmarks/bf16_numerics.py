@@ -33,10 +33,10 @@ from torch.utils._python_dispatch import TorchDispatchMode
 
 from gcrl_bench.baselines.precision import cpu_has_bf16_units, update_precision
 from gcrl_bench.baselines.threads import set_torch_threads
-from gcrl_bench.budgets import get_budget, with_settings
 from gcrl_bench.envs import task_spec
-from gcrl_bench.plugins import agent_class, build_config
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.budgets import get_budget, with_settings
+from gcrl_bench.run.plugins import agent_class, build_config
+from gcrl_bench.run.trainer import Trainer
 
 aten = torch.ops.aten
 MATMULS = (aten.mm.default, aten.addmm.default, aten.bmm.default, aten.baddbmm.default)

@@ -41,11 +41,11 @@ from study_claims import (
     group_order,
 )
 
-from gcrl_bench.budgets import get_budget
+from gcrl_bench.board.submission import SubmissionError, read_submission
 from gcrl_bench.envs import UnknownNameError
-from gcrl_bench.records import RecordError, RunFolder, run_folders
-from gcrl_bench.submission import SubmissionError, read_submission
-from gcrl_bench.tables import fmt, md_table
+from gcrl_bench.report.tables import fmt, md_table
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.records import RecordError, RunFolder, run_folders
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "claims.md"
@@ -494,15 +494,15 @@ def commands(groups: Iterable[tuple[str, str]]) -> list[str]:
 
 
 def planned_seconds(groups: Iterable[tuple[str, str]]) -> float:
-    """The planner's estimate (gcrl_bench.schedule.estimate_seconds) summed over the five study
+    """The planner's estimate (gcrl_bench.run.schedule.estimate_seconds) summed over the five study
     seeds of every group: run time on one core of two."""
     return sum(run_seconds(task, label, seed) for task, label in groups for seed in STUDY_SEEDS)
 
 
 @functools.cache
 def run_seconds(task: str, label: str, seed: int) -> float:
-    from gcrl_bench.schedule import estimate_seconds  # imports the agents (torch)
-    from gcrl_bench.specs import RunSpec
+    from gcrl_bench.run.schedule import estimate_seconds  # imports the agents (torch)
+    from gcrl_bench.run.specs import RunSpec
 
     agent, n = agent_and_steps(label)
     return estimate_seconds(RunSpec(agent, task, seed, "paper", n))
@@ -788,7 +788,8 @@ def intro(evidence: Evidence) -> list[str]:
         "",
         *[f"- {line}" for line in excluded],
         *([""] if excluded else []),
-        "Costs are the project's planner's: `gcrl_bench.schedule.estimate_seconds(RunSpec(...))` "
+        "Costs are the project's planner's: "
+        "`gcrl_bench.run.schedule.estimate_seconds(RunSpec(...))` "
         "summed over the runs (each run on one core while a second shares the machine), "
         "halved for two runs at a time on 2 cores (`--jobs 2`). They count every run from its "
         "first epoch; a results folder that holds a shorter run's checkpoint continues it to 50 "

@@ -19,10 +19,10 @@ import json
 from pathlib import Path
 
 from gcrl_bench.baselines.threads import cpu
+from gcrl_bench.board.submission import load_submission
+from gcrl_bench.board.verify import bias_tolerance, select_runs, success_shift, success_tolerance
 from gcrl_bench.envs import task_spec
-from gcrl_bench.records import describe_cpu
-from gcrl_bench.submission import load_submission
-from gcrl_bench.verify import bias_tolerance, select_runs, success_shift, success_tolerance
+from gcrl_bench.run.records import describe_cpu
 
 
 def nudge_by_one_ulp(agent) -> None:
@@ -46,9 +46,9 @@ def replayed_records(agent: str, run: dict, ulp_noise: bool = False) -> list[dic
 
     import torch
 
-    from gcrl_bench.budgets import get_budget
-    from gcrl_bench.plugins import agent_class
-    from gcrl_bench.trainer import Trainer
+    from gcrl_bench.run.budgets import get_budget
+    from gcrl_bench.run.plugins import agent_class
+    from gcrl_bench.run.trainer import Trainer
 
     cls = agent_class(agent)
     submitted = run["epoch_records"]

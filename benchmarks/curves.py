@@ -16,7 +16,7 @@ import statistics
 from collections import defaultdict
 from pathlib import Path
 
-from gcrl_bench.records import RunFolder, run_folders
+from gcrl_bench.run.records import RunFolder, run_folders
 
 Curves = dict[str, dict[str, dict[int, list[dict]]]]  # task -> label -> seed -> epoch records
 

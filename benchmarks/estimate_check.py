@@ -17,9 +17,9 @@ import json
 import statistics
 from pathlib import Path
 
-from gcrl_bench.budgets import get_budget
-from gcrl_bench.schedule import estimate_seconds
-from gcrl_bench.specs import RunSpec
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.schedule import estimate_seconds
+from gcrl_bench.run.specs import RunSpec
 
 SUBMISSIONS = Path("leaderboard/submissions/quick")
 

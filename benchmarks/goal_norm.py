@@ -25,9 +25,9 @@ import numpy as np
 from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.baselines.normalizer import RunningNormalizer
 from gcrl_bench.baselines.sampler import normalizer_goals
-from gcrl_bench.collect import collect
 from gcrl_bench.envs import task_spec
-from gcrl_bench.trainer import seeded_envs
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.trainer import seeded_envs
 
 TASKS = ("FetchPush", "FetchPickAndPlace", "FetchSlide", "HandManipulateBlockRotateXYZ")
 RANDOM_EPISODES = 100  # Table 1: the episodes of random actions before learning

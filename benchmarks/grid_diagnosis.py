@@ -27,8 +27,8 @@ import torch
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.envs import task_spec
 from gcrl_bench.envs.grid import ACTION_NAMES, MOVES, STAY
-from gcrl_bench.plugins import agent_class
-from gcrl_bench.records import read_json
+from gcrl_bench.run.plugins import agent_class
+from gcrl_bench.run.records import read_json
 
 BUCKET = 5  # distances are grouped 1-4, 5-9, ...
 ON_GOAL = -1  # the goal cell has a group of its own: the only state where stay is right

@@ -37,11 +37,11 @@ from gcrl_bench.baselines.agents.mmher import MMHER, Dynamics, mmher_target
 from gcrl_bench.baselines.sampler import Batch, sample_windows
 from gcrl_bench.baselines.td3 import GoalTD3
 from gcrl_bench.baselines.threads import set_torch_threads
-from gcrl_bench.budgets import BUDGETS
 from gcrl_bench.envs import grid_task
 from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
-from gcrl_bench.plugins import agent_class, build_config
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.budgets import BUDGETS
+from gcrl_bench.run.plugins import agent_class, build_config
+from gcrl_bench.run.trainer import Trainer
 
 
 def with_critic_bootstrap(Agent: type[GoalTD3]) -> type[GoalTD3]:

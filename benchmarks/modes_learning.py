@@ -38,11 +38,11 @@ from bf16_numerics import simulated
 
 from gcrl_bench.baselines.precision import cpu_has_bf16_units
 from gcrl_bench.baselines.threads import set_torch_threads
-from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import TaskSpec, grid_task, task_spec
-from gcrl_bench.plugins import agent_class, build_config
-from gcrl_bench.records import RunFolder
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.budgets import Budget, get_budget, with_settings
+from gcrl_bench.run.plugins import agent_class, build_config
+from gcrl_bench.run.records import RunFolder
+from gcrl_bench.run.trainer import Trainer
 
 MODES = {  # name: (overlap, precision, compiled, bf16 products simulated in fp32)
     "serial fp32": (False, "fp32", False, False),

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
 from gcrl_bench.envs.sawyer import SUCCESS_DISTANCE
-from gcrl_bench.plugins import agent_class
-from gcrl_bench.records import RunFolder, read_json
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.plugins import agent_class
+from gcrl_bench.run.records import RunFolder, read_json
 
 MOVED = 0.01  # metres: a puck this far from its start was pushed
 BATCH = 50  # envs stepped in lockstep

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gcrl_bench.budgets import Budget
 from gcrl_bench.envs import task_spec
-from gcrl_bench.records import RunFolder, read_json
+from gcrl_bench.run.budgets import Budget
+from gcrl_bench.run.records import RunFolder, read_json
 
 
 def main() -> None:

@@ -25,10 +25,10 @@ import torch
 
 from gcrl_bench.baselines.agents.mmher import MMHER
 from gcrl_bench.baselines.td3 import GoalTD3
-from gcrl_bench.collect import collect
 from gcrl_bench.envs import task_spec
-from gcrl_bench.plugins import builtin_agents
-from gcrl_bench.trainer import seeded_envs
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.plugins import builtin_agents
+from gcrl_bench.run.trainer import seeded_envs
 
 AGENTS = builtin_agents()
 TD3_AGENTS = [name for name, Agent in AGENTS.items() if issubclass(Agent, GoalTD3)]

@@ -22,9 +22,9 @@ import numpy as np
 import torch
 
 from gcrl_bench.baselines.td3 import GoalTD3
-from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
-from gcrl_bench.plugins import agent_class
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.plugins import agent_class
 
 
 def raw_env_rate(task: str, steps: int) -> float:

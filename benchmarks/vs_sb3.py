@@ -38,10 +38,10 @@ import torch
 
 from gcrl_bench.baselines.compiled import compiler_missing
 from gcrl_bench.baselines.precision import cpu_has_bf16_units
-from gcrl_bench.budgets import get_budget
 from gcrl_bench.envs import task_spec
-from gcrl_bench.plugins import agent_class
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.plugins import agent_class
+from gcrl_bench.run.trainer import Trainer
 
 EPISODES, UPDATES, BATCH = 12, 40, 1024
 

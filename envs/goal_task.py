@@ -37,11 +37,13 @@ class GoalTask(gym.Wrapper):
         spec: TaskSpec,
         seed: int | None = None,
         raw_kwargs: dict[str, Any] | None = None,  # what `env` was built with, for `self.spec`
+        registered: bool = False,  # `spec` is the task table's own, under its Gymnasium id
     ):
         super().__init__(env)
         _check_spaces(env, spec)
         self.task = spec
         self._raw_kwargs = dict(raw_kwargs or {})
+        self._registered = registered
         self._goal_env = env.unwrapped
         self._elapsed = 0
         self._was_reset = False
@@ -90,10 +92,8 @@ class GoalTask(gym.Wrapper):
     def spec(self) -> EnvSpec | None:
         """The task's registration `gcrl_bench/<Task>-v0` with the kwargs the env was built with;
         None for a task that is not registered, such as `grid_task(9)`, or a variant of one."""
-        from gcrl_bench.envs.registry import task_spec  # the registry imports this module
-
         registered = gym.registry.get(self.task.gym_id)
-        if registered is None or task_spec(self.task.name) != self.task:
+        if registered is None or not self._registered:
             return None
         return dataclasses.replace(registered, kwargs={**registered.kwargs, **self._raw_kwargs})
 

@@ -180,7 +180,9 @@ def make(task: str | TaskSpec, seed: int | None = None, **kwargs: Any) -> GoalTa
             f"task: give its TaskSpec{example}"
         )
     seed = check_seed(spec.name, seed)
-    return GoalTask(spec.build_raw(**kwargs), spec, seed=seed, raw_kwargs=kwargs)
+    registered = _BY_NAME.get(spec.name) == spec
+    env = spec.build_raw(**kwargs)
+    return GoalTask(env, spec, seed=seed, raw_kwargs=kwargs, registered=registered)
 
 
 def __getattr__(attribute: str) -> Callable[..., GoalTask]:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from gcrl_bench.runner import run_one
+from gcrl_bench.run.runner import run_one
 
 
 @pytest.fixture

@@ -18,11 +18,13 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import cli, executors, records, report
-from gcrl_bench.budgets import BUDGETS
-from gcrl_bench.cli import main
-from gcrl_bench.executors import LocalExecutor
-from gcrl_bench.records import (
+from gcrl_bench.cli import main as cli
+from gcrl_bench.cli.main import main
+from gcrl_bench.report import document as report
+from gcrl_bench.run import executors, records
+from gcrl_bench.run.budgets import BUDGETS
+from gcrl_bench.run.executors import LocalExecutor
+from gcrl_bench.run.records import (
     MARKER,
     ROOT_ORPHAN_AGE_S,
     RecordError,
@@ -31,8 +33,8 @@ from gcrl_bench.records import (
     versions,
     write_json,
 )
-from gcrl_bench.runner import run_one
-from gcrl_bench.specs import RunSpec, resolved_config
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.specs import RunSpec, resolved_config
 
 PLUGINS = {
     "raises_agent": "raise RuntimeError('no GPU here')\n",
@@ -616,7 +618,7 @@ def test_more_threads_than_cores_is_noted_before_the_plan(
 def test_a_reader_that_goes_away_ends_the_listing_quietly():
     # `gcrl-bench list | head -2`: the pipe closes before the listing is written
     process = subprocess.Popen(
-        [sys.executable, "-m", "gcrl_bench.cli", "list"],
+        [sys.executable, "-m", "gcrl_bench.cli.main", "list"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )

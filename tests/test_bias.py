@@ -7,10 +7,10 @@ import pytest
 
 from gcrl_bench import envs
 from gcrl_bench.baselines.agent import Agent, AgentConfig
-from gcrl_bench.bias import SUMMARY_KEYS, bias_summary, shifting_bias, shooting_bias
-from gcrl_bench.budgets import get_budget
 from gcrl_bench.envs.grid import ACTION_NAMES, DOWN, LEFT, RIGHT, STAY, UP
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.bias import SUMMARY_KEYS, bias_summary, shifting_bias, shooting_bias
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.trainer import Trainer
 
 GAMMA = 0.5
 

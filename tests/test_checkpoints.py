@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-from gcrl_bench.checkpoints import CheckpointError, decode, encode
-from gcrl_bench.cli import main
-from gcrl_bench.records import RecordError, RunFolder
-from gcrl_bench.runner import run_one
-from gcrl_bench.specs import RunSpec
+from gcrl_bench.cli.main import main
+from gcrl_bench.run.checkpoints import CheckpointError, decode, encode
+from gcrl_bench.run.records import RecordError, RunFolder
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.specs import RunSpec
 
 
 def _without_wall_time(records):

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from scipy import stats
 
-from gcrl_bench.records import RunFolder, write_json
+from gcrl_bench.run.records import RunFolder, write_json
 
 ROOT = Path(__file__).resolve().parent.parent
 

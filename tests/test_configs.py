@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from gcrl_bench.cli import main
-from gcrl_bench.plugins import builtin_agents
-from gcrl_bench.specs import RunSpec, resolved_config
+from gcrl_bench.cli.main import main
+from gcrl_bench.run.plugins import builtin_agents
+from gcrl_bench.run.specs import RunSpec, resolved_config
 
 AGENTS = builtin_agents()
 

@@ -16,19 +16,19 @@ from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.baselines.compiled import compile_networks, compiler_missing
 from gcrl_bench.baselines.networks import mlp
 from gcrl_bench.baselines.precision import update_precision
-from gcrl_bench.budgets import get_budget
-from gcrl_bench.cli import main
-from gcrl_bench.collect import collect
+from gcrl_bench.board.submission import SubmissionError, bundle
+from gcrl_bench.cli.main import main
 from gcrl_bench.envs import make, task_spec
-from gcrl_bench.executors import WorkerPool
-from gcrl_bench.overlap import Collector, generator_from
-from gcrl_bench.records import RunFolder, read_json
-from gcrl_bench.runner import run_one
-from gcrl_bench.schedule import torch_threads_per_run
-from gcrl_bench.specs import RunSpec
-from gcrl_bench.submission import SubmissionError, bundle
-from gcrl_bench.tracks import get_track
-from gcrl_bench.trainer import Trainer
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.executors import WorkerPool
+from gcrl_bench.run.overlap import Collector, generator_from
+from gcrl_bench.run.records import RunFolder, read_json
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.schedule import torch_threads_per_run
+from gcrl_bench.run.specs import RunSpec
+from gcrl_bench.run.tracks import get_track
+from gcrl_bench.run.trainer import Trainer
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)
 needs_compiler = pytest.mark.skipif(
@@ -208,7 +208,7 @@ def test_a_bf16_update_keeps_parameters_optimizer_state_and_losses_in_fp32():
 def test_each_run_gets_its_share_of_the_cores_less_one_for_an_overlapping_runs_collector(
     monkeypatch,
 ):
-    monkeypatch.setattr("gcrl_bench.schedule.os.cpu_count", lambda: 16)
+    monkeypatch.setattr("gcrl_bench.run.schedule.os.cpu_count", lambda: 16)
     assert torch_threads_per_run(jobs=2) == 8
     assert torch_threads_per_run(jobs=2, overlap=True) == 7
     assert torch_threads_per_run(jobs=16, overlap=True) == 1  # never below one thread

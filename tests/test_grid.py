@@ -185,9 +185,9 @@ def test_grid_task_refuses_a_size_that_is_no_grid(size):
 
 def test_a_grid_of_another_size_trains_from_its_spec_alone():
     """grid_task(n) builds unregistered sizes; the trainer and a TD3 agent take the spec itself."""
-    from gcrl_bench.budgets import BUDGETS
-    from gcrl_bench.plugins import agent_class
-    from gcrl_bench.trainer import Trainer
+    from gcrl_bench.run.budgets import BUDGETS
+    from gcrl_bench.run.plugins import agent_class
+    from gcrl_bench.run.trainer import Trainer
 
     spec = envs.grid_task(6)
     assert spec.name not in envs.tasks()

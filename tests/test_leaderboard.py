@@ -15,13 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcrl_bench import leaderboard, submission, validation
 from gcrl_bench.baselines.threads import cpu
-from gcrl_bench.cli import main
-from gcrl_bench.envs import task_spec
-from gcrl_bench.records import PACKAGES, source_commit, write_json
-from gcrl_bench.tracks import TRACKS, run_score
-from gcrl_bench.verify import (
+from gcrl_bench.board import leaderboard, submission, validation
+from gcrl_bench.board.verify import (
     agent_code_notes,
     bias_tolerance,
     code_notes,
@@ -33,6 +29,10 @@ from gcrl_bench.verify import (
     verify,
     version_notes,
 )
+from gcrl_bench.cli.main import main
+from gcrl_bench.envs import task_spec
+from gcrl_bench.run.records import PACKAGES, source_commit, write_json
+from gcrl_bench.run.tracks import TRACKS, run_score
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
 VERSIONS = {name: "1.0" for name in PACKAGES}
@@ -244,7 +244,7 @@ def test_an_older_run_s_actor_loss_is_compared_as_it_was_averaged_then(real):
 
 
 def test_a_file_changed_while_it_is_replayed_is_not_recorded(real, tmp_path, capsys, monkeypatch):
-    from gcrl_bench import verify as verify_module
+    from gcrl_bench.board import verify as verify_module
 
     def verify_then_edit(document, *args, **kwargs):
         replays = verify(document, *args, **kwargs)
@@ -277,7 +277,7 @@ def test_a_bf16_run_is_no_run_of_a_built_in_under_its_name(real):
 
 
 def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monkeypatch):
-    from gcrl_bench.specs import RunSpec, resolved_config
+    from gcrl_bench.run.specs import RunSpec, resolved_config
 
     def run(task: str, seed: int, **changed) -> dict:
         config = resolved_config(RunSpec("wgcsl", task, seed))["config"]  # its task's defaults
@@ -299,7 +299,7 @@ def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monk
         "runs[0].config: lacks wgcsl's tau",
     ]
     # the CLI says so before it replays (the smoke track has one task: validate says it there)
-    monkeypatch.setattr("gcrl_bench.verify.settings_problems", lambda document: ["as above"])
+    monkeypatch.setattr("gcrl_bench.board.verify.settings_problems", lambda document: ["as above"])
     assert main(["leaderboard", "verify", str(real)]) == 1
     out = capsys.readouterr().out.splitlines()
     assert out == [
@@ -1203,8 +1203,9 @@ def test_a_wheel_install_validates_a_submission(valid, tmp_path):
     zipfile.ZipFile(wheel).extractall(installed)  # what pip puts in site-packages
     write_json(tmp_path / "good.json", valid)
     check = (
-        "import sys, gcrl_bench.submission as s; print(s.__file__); "
-        "from gcrl_bench.cli import main; sys.exit(main(['leaderboard', 'validate', 'good.json']))"
+        "import sys, gcrl_bench.board.submission as s; print(s.__file__); "
+        "from gcrl_bench.cli.main import main; "
+        "sys.exit(main(['leaderboard', 'validate', 'good.json']))"
     )
     done = subprocess.run(
         [sys.executable, "-c", check],
@@ -1467,7 +1468,7 @@ def test_build_refuses_a_missing_folder(tmp_path, capsys):
 
 
 def test_an_empty_leaderboard_lists_every_built_in_as_pending(tmp_path):
-    from gcrl_bench.plugins import builtin_agents
+    from gcrl_bench.run.plugins import builtin_agents
 
     (tmp_path / "submissions").mkdir()
     leaderboard.build(tmp_path)
@@ -1525,7 +1526,7 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
     real, tmp_path, capsys, monkeypatch
 ):
     code = {"commit": "0123456789abcdef0123456789abcdef01234567", "modified": False}
-    monkeypatch.setattr("gcrl_bench.verify.loaded_code", lambda: code)  # a clean checkout's
+    monkeypatch.setattr("gcrl_bench.board.verify.loaded_code", lambda: code)  # a clean checkout's
     board, path = _smoke_board(real, tmp_path)
     record_path = board / "verified" / "smoke" / "her.json"
     replay = ["leaderboard", "verify", str(path), "--record", "--dir", str(board)]
@@ -1804,7 +1805,7 @@ def test_build_writes_only_inside_its_folder_whole_files(board_folder, tmp_path)
 
 def test_an_unverified_entry_is_self_reported_and_ranks_below_every_verified_one():
     # before: a copy with noise on its numbers ranked first, shown only as "verified: no"
-    from gcrl_bench.leaderboard_html import page
+    from gcrl_bench.board.page import page
 
     better = synthetic_submission("better", lambda t, s: 1.0, track=QUICK)
     worse = synthetic_submission("worse", lambda t, s: 0.5, track=QUICK)

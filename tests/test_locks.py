@@ -10,9 +10,9 @@ import sys
 import pytest
 import torch
 
-from gcrl_bench.cli import main
-from gcrl_bench.locks import RunBusy, run_lock
-from gcrl_bench.records import RunFolder
+from gcrl_bench.cli.main import main
+from gcrl_bench.run.locks import RunBusy, run_lock
+from gcrl_bench.run.records import RunFolder
 
 GRID = [
     "run",
@@ -67,7 +67,7 @@ def test_a_command_skips_a_run_another_process_holds_and_trains_the_rest(tmp_pat
 
 def test_two_commands_on_one_results_folder_train_each_run_exactly_once(tmp_path):
     out = tmp_path / "results"
-    command = [sys.executable, "-m", "gcrl_bench.cli", *GRID, "--out", str(out)]
+    command = [sys.executable, "-m", "gcrl_bench.cli.main", *GRID, "--out", str(out)]
     first, second = (
         subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         for _ in range(2)

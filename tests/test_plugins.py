@@ -7,16 +7,16 @@ from pathlib import Path
 
 import pytest
 
-from gcrl_bench import plugins
-from gcrl_bench.cli import main
-from gcrl_bench.plugins import (
+from gcrl_bench.cli.main import main
+from gcrl_bench.run import plugins
+from gcrl_bench.run.plugins import (
     PluginError,
     agent_class,
     agent_entry_points,
     agent_source,
     builtin_agents,
 )
-from gcrl_bench.records import RunFolder
+from gcrl_bench.run.records import RunFolder
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "random_agent"
 
@@ -282,9 +282,9 @@ def test_check_tells_an_agent_that_repeats_and_resumes_from_one_that_does_not(
 
 def test_the_guides_shared_learner_example_gives_mhers_records(plugin_path):
     from gcrl_bench.baselines.agents.mher import MHER
-    from gcrl_bench.budgets import get_budget
     from gcrl_bench.envs import task_spec
-    from gcrl_bench.trainer import Trainer
+    from gcrl_bench.run.budgets import get_budget
+    from gcrl_bench.run.trainer import Trainer
 
     guide = (EXAMPLE.parents[1] / "docs" / "writing-an-agent.md").read_text()
     section = guide[guide.index("### On the shared learner") :]
@@ -300,7 +300,7 @@ def test_the_guides_shared_learner_example_gives_mhers_records(plugin_path):
 
 LIGHT_COMMANDS = """
 import sys
-from gcrl_bench.cli import main
+from gcrl_bench.cli.main import main
 codes = [main(["list"]), main(["run", "--agent", "her,hre"]), main(["run", "--task", "Fetchreach"])]
 print(codes, sorted(m for m in ("torch", "rliable", "scipy.stats") if m in sys.modules))
 """

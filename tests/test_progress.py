@@ -8,8 +8,8 @@ import os
 import pytest
 from rich.console import Console
 
-from gcrl_bench.cli import main
-from gcrl_bench.progress import EpochClock, ProgressDisplay, format_duration
+from gcrl_bench.cli.main import main
+from gcrl_bench.run.progress import EpochClock, ProgressDisplay, format_duration
 
 RUN = "her on FetchReach, seed 111"
 OTHER = "mher-n3 on SawyerReachXYZ, seed 222"
@@ -120,7 +120,7 @@ def test_a_run_to_a_pipe_prints_its_plan_and_epochs(tmp_path, capsys, monkeypatc
             report({"kind": "done", "run": spec.describe(), "final": final})
         return [final for _ in specs]
 
-    monkeypatch.setattr("gcrl_bench.schedule.run_many", run_many)
+    monkeypatch.setattr("gcrl_bench.run.schedule.run_many", run_many)
     out = str(tmp_path / "results")
     args = ["run", "--task", "GridEmpty25", "--seed", "1", "--budget", "smoke", "--out", out]
     assert main([*args, "--no-report"]) == 0

@@ -14,14 +14,14 @@ from pathlib import Path
 import pytest
 import torch
 
-from gcrl_bench import executors
-from gcrl_bench.checkpoints import decode
-from gcrl_bench.cli import main
-from gcrl_bench.locks import holder
-from gcrl_bench.records import RunFolder, open_results
-from gcrl_bench.runner import run_one
-from gcrl_bench.schedule import _outcome
-from gcrl_bench.specs import RunSpec
+from gcrl_bench.cli.main import main
+from gcrl_bench.run import executors
+from gcrl_bench.run.checkpoints import decode
+from gcrl_bench.run.locks import holder
+from gcrl_bench.run.records import RunFolder, open_results
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.schedule import _outcome
+from gcrl_bench.run.specs import RunSpec
 
 try:
     import ray  # noqa: F401
@@ -112,7 +112,7 @@ def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoi
     command = [
         sys.executable,
         "-m",
-        "gcrl_bench.cli",
+        "gcrl_bench.cli.main",
         *SMOKE,
         "--agent",
         "her",
@@ -208,7 +208,7 @@ def test_sigterm_to_a_ray_driver_cancels_its_tasks_and_leaves_the_run_resumable(
     command = [
         sys.executable,
         "-m",
-        "gcrl_bench.cli",
+        "gcrl_bench.cli.main",
         *SMOKE,
         "--agent",
         "her",

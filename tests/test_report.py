@@ -1,5 +1,5 @@
 """The report on synthetic run records: its numbers against rliable's and by hand, its listing of
-unfinished and corrupt runs. No training: records are written with gcrl_bench.records."""
+unfinished and corrupt runs. No training: records are written with gcrl_bench.run.records."""
 
 from __future__ import annotations
 
@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 from rliable import library, metrics
 
-from gcrl_bench import scoring
 from gcrl_bench.baselines.agents.her import HER
-from gcrl_bench.cli import main
-from gcrl_bench.records import FORMAT, RecordError, RunFolder, write_json
-from gcrl_bench.report import final_success, load_results, write_report
-from gcrl_bench.scoring import aggregate_scores
-from gcrl_bench.tables import ranked
+from gcrl_bench.board.leaderboard import reference_runs
+from gcrl_bench.cli.main import main
+from gcrl_bench.report import scoring
+from gcrl_bench.report.document import final_success, load_results, write_report
+from gcrl_bench.report.scoring import aggregate_scores
+from gcrl_bench.report.tables import ranked
+from gcrl_bench.run.records import FORMAT, RecordError, RunFolder, write_json
 
 REPS = 200  # bootstrap resamples: enough to compare numbers, fast
 AGENTS = ("her", "mher-n3", "br-mher-n3")
@@ -55,7 +56,7 @@ def bias(value: float) -> dict:
 def write_run(
     root, task, agent, seed, curve, with_bias=True, finished=True, budget=BUDGET
 ) -> RunFolder:
-    """A run's records as gcrl_bench.runner writes them, with `curve` its success per epoch."""
+    """A run's records as gcrl_bench.run.runner writes them, with `curve` its success per epoch."""
     folder = RunFolder(root, task, agent, seed)
     write_json(
         folder.config,
@@ -305,7 +306,7 @@ def test_a_plugin_alone_is_compared_with_the_boards_reference_runs(tmp_path):
     for task in ("FetchReach", "SawyerReachXYZ"):
         for seed in SEEDS[:2]:
             write_run(tmp_path, task, "my_agent.Mine", seed, [1.0] * 5, budget=QUICK)
-    text = write_report(tmp_path, reps=REPS, draw=False).read_text()
+    text = write_report(tmp_path, reps=REPS, draw=False, board=reference_runs).read_text()
     improvement = text[text.index("## Probability of improvement") :]
     assert "over br-mher-n3 (board)" in improvement and "track quick" in improvement
     # always at full success beats BR-MHER's runs on every task but ties on FetchReach's best
@@ -500,7 +501,7 @@ def test_another_tools_runs_folder_is_not_reported_on(tmp_path):
 
 
 def test_an_agent_keeps_its_colour_and_marker_in_every_plot():
-    from gcrl_bench.plots import BUILTIN_STYLES, agent_styles
+    from gcrl_bench.report.plots import BUILTIN_STYLES, agent_styles
 
     report = agent_styles(["br-mher-n3", "her", "my_agent.Mine"])
     board = agent_styles(["her", "mher-n3", "br-mher-n3", "wgcsl", "my_agent.Mine"])

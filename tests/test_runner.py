@@ -12,13 +12,20 @@ from pathlib import Path
 import pytest
 
 from gcrl_bench.baselines.agents.her import HER
-from gcrl_bench.cli import main
-from gcrl_bench.locks import run_lock
-from gcrl_bench.records import FORMAT, RecordError, RunFolder, open_results, read_json, write_json
-from gcrl_bench.runner import run_one
-from gcrl_bench.schedule import epochs_done
-from gcrl_bench.specs import RunSpec, parse_seeds
-from gcrl_bench.verify import resume_notes
+from gcrl_bench.board.verify import resume_notes
+from gcrl_bench.cli.main import main
+from gcrl_bench.run.locks import run_lock
+from gcrl_bench.run.records import (
+    FORMAT,
+    RecordError,
+    RunFolder,
+    open_results,
+    read_json,
+    write_json,
+)
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.schedule import epochs_done
+from gcrl_bench.run.specs import RunSpec, parse_seeds
 
 SMOKE_3_EPOCHS = (("epochs", "3"),)
 
@@ -135,7 +142,7 @@ def test_a_run_resumed_on_another_setup_keeps_the_earlier_one_with_its_epochs(
     stop_run_after(spec, tmp_path, epoch=2)  # the same setup: nothing to keep
     assert "earlier_setups" not in read_json(folder.config)
     other = {"commit": "f" * 40, "modified": False}
-    monkeypatch.setattr("gcrl_bench.runner.loaded_code", lambda: other)
+    monkeypatch.setattr("gcrl_bench.run.runner.loaded_code", lambda: other)
     run_one(spec, tmp_path)
     config = read_json(folder.config)
     assert config["code"] == other
@@ -169,7 +176,7 @@ def _finals(root: Path) -> dict[Path, tuple[float, str]]:
 
 def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path, capsys):
     out = tmp_path / "results"
-    command = [sys.executable, "-m", "gcrl_bench.cli", *SUITE, "--out", str(out)]
+    command = [sys.executable, "-m", "gcrl_bench.cli.main", *SUITE, "--out", str(out)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 240
     interrupted = None
@@ -241,7 +248,7 @@ def _start_parallel_runs(out: Path, seeds: str = "3") -> subprocess.Popen:
     command = [
         sys.executable,
         "-m",
-        "gcrl_bench.cli",
+        "gcrl_bench.cli.main",
         "run",
         "--agent",
         "her",
@@ -337,7 +344,7 @@ def test_sigterm_to_a_parallel_command_with_one_run_exits_within_10_s_resumable(
 
 def test_runs_record_the_code_their_process_began_with(tmp_path, monkeypatch):
     # a command trains for hours; a commit made meanwhile is not the code its process imported
-    from gcrl_bench import records
+    from gcrl_bench.run import records
 
     commits = iter(
         [{"commit": "a" * 40, "modified": False}, {"commit": "b" * 40, "modified": False}]
@@ -358,7 +365,7 @@ def test_runs_record_the_code_their_process_began_with(tmp_path, monkeypatch):
 def test_the_estimate_counts_the_random_episodes_once_and_the_epochs_left():
     """Random episodes (MMHER's 500) are collected once, before the first epoch; a resumed run
     has only its remaining epochs left, each costing the same."""
-    from gcrl_bench.schedule import _STEPS_PER_SECOND, estimate_seconds
+    from gcrl_bench.run.schedule import _STEPS_PER_SECOND, estimate_seconds
 
     def spec(random_episodes):
         return RunSpec(
@@ -375,7 +382,7 @@ def test_the_estimate_counts_the_random_episodes_once_and_the_epochs_left():
 
 
 def test_the_estimate_prices_an_agent_s_update_by_its_target_and_window():
-    from gcrl_bench.schedule import estimate_seconds
+    from gcrl_bench.run.schedule import estimate_seconds
 
     def update_seconds(agent, steps):  # the same env steps: runs differ in their updates
         spec = RunSpec(agent, "FetchReach", 111, "quick", steps, (("random_episodes", "0"),))

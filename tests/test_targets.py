@@ -19,9 +19,9 @@ from gcrl_bench.baselines.agents.tmher_lambda import tmher_lambda_target
 from gcrl_bench.baselines.buffer import Episodes
 from gcrl_bench.baselines.sampler import Batch
 from gcrl_bench.baselines.targets import truncated_length
-from gcrl_bench.collect import collect
 from gcrl_bench.envs import make, task_spec
-from gcrl_bench.plugins import builtin_agents
+from gcrl_bench.run.collect import collect
+from gcrl_bench.run.plugins import builtin_agents
 
 GAMMA, LAM, T = 0.5, 0.5, 4
 V = torch.tensor([100.0, -4.0, -2.0, -1.0, -8.0])  # Q'(s_k); s_0 is never bootstrapped

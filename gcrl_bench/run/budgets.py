@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from gcrl_bench.envs import TaskSpec, UnknownNameError
+from gcrl_bench.run.settings import parse_value  # the agents' settings read the same way
 
 _OPTIONAL = ("cycles_per_epoch", "max_random_episodes")  # None has a meaning for these
 _LEAST = {
@@ -95,8 +96,6 @@ def get_budget(name: str) -> Budget:
 
 def with_settings(budget: Budget, settings: dict[str, str]) -> Budget:
     """The budget with `--set` fields applied (typed text, checked by Budget itself)."""
-    from gcrl_bench.plugins import parse_value  # the agents' settings read the same way
-
     values = {
         key: parse_value(key, text, int, optional=key in _OPTIONAL)
         for key, text in settings.items()

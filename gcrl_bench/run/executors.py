@@ -19,9 +19,9 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import RecordError
-from gcrl_bench.runner import Event, run_one
-from gcrl_bench.specs import RunSpec
+from gcrl_bench.run.records import RecordError, loaded_code
+from gcrl_bench.run.runner import Event, run_one
+from gcrl_bench.run.specs import RunSpec
 
 RAY_RETRIES = 2  # a run whose worker or node is lost starts again this often, from its checkpoint
 INSTALL_RAY = 'pip install -e ".[bench,ray]"'
@@ -112,8 +112,6 @@ def post(event: Any) -> None:
 def _start_worker(queue, threads: int | None) -> None:
     """A pool worker: leaves Ctrl-C to the driver, and ends with it."""
     global _worker_queue
-    from gcrl_bench.baselines.threads import set_torch_threads
-    from gcrl_bench.records import loaded_code
 
     # Ctrl-C reaches the whole process group; the driver ends the workers, and a worker's own
     # KeyboardInterrupt would only print a traceback
@@ -121,6 +119,8 @@ def _start_worker(queue, threads: int | None) -> None:
     _exit_with_parent()
     _worker_queue = queue
     if threads is not None:
+        from gcrl_bench.baselines.threads import set_torch_threads  # imports torch
+
         set_torch_threads(threads)
     loaded_code()  # pinned as the worker imports the code (inherited where it forks)
 
@@ -238,10 +238,9 @@ class _Mailbox:
 def _run_ray(spec: RunSpec, root: Path, threads: int, mailbox) -> dict:
     import ray
 
-    from gcrl_bench.baselines.threads import set_torch_threads
-    from gcrl_bench.records import loaded_code
-
     check_results_writable(root)
+    from gcrl_bench.baselines.threads import set_torch_threads  # imports torch
+
     set_torch_threads(threads)
     loaded_code()  # a worker serves the whole command: the code as it first imported it
     sent = []

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from gcrl_bench.runner import Event
+from gcrl_bench.run.runner import Event
 
 
 def count(n: int, noun: str) -> str:

@@ -1,6 +1,6 @@
 """Plots of computed scores and curves, as PNG files (matplotlib's Agg backend, no display).
 
-Every function takes what gcrl_bench.scoring computed and a path; none computes a statistic.
+Every function takes what gcrl_bench.report.scoring computed and a path; none computes a statistic.
 Each agent keeps one colour and marker in every plot of a report and of the board
 (`agent_styles`): the nine built-ins a fixed one each, any other agent one of the others,
 chosen from its name.
@@ -21,6 +21,8 @@ matplotlib.use("Agg")  # files only; must come before pyplot is imported
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FormatStrFormatter, MaxNLocator  # noqa: E402
+
+from gcrl_bench.run.records import unwritable
 
 Curve = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # x, mean, low, high: [epochs] each
 DPI = 130
@@ -74,8 +76,6 @@ def agent_styles(agents: Sequence[str]) -> dict[str, Style]:
 
 
 def _save(fig, path: Path) -> Path:
-    from gcrl_bench.records import unwritable
-
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=DPI, bbox_inches="tight")

@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from gcrl_bench.envs import task_spec
-from gcrl_bench.locks import run_lock
-from gcrl_bench.plugins import agent_class, agent_source
-from gcrl_bench.records import (
+from gcrl_bench.run.locks import run_lock
+from gcrl_bench.run.plugins import agent_class, agent_source
+from gcrl_bench.run.records import (
     MARKER,
     RecordError,
     RunFolder,
@@ -23,11 +23,9 @@ from gcrl_bench.records import (
     write_atomic,
     write_json,
 )
-from gcrl_bench.specs import RunSpec, resolved_config
-from gcrl_bench.tensorboard import TensorBoardLog
-
-if TYPE_CHECKING:
-    from gcrl_bench.trainer import Trainer  # imported where used: it imports torch
+from gcrl_bench.run.specs import RunSpec, resolved_config
+from gcrl_bench.run.tensorboard import TensorBoardLog
+from gcrl_bench.run.trainer import Trainer  # imported where used: it imports torch
 
 # {"kind": "start" | "epoch" | "done" | "skip" | "error" | "busy", "run": label, ...}
 Event = dict[str, Any]
@@ -58,8 +56,7 @@ def _keep_error(folder: RunFolder, error: Exception) -> None:
 
 
 def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> dict:
-    from gcrl_bench.baselines.threads import cpu, torch_threads
-    from gcrl_bench.trainer import Trainer  # imports the learner
+    from gcrl_bench.baselines.threads import cpu, torch_threads  # imports torch
 
     folder = RunFolder(root, spec.task, spec.label, spec.seed)
     wanted = resolved_config(spec)

@@ -2,12 +2,12 @@
 
 Submissions live in submissions/<track>/<name>.json, verification records (gcrl-bench
 leaderboard verify --record) in verified/<track>/<name>.json. Each submission is validated first
-(gcrl_bench.validation); one invalid file stops the build with every problem of every file. The
-board has one ranked table per track, scored by the track's score (gcrl_bench.tracks): per task
+(board.validation); one invalid file stops the build with every problem of every file. The
+board has one ranked table per track, scored by the track's score (run.tracks): per task
 the mean over seeds with its Student-t interval, across tasks rliable's IQM, mean, median and
 optimality gap with stratified-bootstrap intervals, ranked by IQM, an entry that no replay
-verified (self-reported) below every verified one. Writes README.md, plots/ (gcrl_bench.plots)
-and index.html (gcrl_bench.leaderboard_html), all deterministic: the same files give the same
+verified (self-reported) below every verified one. Writes README.md, plots/ (report.plots)
+and index.html (board.page), all deterministic: the same files give the same
 board. Built-in agents without a submission on a listed track are named as
 pending there, never given numbers.
 """
@@ -21,105 +21,34 @@ from pathlib import Path
 
 import numpy as np
 
-from gcrl_bench import scoring
-from gcrl_bench.records import RecordError, read_json
-from gcrl_bench.submission import SubmissionError, read_submission
-from gcrl_bench.tables import fmt, fmt_estimate, md_link, md_table, md_text, ranked
-from gcrl_bench.tracks import LISTED, SCORE_LABELS, SCORES, TRACKS, Track, run_score
-from gcrl_bench.validation import claimed_builtin, copies, grouped, measured_numbers, validate
-from gcrl_bench.verify import digest
+from gcrl_bench.board.page import page
+from gcrl_bench.board.standings import (
+    SELF_REPORTED,
+    Board,
+    Estimate,
+    Row,
+    TrackBoard,
+    Verification,
+    pending_note,
+    shared_note,
+    track_note,
+)
+from gcrl_bench.board.submission import SubmissionError, read_submission
+from gcrl_bench.board.validation import claimed_builtin, copies, grouped, measured_numbers, validate
+from gcrl_bench.board.verify import digest
+from gcrl_bench.report import plots, scoring
+from gcrl_bench.report.document import Reference
+from gcrl_bench.report.plots import base_name
+from gcrl_bench.report.tables import fmt, md_link, md_table, md_text, ranked
+from gcrl_bench.run.plugins import builtin_agents
+from gcrl_bench.run.records import CHECKOUT, RecordError, read_json, write_atomic
+from gcrl_bench.run.tracks import LISTED, TRACKS, Track, run_score
 
 BUILD_REPS = 2000  # bootstrap resamples per interval
-SELF_REPORTED = "self-reported"  # the verified cell of an entry no replay has verified
 
 
 class LeaderboardError(ValueError):
     """Submissions that cannot go on the leaderboard; the message lists every problem."""
-
-
-@dataclass(frozen=True)
-class Estimate:
-    value: float
-    low: float  # nan: no interval
-    high: float
-
-    def __str__(self) -> str:
-        return fmt_estimate(self.value, self.low, self.high)
-
-
-@dataclass(frozen=True)
-class Verification:
-    """How much of a submission a recorded replay confirmed: so many of its runs, each for its
-    first so many epochs, with identical records."""
-
-    runs: int
-    total_runs: int
-    epochs: int  # the fewest any replayed run was replayed for
-    total_epochs: int
-    setup: str  # what replayed them: "torch 2.13.0+cpu, mujoco 3.3.0, numpy 2.4.6, AVX2 kernels"
-    exact: bool = True  # every replayed run came back identical, not only within tolerances
-
-    @property
-    def coverage(self) -> str:
-        """The board's cell: yes for every run to its last epoch, else the share replayed; with
-        "within tolerances" where some came back close rather than identical."""
-        if (self.runs, self.epochs) == (self.total_runs, self.total_epochs):
-            share = "yes"
-        else:
-            share = f"{self.runs}/{self.total_runs} runs, {self.epochs}/{self.total_epochs} epochs"
-        return share if self.exact else f"{share} (within tolerances)"
-
-    @property
-    def share(self) -> float:
-        """The share of the submission's run-epochs that the replay made again."""
-        return self.runs * self.epochs / (self.total_runs * self.total_epochs)
-
-    def __str__(self) -> str:
-        return (
-            f"{self.runs} of {self.total_runs} runs x {self.epochs} of {self.total_epochs} "
-            f"epochs ({self.setup})"
-        )
-
-
-@dataclass(frozen=True)
-class Row:
-    """One submission on its track's table."""
-
-    rank: int
-    name: str
-    label: str
-    agent: str
-    authors: tuple[str, ...]
-    link: str
-    description: str
-    seeds: int  # runs per task in the aggregates
-    aggregates: dict[str, Estimate]  # scoring.METRICS -> estimate
-    tasks: dict[str, Estimate]  # task -> mean score over seeds and its interval
-    isb: float  # mean over tasks of the per-task mean final ISB; nan without a Q function
-    tsb: float
-    verified: Verification | None
-
-    @property
-    def verified_cell(self) -> str:
-        """The board's verified cell: yes, the share a replay made again, or self-reported."""
-        return self.verified.coverage if self.verified else SELF_REPORTED
-
-
-@dataclass(frozen=True)
-class TrackBoard:
-    track: Track
-    rows: tuple[Row, ...]  # verified ones first, each group ranked by IQM
-    pending: tuple[str, ...]  # built-in agents with no submission on this track yet
-
-    def plot(self, kind: str) -> str:
-        return f"plots/{self.track.name}-{kind}.png"
-
-
-@dataclass(frozen=True)
-class Board:
-    tracks: tuple[TrackBoard, ...]  # those with submissions first; listed ones, then others
-    reps: int
-    seed: int
 
 
 @dataclass(frozen=True)
@@ -283,8 +212,6 @@ def _verification_problems(runs: object, epochs_of: dict[tuple[str, int], int]) 
 
 def pending_builtins(documents: Sequence[dict]) -> tuple[str, ...]:
     """The built-in agents (gcrl-bench's entry points) that no submission is named for."""
-    from gcrl_bench.plugins import builtin_agents
-
     submitted = {claimed_builtin(d["name"]) for d in documents}
     return tuple(name for name in builtin_agents() if name not in submitted)
 
@@ -384,8 +311,6 @@ def draw_plots(
     entries: Sequence[Entry], board: TrackBoard, folder: Path, reps: int, seed: int
 ) -> list[Path]:
     """rliable's interval estimates and performance profiles of one track's submissions."""
-    from gcrl_bench import plots
-
     if not board.rows:
         return []
     own = [e.document for e in entries if e.document["track"] == board.track.name]
@@ -429,38 +354,6 @@ def draw_plots(
 
 
 # -- Markdown --------------------------------------------------------------------------------------
-def track_note(board: TrackBoard) -> str:
-    """A track's own lines: what it runs and what it ranks by (`shared_note` says the rest)."""
-    track = board.track
-    seeds = ", ".join(map(str, track.seeds))
-    return (
-        f"{track.about.capitalize()}: {', '.join(track.tasks)} at the {track.budget_text} "
-        f"budget, seeds {seeds}. Ranked by the IQM of {SCORE_LABELS[track.score]}."
-    )
-
-
-def shared_note(reps: int, seed: int) -> str:
-    """What every track's table shows, in words: said once on the page."""
-    return (
-        f"Each track ranks its submissions by one score: {SCORES['final']}, or "
-        f"{SCORES['auc']}. IQM, mean, median and optimality gap (the mean shortfall from a "
-        "score of 1; lower is better) are rliable's aggregates over every run, with 95% "
-        f"stratified-bootstrap intervals ({reps} resamples, numpy seeded with {seed}). A task's "
-        "column is the mean score over seeds with its 95% Student-t interval. ISB and TSB are "
-        "the shooting and shifting biases of the last epoch's test episodes, averaged over "
-        "seeds, then over tasks, so biases of opposite sign can cancel; they also reflect where "
-        "a critic started (WGCSL's near -T), so read them with the success rate, not as a "
-        "ranking (docs/metrics.md); n/a for agents without a Q function. Verified: yes where "
-        "`gcrl-bench leaderboard verify` replayed every run of the submission to its last epoch "
-        "with identical epoch records (wall times aside) or, on other CPU kernels, within the "
-        "tolerance check's bounds, otherwise the share of runs and epochs it replayed; what is "
-        f"not replayed is as submitted. {SELF_REPORTED.capitalize()}: no replay has verified it; "
-        "such an entry ranks below every verified one. A replay shows that the code makes the "
-        "records from the track's seeds; it cannot rule out a seed (or a setting) picked from "
-        "many tries."
-    )
-
-
 def markdown(board: Board) -> str:
     md = [
         "# gcrl-bench leaderboard",
@@ -528,15 +421,6 @@ def _details(tb: TrackBoard) -> list[str]:
     return md_table(["agent", "label", "--agent", "authors", "description", "verified"], rows)
 
 
-def pending_note(tb: TrackBoard) -> str:
-    if not tb.pending:
-        return ""
-    return (
-        f"Pending, no submission yet: {', '.join(tb.pending)}. Their runs: "
-        f"`{tb.track.command()}`, then `gcrl-bench submit RESULTS --track {tb.track.name} ...`."
-    )
-
-
 # -- building --------------------------------------------------------------------------------------
 def build(
     folder: Path, reps: int = BUILD_REPS, seed: int = scoring.BOOTSTRAP_SEED, draw: bool = True
@@ -545,9 +429,6 @@ def build(
     submissions and `draw`; returns the paths written. Each file is written atomically, only
     inside `folder`, and only once every submission has been read and every page made: a
     problem leaves the board as it was."""
-    from gcrl_bench.leaderboard_html import page
-    from gcrl_bench.records import write_atomic
-
     if reps < 1:
         raise ValueError(f"--reps {reps}: the bootstrap needs at least 1 resample (2000 default)")
     folder = Path(folder)
@@ -585,3 +466,27 @@ def _check_plots_folder(folder: Path) -> None:
             f"{plots} is {what}; build writes only inside {folder}: replace it with a folder "
             "(or remove it, and build makes one)"
         )
+
+
+# -- the board's runs as a report's reference ------------------------------------------------------
+def reference_runs(name: str, track: Track | None) -> Reference | str:
+    """The checkout board's submission of built-in `name` on `track`, as the report's Reference;
+    or a str that says why there is none."""
+    board = CHECKOUT / "leaderboard"
+    if track is None:
+        return "its runs are of no track's budget, so the board has no runs to compare with"
+    if not (board / "submissions").is_dir():
+        return "this gcrl-bench is no checkout of the repository, so it has no leaderboard"
+    for path in sorted((board / "submissions" / track.name).glob("*.json")):
+        try:
+            document = read_submission(path)
+            if base_name(document["name"]) != name or document["track"] != track.name:
+                continue
+            scores: dict[tuple[str, str], dict[int, float]] = {}
+            for run in document["runs"]:
+                key = (run["task"], f"{document['name']} (board)")
+                scores.setdefault(key, {})[run["seed"]] = run_score(track, run["success_curve"])
+        except (SubmissionError, KeyError, TypeError):  # not the board's to vouch for
+            continue
+        return Reference(f"{document['name']} (board)", scores)
+    return f"the board has no {name} runs on track {track.name}"

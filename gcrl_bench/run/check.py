@@ -18,10 +18,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from gcrl_bench.records import RunFolder, differing_fields
-from gcrl_bench.runner import run_one
-from gcrl_bench.specs import RunSpec
-from gcrl_bench.verify import IGNORED
+from gcrl_bench.run.records import MACHINE_FIELDS, RunFolder, differing_fields
+from gcrl_bench.run.runner import run_one
+from gcrl_bench.run.specs import RunSpec
 
 
 @dataclass(frozen=True)
@@ -96,7 +95,7 @@ def _compare(expected: _Run, got: _Run | str) -> str | None:
     if len(got.records) != len(expected.records):
         return f"{len(got.records)} epochs recorded, against {len(expected.records)}"
     for epoch, (a, b) in enumerate(zip(expected.records, got.records, strict=True), 1):
-        if found := differing_fields(a, b, IGNORED):
+        if found := differing_fields(a, b, MACHINE_FIELDS):
             field, x, y = found[0]
             more = f" (and {len(found) - 1} more fields)" if len(found) > 1 else ""
             return f"differs at epoch {epoch}, {field}: {x!r} then {y!r}{more}"

@@ -28,9 +28,19 @@ from pathlib import Path
 from statistics import NormalDist
 from typing import Any, Literal
 
-from gcrl_bench.records import describe_cpu, differing_fields, loaded_code, versions
+from gcrl_bench.envs import task_spec
+from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.executors import WorkerPool, post
+from gcrl_bench.run.plugins import agent_class, agent_source, build_config
+from gcrl_bench.run.records import (
+    MACHINE_FIELDS,
+    describe_cpu,
+    differing_fields,
+    loaded_code,
+    versions,
+)
+from gcrl_bench.run.trainer import Trainer
 
-IGNORED = ("wall_time",)  # the only field of an epoch record that depends on the machine
 Check = Literal["exact", "tolerance"]
 Mode = Literal["exact", "tolerance", "auto"]  # auto: exact if identical, else tolerance
 CHECKS = {
@@ -153,9 +163,6 @@ def settings_problems(document: dict) -> list[str]:
     more and no fewer, and where its defaults depend on the task, the runs on each task differ
     from them (n aside) in the same settings, by the same values. The problems where they do not
     (runs tuned per task under one label: one line per way they differ)."""
-    from gcrl_bench.envs import task_spec
-    from gcrl_bench.plugins import agent_class, build_config
-
     agent = agent_class(document["agent"])
     fields = {f.name for f in dataclasses.fields(agent.Config)}
     problems = []
@@ -203,20 +210,15 @@ def replay(
     epoch replayed."""
     import torch
 
-    from gcrl_bench.budgets import get_budget
-    from gcrl_bench.envs import task_spec
-    from gcrl_bench.plugins import agent_class
-    from gcrl_bench.trainer import Trainer
-
     cls = agent_class(agent)
     config = cls.Config(**run["config"])
     submitted = run["epoch_records"][:epochs]
     budget = dataclasses.replace(get_budget(run["budget"]["name"]), epochs=len(submitted))
-    ignored, factor = IGNORED, None
+    ignored, factor = MACHINE_FIELDS, None
     if "code" not in run:  # made before TD3's actor loss was the mean of its own steps
         factor = actor_loss_before_code(config, budget.batches_per_cycle)
         if factor is None:
-            ignored = (*IGNORED, "actor_loss")
+            ignored = (*MACHINE_FIELDS, "actor_loss")
     threads = torch.get_num_threads()
     torch.set_num_threads(run.get("torch_threads") or 1)
     try:
@@ -247,8 +249,6 @@ def replay(
 
 def _replay_posting(agent: str, run: dict, epochs: int, mode: Mode) -> Replay:
     """`replay` in a pool worker, which posts each epoch replayed to the driver."""
-    from gcrl_bench.executors import post
-
     return replay(agent, run, epochs, lambda epoch: post((run["task"], run["seed"], epoch)), mode)
 
 
@@ -391,7 +391,6 @@ def verify(
             replays.append(replay(agent, run, epochs, on_run_epoch, mode(run)))
             report(replays[-1])
         return replays
-    from gcrl_bench.executors import WorkerPool
 
     with WorkerPool(min(jobs, len(chosen))) as workers:
         futures = [workers.submit(_replay_posting, agent, run, epochs, mode(run)) for run in chosen]
@@ -408,8 +407,7 @@ def verify(
 def verification_record(sha256: str, document: dict, replays: Sequence[Replay]) -> dict:
     """What the board shows of a verification: which file (the SHA-256 of the bytes replayed),
     which runs, with which versions and code, on which CPU."""
-    from gcrl_bench.baselines.threads import cpu
-    from gcrl_bench.plugins import agent_class, agent_source
+    from gcrl_bench.baselines.threads import cpu  # imports torch
 
     plugin = agent_source(agent_class(document["agent"]))
     return {

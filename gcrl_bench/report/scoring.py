@@ -1,6 +1,6 @@
 """Scores from final success rates: per-task intervals over seeds and rliable aggregates.
 
-Pure functions over numbers and arrays; nothing here reads records (gcrl_bench.report does).
+Pure functions over numbers and arrays; nothing here reads records (report.document does).
 Score arrays follow rliable: one array per agent of shape (runs, tasks), runs being seeds.
 Success rates lie in [0, 1] already, so they are the normalized scores as they are.
 

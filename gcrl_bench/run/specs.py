@@ -9,10 +9,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gcrl_bench.baselines.agent import Agent
-from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
-from gcrl_bench.budgets import Budget, get_budget, with_settings
 from gcrl_bench.envs import task_spec
-from gcrl_bench.plugins import agent_class, build_config, is_multi_step
+from gcrl_bench.run.budgets import FIELDS as BUDGET_FIELDS
+from gcrl_bench.run.budgets import Budget, get_budget, with_settings
+from gcrl_bench.run.plugins import agent_class, build_config, is_multi_step
 
 
 @dataclass(frozen=True)

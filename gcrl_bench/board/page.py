@@ -14,7 +14,7 @@ import html
 import math
 import re
 
-from gcrl_bench.leaderboard import (
+from gcrl_bench.board.standings import (
     Board,
     Estimate,
     Row,
@@ -23,8 +23,8 @@ from gcrl_bench.leaderboard import (
     shared_note,
     track_note,
 )
-from gcrl_bench.scoring import METRICS
-from gcrl_bench.tables import TIE_DECIMALS, fmt, fmt_interval
+from gcrl_bench.report.scoring import METRICS
+from gcrl_bench.report.tables import TIE_DECIMALS, fmt, fmt_interval
 
 LOWER_IS_BETTER = {"Optimality Gap"}
 

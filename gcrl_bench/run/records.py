@@ -7,7 +7,7 @@ RESULTS/runs/<task>/<agent>/seed<seed>/
     progress.csv       the same records as a flat CSV log
     tensorboard/       the same as TensorBoard scalars, where tensorboard is installed
     checkpoint.npz     everything needed to resume after the last epoch, or continue a
-                       finished run with more epochs: data only (gcrl_bench.checkpoints)
+                       finished run with more epochs: data only (gcrl_bench.run.checkpoints)
     final.json         written last: the run is complete
     error.txt          why the run's last attempt failed, if it did (gone once it is retried)
 """
@@ -31,8 +31,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.budgets import Budget
-from gcrl_bench.checkpoints import CheckpointError, decode, encode
+from gcrl_bench.run.budgets import Budget
+from gcrl_bench.run.checkpoints import CheckpointError, decode, encode
 
 MARKER = "gcrl-bench.json"  # a results folder's format marker
 MAX_RECORD_BYTES = 8 * 2**20  # a paper run's epochs.json is about 50 kB; a bigger one is not ours
@@ -68,7 +68,7 @@ def versions() -> dict[str, str]:
 
 
 SOURCE_PATHS = ("gcrl_bench", "baselines", "envs", "pyproject.toml")  # the code behind a run
-CHECKOUT = Path(__file__).resolve().parent.parent  # the git checkout, for an editable install
+CHECKOUT = Path(__file__).resolve().parents[2]  # the git checkout, for an editable install
 
 
 def source_commit(checkout: Path = CHECKOUT) -> dict[str, Any] | None:
@@ -163,6 +163,9 @@ def remove_orphans(folder: Path, names: tuple[str, ...], min_age_s: float = 0.0)
                     path.unlink()
             except FileNotFoundError:  # its writer has just renamed it into place
                 pass
+
+
+MACHINE_FIELDS = ("wall_time",)  # the only field of an epoch record that depends on the machine
 
 
 def differing_fields(
@@ -312,7 +315,7 @@ _RUN_FILES = (
 
 
 _SEED_DIR = re.compile(r"seed(-?\d+)")
-# what a run's folder may hold: its files, their temp files, its lock (gcrl_bench.locks), an
+# what a run's folder may hold: its files, their temp files, its lock (gcrl_bench.run.locks), an
 # older run's pickled checkpoint, its TensorBoard log
 _OWN_NAME = re.compile(
     "|".join(rf"\.?{re.escape(name)}(\.[a-z0-9_]{{8}})?" for name in _RUN_FILES)

@@ -26,11 +26,11 @@ import numpy as np
 from gcrl_bench.baselines.agent import Agent
 from gcrl_bench.baselines.compiled import compile_networks
 from gcrl_bench.baselines.precision import check_precision, update_precision
-from gcrl_bench.bias import bias_summary
-from gcrl_bench.budgets import Budget
-from gcrl_bench.collect import Rollout, collect
 from gcrl_bench.envs import GoalTask, TaskSpec, make
-from gcrl_bench.overlap import Collector
+from gcrl_bench.run.bias import bias_summary
+from gcrl_bench.run.budgets import Budget
+from gcrl_bench.run.collect import Rollout, collect
+from gcrl_bench.run.overlap import Collector
 
 TEST_ENV_COPIES = 12  # test episodes run 12 at a time
 

@@ -1,9 +1,9 @@
 """Leaderboard submissions: bundle a results folder into one file, and read such a file.
 
 A submission is one JSON file (schema: gcrl_bench/submission.schema.json, shipped with the
-package) for one track (gcrl_bench.tracks): metadata about the agent and one entry per finished
+package) for one track (gcrl_bench.run.tracks): metadata about the agent and one entry per finished
 run (task, seed, final success, ISB, TSB, the success curve, every epoch's record, budget, n,
-config, versions). gcrl_bench.validation checks one.
+config, versions). gcrl_bench.board.validation checks one.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.records import RunFolder, loads_strict, run_folders
-from gcrl_bench.tracks import Track
+from gcrl_bench.run.records import RunFolder, loads_strict, run_folders
+from gcrl_bench.run.tracks import Track
 
 FORMAT = 2
 MAX_BYTES = 8 * 2**20  # a paper-track submission is about 2 MB
@@ -193,7 +193,7 @@ def load_submission(path: Path) -> tuple[Any, str]:
 
 def load_schema() -> dict:
     """The submission schema, shipped inside the package (it works from any install)."""
-    text = resources.files("gcrl_bench").joinpath("submission.schema.json").read_text()
+    text = resources.files("gcrl_bench.board").joinpath("submission.schema.json").read_text()
     return json.loads(text)
 
 

@@ -13,8 +13,8 @@ from typing import Literal
 
 import numpy as np
 
-from gcrl_bench.budgets import Budget, get_budget
 from gcrl_bench.envs import UnknownNameError, resolve_tasks
+from gcrl_bench.run.budgets import Budget, get_budget
 
 STUDY_SEEDS = (111, 222, 333, 444, 555)
 
@@ -31,7 +31,7 @@ SCORES: dict[str, str] = {
 class Track:
     name: str
     suite: str  # its tasks as `gcrl-bench run --task` takes them: a suite name or a,b
-    budget: str  # a budget of gcrl_bench.budgets.BUDGETS
+    budget: str  # a budget of gcrl_bench.run.budgets.BUDGETS
     seeds: tuple[int, ...]  # exactly these seeds on every task
     score: Score
     about: str

@@ -53,7 +53,7 @@ def _list(args: argparse.Namespace) -> int:
     if missing := bench_missing():  # an environments-only install
         print(f"\nagents: need the bench extra ({', '.join(missing)} missing); {INSTALL_BENCH}")
         return 0
-    from gcrl_bench.plugins import builtin_entry_points, describe, plugin_agents
+    from gcrl_bench.run.plugins import builtin_entry_points, describe, plugin_agents
 
     print("\nagents (--agent NAME):")
     for name, entry in builtin_entry_points().items():
@@ -92,7 +92,7 @@ def _names(option: str, names: list[str], valid: str) -> list[str]:
 
 def _check_out(text: str) -> Path:
     """The --out folder, if gcrl-bench may write there: new, empty, or a results folder."""
-    from gcrl_bench.records import FORMAT, MARKER, run_folders
+    from gcrl_bench.run.records import FORMAT, MARKER, run_folders
 
     if not text.strip():
         raise ValueError("--out is empty; give the results folder, such as --out results")
@@ -150,19 +150,24 @@ def _nearest_folder(out: Path) -> Path:
 
 def _run(args: argparse.Namespace) -> int:
     from gcrl_bench.envs import resolve_tasks
-    from gcrl_bench.plugins import resolve_agents
-    from gcrl_bench.progress import ProgressDisplay, count, format_duration
-    from gcrl_bench.records import loaded_code, open_results
-    from gcrl_bench.runner import config_conflict
-    from gcrl_bench.schedule import epochs_done, estimate_seconds, run_many, torch_threads_per_run
-    from gcrl_bench.specs import RunSpec, check_seed, parse_seeds, resolved_config
+    from gcrl_bench.run.plugins import resolve_agents
+    from gcrl_bench.run.progress import ProgressDisplay, count, format_duration
+    from gcrl_bench.run.records import loaded_code, open_results
+    from gcrl_bench.run.runner import config_conflict
+    from gcrl_bench.run.schedule import (
+        epochs_done,
+        estimate_seconds,
+        run_many,
+        torch_threads_per_run,
+    )
+    from gcrl_bench.run.specs import RunSpec, check_seed, parse_seeds, resolved_config
 
     if args.address is not None and not args.address.strip():
         raise ValueError("--address is empty; give a Ray cluster's host:port, or 'auto'")
     if args.address and args.backend != "ray":
         raise ValueError(f"--address {args.address} joins a Ray cluster: add --backend ray")
     if args.backend == "ray":  # before the results folder is made
-        from gcrl_bench.executors import check_reachable, require_ray
+        from gcrl_bench.run.executors import check_reachable, require_ray
 
         require_ray()
         if args.address:
@@ -178,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
             "give one of them"
         )
     if args.steps is not None:
-        from gcrl_bench.plugins import agent_class, is_multi_step
+        from gcrl_bench.run.plugins import agent_class, is_multi_step
 
         one_step = [a for a in agents if not is_multi_step(agent_class(a))]
         if one_step:
@@ -278,7 +283,7 @@ def _run(args: argparse.Namespace) -> int:
 def _memory_problem(specs: list, at_once: int) -> str | None:
     """Replay buffers that cannot fit in this machine's memory, `at_once` runs at a time (a run
     would fail, or be killed, when its buffer filled, hours in)."""
-    from gcrl_bench.schedule import replay_bytes
+    from gcrl_bench.run.schedule import replay_bytes
 
     try:
         memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
@@ -299,11 +304,12 @@ def _memory_problem(specs: list, at_once: int) -> str | None:
 
 def _write_report(root: Path, reference: str | None = None) -> int:
     """Writes the report; 1 if runs with bad records were left out of it (listed)."""
-    from gcrl_bench.records import stray_folders
-    from gcrl_bench.report import load_results, render_report
+    from gcrl_bench.board.leaderboard import reference_runs
+    from gcrl_bench.report.document import load_results, render_report
+    from gcrl_bench.run.records import stray_folders
 
     results = load_results(root)
-    print(f"report: {render_report(results, reference=reference)}")
+    print(f"report: {render_report(results, reference=reference, board=reference_runs)}")
     for stray in stray_folders(root):
         print(f"left out, not a run folder (runs/TASK/AGENT/seedN): {stray}")
     for bad in results.bad:
@@ -321,10 +327,10 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from gcrl_bench.check import check_agent
     from gcrl_bench.envs import resolve_tasks
-    from gcrl_bench.plugins import agent_class
-    from gcrl_bench.specs import check_seed
+    from gcrl_bench.run.check import check_agent
+    from gcrl_bench.run.plugins import agent_class
+    from gcrl_bench.run.specs import check_seed
 
     if not args.agent.strip():
         raise ValueError("the agent is empty; give one agent's name, or module:Class")
@@ -345,7 +351,7 @@ def _authors(values: list[str]) -> list[str]:
 
 
 def _print_problems(where: str, problems: list) -> None:
-    from gcrl_bench.validation import grouped
+    from gcrl_bench.board.validation import grouped
 
     lines = grouped(problems)
     print(f"{where}: {len(problems)} problem(s)")
@@ -355,15 +361,17 @@ def _print_problems(where: str, problems: list) -> None:
 
 def _checkout_board() -> Path | None:
     """The leaderboard folder of the checkout gcrl-bench runs from; None for an installed wheel."""
-    folder = Path(__file__).resolve().parents[1] / "leaderboard"
+    from gcrl_bench.run.records import CHECKOUT
+
+    folder = CHECKOUT / "leaderboard"
     return folder if (folder / "submissions").is_dir() else None
 
 
 def _submit(args: argparse.Namespace) -> int:
-    from gcrl_bench.records import write_json
-    from gcrl_bench.submission import bundle
-    from gcrl_bench.tracks import LISTED, get_track
-    from gcrl_bench.validation import validate
+    from gcrl_bench.board.submission import bundle
+    from gcrl_bench.board.validation import validate
+    from gcrl_bench.run.records import write_json
+    from gcrl_bench.run.tracks import LISTED, get_track
 
     track = get_track(args.track)
     authors = _authors(args.authors)
@@ -432,8 +440,8 @@ def _submit(args: argparse.Namespace) -> int:
 
 
 def _leaderboard_validate(args: argparse.Namespace) -> int:
-    from gcrl_bench.submission import SubmissionError, read_submission, summary
-    from gcrl_bench.validation import validate
+    from gcrl_bench.board.submission import SubmissionError, read_submission, summary
+    from gcrl_bench.board.validation import validate
 
     invalid = 0
     for file in args.files:
@@ -453,7 +461,7 @@ def _leaderboard_validate(args: argparse.Namespace) -> int:
 
 
 def _leaderboard_build(args: argparse.Namespace) -> int:
-    from gcrl_bench.leaderboard import build
+    from gcrl_bench.board.leaderboard import build
 
     if not args.dir.strip():
         raise ValueError("--dir is empty; give the leaderboard folder (leaderboard/)")
@@ -464,11 +472,9 @@ def _leaderboard_build(args: argparse.Namespace) -> int:
 
 def _leaderboard_verify(args: argparse.Namespace) -> int:
     from gcrl_bench.baselines.threads import cpu
-    from gcrl_bench.plugins import agent_class, agent_source, is_builtin_name
-    from gcrl_bench.records import loaded_code, versions, write_json
-    from gcrl_bench.submission import SubmissionError, load_submission
-    from gcrl_bench.validation import validate
-    from gcrl_bench.verify import (
+    from gcrl_bench.board.submission import SubmissionError, load_submission
+    from gcrl_bench.board.validation import validate
+    from gcrl_bench.board.verify import (
         CHECKS,
         agent_code_notes,
         code_notes,
@@ -482,6 +488,8 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
         version_notes,
         with_earlier_runs,
     )
+    from gcrl_bench.run.plugins import agent_class, agent_source, is_builtin_name
+    from gcrl_bench.run.records import loaded_code, versions, write_json
 
     try:
         document, sha256 = load_submission(Path(args.file))
@@ -582,7 +590,7 @@ def _leaderboard_verify(args: argparse.Namespace) -> int:
 
 def _earlier_record(path: Path) -> Any:
     """The verification record at `path`, None if there is none or it is unreadable (replaced)."""
-    from gcrl_bench.records import RecordError, read_json
+    from gcrl_bench.run.records import RecordError, read_json
 
     try:
         return read_json(path)
@@ -591,7 +599,7 @@ def _earlier_record(path: Path) -> Any:
 
 
 def _changed_since(file: str, sha256: str) -> bool:
-    from gcrl_bench.verify import digest
+    from gcrl_bench.board.verify import digest
 
     try:
         return digest(Path(file)) != sha256
@@ -600,7 +608,7 @@ def _changed_since(file: str, sha256: str) -> bool:
 
 
 def _leaderboard_tracks(args: argparse.Namespace) -> int:
-    from gcrl_bench.tracks import SCORES, TRACKS
+    from gcrl_bench.run.tracks import SCORES, TRACKS
 
     for track in TRACKS.values():
         print(f"{track.name}: {track.about}")
@@ -715,7 +723,7 @@ def _add_leaderboard_verbs(verbs) -> None:
 
 def _budget_help() -> str:
     """What each budget means, from the budget table itself."""
-    from gcrl_bench.budgets import BUDGETS
+    from gcrl_bench.run.budgets import BUDGETS
 
     lines = [
         "budgets (--budget): a run first plays the agent's random episodes (100; 500 for MMHER),",
@@ -924,14 +932,14 @@ def build_parser() -> argparse.ArgumentParser:
 def _check_names(args: argparse.Namespace) -> None:
     """The agent and task names `run` and `check` were given, checked before anything loads."""
     from gcrl_bench.envs import resolve_tasks
-    from gcrl_bench.plugins import check_agent_names
+    from gcrl_bench.run.plugins import check_agent_names
 
     if args.handler in (_run, _check):
         check_agent_names(args.agent)
         resolve_tasks(args.task)
     if args.handler is _run and args.reference is not None:  # said now, not after the runs
-        from gcrl_bench.plots import base_name
-        from gcrl_bench.plugins import agent_entry_points
+        from gcrl_bench.report.plots import base_name
+        from gcrl_bench.run.plugins import agent_entry_points
 
         run = [part.strip().replace(":", ".") for part in args.agent.split(",")]
         known = list(dict.fromkeys([*agent_entry_points(), *run]))
@@ -991,8 +999,8 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _interrupt)
     try:
         with _interrupts_held():  # the imports of every command
-            from gcrl_bench.plugins import PluginError
-            from gcrl_bench.records import RecordError
+            from gcrl_bench.run.plugins import PluginError
+            from gcrl_bench.run.records import RecordError
     except KeyboardInterrupt:
         return _interrupted(args)
     try:
@@ -1013,8 +1021,8 @@ def main(argv: list[str] | None = None) -> int:
         return 128 + signal.SIGPIPE
     except (KeyError, ValueError, OSError, RecordError, PluginError) as error:
         # names, settings, records, files: one line; a traceback is for bugs; a
-        # LeaderboardError (only where gcrl_bench.leaderboard was imported) lists its problems
-        board = sys.modules.get("gcrl_bench.leaderboard")
+        # LeaderboardError (only where gcrl_bench.board.leaderboard was imported) lists its problems
+        board = sys.modules.get("gcrl_bench.board.leaderboard")
         print(f"gcrl-bench: error: {error}", file=sys.stderr)
         return 1 if board is not None and isinstance(error, board.LeaderboardError) else 2
     except KeyboardInterrupt:

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from gcrl_bench.baselines.agent import Agent
-from gcrl_bench.collect import Rollout, collect
+from gcrl_bench.envs import make
+from gcrl_bench.run.collect import Rollout, collect
 
 
 def generator_from(state: dict[str, Any]) -> np.random.Generator:
@@ -79,8 +80,7 @@ class Collector:
 
 
 def _serve(connection, agent_type: type[Agent], spec, config, seed: int, env_copies: int) -> None:
-    from gcrl_bench.baselines.threads import set_torch_threads
-    from gcrl_bench.envs import make
+    from gcrl_bench.baselines.threads import set_torch_threads  # imports torch
 
     set_torch_threads(1)
     agent = agent_type(spec, config, seed)

@@ -8,12 +8,14 @@ from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
 
+from gcrl_bench.baselines.buffer import EpisodeBuffer
 from gcrl_bench.envs import task_spec
-from gcrl_bench.locks import RunBusy
-from gcrl_bench.records import RecordError, RunFolder
-from gcrl_bench.runner import Event, run_one
-from gcrl_bench.specs import RunSpec
-from gcrl_bench.trainer import played_test_episodes
+from gcrl_bench.run.executors import LocalExecutor, RayExecutor, ResultsUnreachable
+from gcrl_bench.run.locks import RunBusy
+from gcrl_bench.run.records import RecordError, RunFolder
+from gcrl_bench.run.runner import Event, run_one
+from gcrl_bench.run.specs import RunSpec
+from gcrl_bench.run.trainer import played_test_episodes
 
 
 def run_many(
@@ -34,7 +36,6 @@ def run_many(
     threads = torch_threads_per_run(jobs, backend, cpus_per_run, overlap)
     if backend == "local" and jobs <= 1:
         return _run_here(specs, root, report, threads)
-    from gcrl_bench.executors import LocalExecutor, RayExecutor
 
     if backend == "local":
         executor = LocalExecutor(root, jobs, threads)
@@ -75,7 +76,7 @@ def torch_threads_per_run(
 def _run_here(
     specs: list[RunSpec], root: Path, report: Callable[[Event], None], threads: int
 ) -> list[dict | BaseException | None]:
-    from gcrl_bench.baselines.threads import set_torch_threads
+    from gcrl_bench.baselines.threads import set_torch_threads  # imports torch
 
     set_torch_threads(threads)
     results: list[dict | BaseException | None] = []
@@ -113,8 +114,6 @@ def _cause(error: BaseException | None) -> BaseException | None:
 def _outcome(
     spec: RunSpec, future: Future, report: Callable[[Event], None]
 ) -> dict | BaseException | None:
-    from gcrl_bench.executors import ResultsUnreachable
-
     error = _cause(future.exception())
     if error is None:
         return future.result()
@@ -156,8 +155,6 @@ _UPDATE_COST = {
 
 def replay_bytes(spec: RunSpec) -> int:
     """The memory the run's replay buffer takes once full (0 for an agent without one)."""
-    from gcrl_bench.baselines.buffer import EpisodeBuffer
-
     capacity = getattr(spec.resolve()[1], "buffer_size", None)
     if not isinstance(capacity, int):
         return 0

@@ -1,7 +1,7 @@
 """`gcrl-bench report`: the Markdown report and its plots from a results folder.
 
-Reads the run records (gcrl_bench.records), hands numbers to gcrl_bench.scoring and the results
-to gcrl_bench.plots, and writes RESULTS/report.md with its PNGs under RESULTS/plots/.
+Reads the run records (run.records), hands numbers to report.scoring and the results to
+report.plots, and writes RESULTS/report.md with its PNGs under RESULTS/plots/.
 Finished runs are scored; unfinished ones are listed and never scored; a finished run with a
 corrupt record is listed with its problem (the file and field) and left out of every score.
 """
@@ -12,15 +12,18 @@ import dataclasses
 import math
 import re
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gcrl_bench import scoring
-from gcrl_bench.records import (
+from gcrl_bench.envs import TASKS
+from gcrl_bench.report import plots, scoring
+from gcrl_bench.report.plots import base_name
+from gcrl_bench.report.tables import fmt, fmt_estimate, fmt_interval, md_table, md_text, ranked
+from gcrl_bench.run.budgets import BUDGETS
+from gcrl_bench.run.records import (
     RecordError,
     RunFolder,
     check_format,
@@ -28,10 +31,7 @@ from gcrl_bench.records import (
     run_folders,
     write_atomic,
 )
-from gcrl_bench.tables import fmt, fmt_estimate, fmt_interval, md_table, md_text, ranked
-
-if TYPE_CHECKING:
-    from gcrl_bench.tracks import Track
+from gcrl_bench.run.tracks import TRACKS, Track
 
 REPORT_REPS = 2000  # bootstrap resamples per interval: a suite's report takes seconds
 
@@ -51,7 +51,7 @@ class Setup:
 @dataclass
 class Run:
     task: str
-    agent: str  # the run's label (gcrl_bench.specs.RunSpec.label), plus @budget when mixed
+    agent: str  # the run's label (gcrl_bench.run.specs.RunSpec.label), plus @budget when mixed
     seed: int
     budget: str  # the budget's name, plus the fields a --set changed
     final: dict
@@ -85,8 +85,6 @@ class Results:
 
 
 def _describe_budget(budget: dict) -> str:
-    from gcrl_bench.budgets import BUDGETS
-
     name = budget.get("name", "?")
     known = BUDGETS.get(name)
     registered = dataclasses.asdict(known) if known else {}
@@ -124,8 +122,6 @@ def load_results(root: Path) -> Results:
 
 
 def _load_run(folder: RunFolder, task: str, label: str, seed: int) -> Run:
-    from gcrl_bench.envs import TASKS
-
     names = [spec.name for spec in TASKS]
     if task not in names:  # a renamed folder, or another version's task
         raise RecordError(
@@ -194,7 +190,7 @@ class Scoring:
     """How a results folder is scored: as the track its runs' budget is (None: no track's)."""
 
     track: Track | None
-    score: str  # "final" or "auc" (gcrl_bench.tracks.SCORES): what the report ranks by
+    score: str  # "final" or "auc" (gcrl_bench.run.tracks.SCORES): what the report ranks by
     why: str  # the sentence that says so
 
     @property
@@ -209,8 +205,6 @@ class Scoring:
 def folder_scoring(runs: Sequence[Run]) -> Scoring:
     """The track whose budget (epochs included) every run was made with, and its score; final
     success, the paper track's score, where the runs are of no one track's budget."""
-    from gcrl_bench.tracks import TRACKS
-
     budgets = sorted({run.budget for run in runs})
     track = next(
         (t for t in TRACKS.values() if [_describe_budget(t.budget_record())] == budgets), None
@@ -294,13 +288,22 @@ class Reference:
         return self.scores is not None
 
 
-def _base(label: str) -> str:
-    from gcrl_bench.plots import base_name
+# The board's runs of a built-in on a track, as a Reference, or a str saying why there are none;
+# the leaderboard wing provides it (gcrl_bench.board.leaderboard.reference_runs).
+BoardRuns = Callable[[str, "Track | None"], "Reference | str"]
 
+
+def _no_board(name: str, track: Track | None) -> str:
+    return "no leaderboard was given to compare with"
+
+
+def _base(label: str) -> str:
     return base_name(label)
 
 
-def pick_reference(agents: Sequence[str], wanted: str | None, scored: Scoring) -> Reference | str:
+def pick_reference(
+    agents: Sequence[str], wanted: str | None, scored: Scoring, board: BoardRuns = _no_board
+) -> Reference | str:
     """The reference agent: `wanted` (a label, or an agent name such as br-mher), else BR-MHER,
     else the first of the study's agents present; where the folder has no other agent to
     compare with, the board's runs of it on the folder's track. A str says why there is none;
@@ -314,12 +317,12 @@ def pick_reference(agents: Sequence[str], wanted: str | None, scored: Scoring) -
             )
         if exact:
             return Reference(exact[0])
-        board = _board_reference(wanted, scored)
-        if isinstance(board, Reference):
-            return board
+        found = board(wanted, scored.track)
+        if isinstance(found, Reference):
+            return found
         raise ValueError(
             f"--reference {wanted}: no such agent in this results folder (its agents: "
-            f"{', '.join(agents)}), and {board}; give one of its agents"
+            f"{', '.join(agents)}), and {found}; give one of its agents"
         )
     for name in DEFAULT_REFERENCES:
         present = sorted(a for a in agents if _base(a) == name)
@@ -327,46 +330,14 @@ def pick_reference(agents: Sequence[str], wanted: str | None, scored: Scoring) -
             return Reference(present[0])
     if len(agents) > 1:  # plug-ins only: the first by name
         return Reference(sorted(agents)[0])
-    board = _board_reference("br-mher", scored)
-    if isinstance(board, Reference):
-        return board
+    found = board("br-mher", scored.track)
+    if isinstance(found, Reference):
+        return found
     return (
-        f"{agents[0]} is the only agent here, and {board}. Run a reference agent on the same "
+        f"{agents[0]} is the only agent here, and {found}. Run a reference agent on the same "
         "tasks, budget and seeds into this folder (`gcrl-bench run --agent br-mher ...`), or "
         "name one with --reference."
     )
-
-
-def _board_folder() -> Path | None:
-    """The leaderboard of the checkout gcrl-bench runs from; None for an installed wheel."""
-    folder = Path(__file__).resolve().parents[1] / "leaderboard"
-    return folder if (folder / "submissions").is_dir() else None
-
-
-def _board_reference(name: str, scored: Scoring) -> Reference | str:
-    """The board's submission of agent `name` on the folder's track, as a Reference; or a str
-    that says why there is none."""
-    from gcrl_bench.submission import SubmissionError, read_submission
-    from gcrl_bench.tracks import run_score as track_score
-
-    track, board = scored.track, _board_folder()
-    if track is None:
-        return "its runs are of no track's budget, so the board has no runs to compare with"
-    if board is None:
-        return "this gcrl-bench is no checkout of the repository, so it has no leaderboard"
-    for path in sorted((board / "submissions" / track.name).glob("*.json")):
-        try:
-            document = read_submission(path)
-            if _base(document["name"]) != name or document["track"] != track.name:
-                continue
-            scores: dict[tuple[str, str], dict[int, float]] = {}
-            for run in document["runs"]:
-                key = (run["task"], f"{document['name']} (board)")
-                scores.setdefault(key, {})[run["seed"]] = track_score(track, run["success_curve"])
-        except (SubmissionError, KeyError, TypeError):  # not the board's to vouch for
-            continue
-        return Reference(f"{document['name']} (board)", scores)
-    return f"the board has no {name} runs on track {track.name}"
 
 
 def _epoch_values(group: Sequence[Run], length: int, get) -> np.ndarray:
@@ -502,13 +473,12 @@ def _aggregate_sections(
     runs: Sequence[Run],
     scored: Scoring,
     reference: str | None,
+    board: BoardRuns,
     figure: _Figures,
     styles: dict,
     reps: int,
     seed: int,
 ) -> list[str]:
-    from gcrl_bench import plots
-
     table = scoring.final_scores(run_scores(runs, scored.score))
     md = ["## Aggregates across tasks", ""]
     if not table.scores:
@@ -549,7 +519,7 @@ def _aggregate_sections(
         styles,
         xlabel=scored.name,
     )
-    md += _improvement_section(runs, table, scored, reference, figure, styles, reps, seed)
+    md += _improvement_section(runs, table, scored, reference, board, figure, styles, reps, seed)
     profiles, bands = scoring.performance_profiles(table.scores, reps, seed)
     md += [
         "## Performance profiles",
@@ -576,14 +546,13 @@ def _improvement_section(
     table: scoring.ScoreTable,
     scored: Scoring,
     wanted: str | None,
+    board: BoardRuns,
     figure: _Figures,
     styles: dict,
     reps: int,
     seed: int,
 ) -> list[str]:
-    from gcrl_bench import plots
-
-    reference = pick_reference(list(table.scores), wanted, scored)
+    reference = pick_reference(list(table.scores), wanted, scored, board)
     if isinstance(reference, str):
         return ["## Probability of improvement", "", f"None: {reference}", ""]
     scores = table.scores
@@ -653,8 +622,6 @@ def _left_out(table: scoring.ScoreTable) -> list[str]:
 
 
 def _curve_section(runs: list[Run], figure: _Figures, styles: dict) -> list[str]:
-    from gcrl_bench import plots
-
     tasks = sorted({r.task for r in runs})
     if not tasks or not figure.draw:
         return []
@@ -750,11 +717,13 @@ def write_report(
     seed: int = scoring.BOOTSTRAP_SEED,
     draw: bool = True,
     reference: str | None = None,
+    board: BoardRuns = _no_board,
 ) -> Path:
     """Writes RESULTS/report.md (and, with `draw`, its PNGs under RESULTS/plots/); returns the
     report's path. `reps` bootstrap resamples per interval, drawn from `seed`; `reference` the
-    agent the comparisons are with (pick_reference's default where None)."""
-    return render_report(load_results(Path(root)), reps, seed, draw, reference)
+    agent the comparisons are with (pick_reference's default where None); `board` finds the
+    board's runs of an agent, for a folder with no other agent to compare with."""
+    return render_report(load_results(Path(root)), reps, seed, draw, reference, board)
 
 
 def render_report(
@@ -763,17 +732,16 @@ def render_report(
     seed: int = scoring.BOOTSTRAP_SEED,
     draw: bool = True,
     reference: str | None = None,
+    board: BoardRuns = _no_board,
 ) -> Path:
     """write_report of records already loaded with load_results."""
-    from gcrl_bench import plots
-
     runs = results.runs
     figure = _Figures(results.root / "plots", draw)
     styles = plots.agent_styles(sorted({r.agent for r in runs}))
     scored = folder_scoring(runs)
     md = _header(results, scored) + _task_section(task_rows(runs), scored)
     if runs:
-        md += _aggregate_sections(runs, scored, reference, figure, styles, reps, seed)
+        md += _aggregate_sections(runs, scored, reference, board, figure, styles, reps, seed)
     md += _curve_section(runs, figure, styles) + _setup_section(runs)
     md += _unfinished_section(results.unfinished)
     md += _bad_section(results.bad)

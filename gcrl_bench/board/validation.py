@@ -23,10 +23,13 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from gcrl_bench.bias import SUMMARY_KEYS
-from gcrl_bench.records import PACKAGES, non_texts, quoted
-from gcrl_bench.submission import LINK_PATTERN, is_link, load_schema
-from gcrl_bench.tracks import TRACKS, Track
+from gcrl_bench.board.submission import LINK_PATTERN, is_link, load_schema
+from gcrl_bench.envs import TASKS
+from gcrl_bench.run.bias import SUMMARY_KEYS
+from gcrl_bench.run.plugins import MODULE_CLASS, builtin_agents, is_multi_step
+from gcrl_bench.run.records import PACKAGES, non_texts, quoted
+from gcrl_bench.run.specs import RunSpec, resolved_config
+from gcrl_bench.run.tracks import TRACKS, Track
 
 # The fastest a run can make its env steps, per family: about 30 times the bare simulator's
 # random-action speed on the project's 2-core machine (benchmarks/env_speed.py: about 1,000
@@ -453,8 +456,6 @@ def _rates(k: int, n: int) -> tuple[float, float]:
 
 def _speed_problems(at: str, task: Any, records: list[dict]) -> list[Problem]:
     """An epoch whose wall time is too short for the env steps it made on its task's family."""
-    from gcrl_bench.envs import TASKS
-
     spec = next((t for t in TASKS if t.name == task), None)
     if spec is None:
         return []
@@ -478,8 +479,6 @@ def _speed_problems(at: str, task: Any, records: list[dict]) -> list[Problem]:
 
 def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
     """Each epoch's env steps and updates, against what the track's budget makes a run do."""
-    from gcrl_bench.envs import TASKS
-
     spec = next((t for t in TASKS if t.name == run.get("task")), None)
     config = run.get("config") if isinstance(run.get("config"), dict) else {}
     random_episodes = config.get("random_episodes")
@@ -723,8 +722,6 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
     """A submission named like a built-in agent is that agent's own code with its defaults (n
     aside), in fp32, named and labelled as its runs are. A built-in run with other settings goes
     under a name of its own."""
-    from gcrl_bench.specs import RunSpec, resolved_config
-
     agent, name = document.get("agent"), document.get("name")
     claimed = claimed_builtin(name)
     if claimed is None:
@@ -794,8 +791,6 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
 
 def builtin_agent_problems(document: dict) -> list[Problem]:
     """Runs of a built-in agent, under any name, hold that agent's settings and its label."""
-    from gcrl_bench.plugins import builtin_agents, is_multi_step
-
     name, label = document.get("agent"), document.get("label")
     agent = builtin_agents().get(name) if isinstance(name, str) else None
     if agent is None:  # a plug-in's settings are known where it is installed: verify checks them
@@ -838,8 +833,6 @@ def builtin_agent_problems(document: dict) -> list[Problem]:
 def agent_problems(agent: Any) -> list[Problem]:
     """`agent` is what `gcrl-bench run --agent` took: a built-in's name exactly, a plug-in's
     entry-point name, or package.module:Class."""
-    from gcrl_bench.plugins import MODULE_CLASS, builtin_agents
-
     if not isinstance(agent, str) or agent in builtin_agents():
         return []
     claimed = claimed_builtin(agent)
@@ -913,8 +906,6 @@ def claimed_builtin(name: Any) -> str | None:
 
 def builtin_labelled(label: str) -> str | None:
     """The built-in agent whose runs' labels begin `label` (`her`, `mher-n3`), if any."""
-    from gcrl_bench.plugins import builtin_agents
-
     head = label.split(",")[0]
     return next(
         (b for b in builtin_agents() if re.fullmatch(re.escape(b) + r"(-n\d+)?", head)), None

@@ -16,8 +16,6 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
-import json
-import math
 import os
 import re
 import sys
@@ -27,7 +25,11 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from gcrl_bench.baselines.agent import Agent, AgentConfig
+from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first; imports no torch
 from gcrl_bench.envs import UnknownNameError
+from gcrl_bench.run.budgets import FIELDS as BUDGET_FIELDS
+from gcrl_bench.run.settings import parse_value
 
 GROUP = "gcrl_bench.agents"
 BUILTIN_MODULES = "gcrl_bench.baselines.agents."  # where the built-in agents' classes live
@@ -86,8 +88,6 @@ def load_agent(entry: metadata.EntryPoint) -> type:
 
 
 def _check_agent(agent: Any, origin: str) -> type:
-    from gcrl_bench.baselines.agent import Agent, AgentConfig
-
     if not (isinstance(agent, type) and issubclass(agent, Agent)):
         raise PluginError(
             f"{origin} gives {agent!r}, which is not a subclass of "
@@ -110,8 +110,6 @@ def _check_agent(agent: Any, origin: str) -> type:
 
 def builtin_entry_points() -> dict[str, metadata.EntryPoint]:
     """The entry points gcrl-bench itself declares, in the study's order, none loaded."""
-    from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first; imports no torch
-
     builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
     if not builtins:
         raise PluginError(
@@ -271,8 +269,6 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
                 f"agent {agent.name!r} takes no n; n_steps is a setting of the multi-step agents"
             )
         if key not in fields:
-            from gcrl_bench.budgets import FIELDS as BUDGET_FIELDS
-
             valid = [*fields, *BUDGET_FIELDS]
             close = difflib.get_close_matches(key, valid, n=1)
             hint = f" Did you mean {close[0]!r}?" if close else ""
@@ -313,38 +309,3 @@ def _field_kind(config: type, field: dataclasses.Field) -> tuple[type | None, bo
     if isinstance(field.default, (bool, int, float, str)):
         return type(field.default), optional
     return None, optional
-
-
-def parse_value(key: str, text: str, kind: type | None, optional: bool = False) -> Any:
-    """Reads a `--set key=text` as `kind` (bool, int, float, str; None: JSON, else the text).
-
-    The canonical value is what counts: "0.5" and ".5" give the same float, so the same run.
-    """
-    if optional and text.lower() in ("none", "null"):
-        return None
-    if kind is str:
-        return text
-    if kind is bool:
-        if text.lower() not in ("true", "false", "1", "0"):
-            raise ValueError(f"--set {key}={text!r}: {key} takes true or false")
-        return text.lower() in ("true", "1")
-    or_none = " or none" if optional else ""
-    if kind is int:
-        if not re.fullmatch(r"[+-]?[0-9]+", text):  # int() also reads "3_0" and "٣"
-            raise ValueError(f"--set {key}={text!r}: {key} takes a whole number{or_none}")
-        return int(text)
-    if kind is float:
-        try:
-            if not text.isascii() or "_" in text:  # float() also reads "1_0" and "١"
-                raise ValueError
-            value = float(text)
-        except ValueError:
-            raise ValueError(f"--set {key}={text!r}: {key} takes a number{or_none}") from None
-    else:
-        try:
-            value = json.loads(text)
-        except json.JSONDecodeError:
-            return text
-    if isinstance(value, float) and not math.isfinite(value):  # records are strict JSON
-        raise ValueError(f"--set {key}={text!r}: {key} takes a finite number")
-    return value

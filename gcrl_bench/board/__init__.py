@@ -1,0 +1,1 @@
+"""The leaderboard: submissions, their validation and replay, and the board's pages."""

@@ -1,0 +1,1 @@
+"""Reporting: scores (rliable), tables, plots and the report of a results folder."""

@@ -1,0 +1,1 @@
+"""Running: a run's description, the agents, training, records, and the scheduler."""
