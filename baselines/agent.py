@@ -91,6 +91,11 @@ class Agent(ABC):
 
     name: ClassVar[str]
     Config: ClassVar[type[AgentConfig]] = AgentConfig
+    paper: ClassVar[str] = ""  # where the agent is defined: the link of its board entries
+    # one gradient step against HER's, as base + per_step * (n - 1), for the planner's estimate:
+    # the lambda targets bootstrap at every state of the window, IS-MHER also at the stored
+    # actions, MMHER adds its world model (benchmarks/target_cost.py measures them)
+    update_cost: ClassVar[tuple[float, float]] = (1.0, 0.25)
 
     def __init__(self, spec: TaskSpec, config: AgentConfig, seed: int):
         self.spec, self.config, self.seed = spec, config, seed

@@ -41,14 +41,18 @@ def _install_fake(root: Path, entry_points: dict[str, str]) -> None:
 
 
 def test_the_built_in_agents_are_found_through_their_entry_points():
-    from gcrl_bench.baselines.agents import STUDY_ORDER
+    import tomllib
+
     from gcrl_bench.baselines.agents.mher_lambda import MHERLambda
 
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    declared = pyproject["project"]["entry-points"]["gcrl_bench.agents"]
     found = builtin_agents()
-    assert tuple(found) == STUDY_ORDER  # pyproject.toml's entry points, in the study's order
+    assert list(found) == sorted(declared)  # pyproject.toml's entry points, by name
     assert all(agent.name == name for name, agent in found.items())
     assert all(plugins.is_builtin(agent_entry_points()[name]) for name in found)
-    assert plugins.resolve_agents("all") == list(STUDY_ORDER)  # HER first
+    assert plugins.resolve_agents("all") == sorted(declared)
+    assert all(agent.paper.startswith("https://") for agent in found.values())
     assert agent_class("mher-lambda") is MHERLambda
 
 

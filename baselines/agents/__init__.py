@@ -1,18 +1,6 @@
 """The built-in agents, one module each.
 
 pyproject.toml's entry points (group gcrl_bench.agents) are the one list of them, by the names the
-command line uses; `gcrl_bench.run.plugins.builtin_agents()` loads them. Only the order the study
-presents them in is kept here, for listings; an agent missing from it is listed last.
+command line uses; `gcrl_bench.run.plugins.builtin_agents()` loads them. Each class carries its
+own facts: its config's defaults, the paper that defines it, its update cost for the planner.
 """
-
-STUDY_ORDER = (
-    "her",
-    "mher",
-    "mher-lambda",
-    "mmher",
-    "is-mher",
-    "tmher-lambda",
-    "qr-mher",
-    "br-mher",
-    "wgcsl",
-)

@@ -31,6 +31,8 @@ class BRMHERConfig(TD3Config):
 
 class BRMHER(GoalTD3):
     name = "br-mher"
+    paper = "https://github.com/BR-MHER/BR-MHER"
+    update_cost = (1.0, 0.3)
     Config = BRMHERConfig
 
     def target(self, batch: Batch) -> torch.Tensor:  # Algorithm 1, line 10

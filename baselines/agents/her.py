@@ -17,6 +17,8 @@ def her_target(batch: Batch, q_next: ValueFn, gamma: float) -> torch.Tensor:
 
 class HER(GoalTD3):
     name = "her"
+    paper = "https://arxiv.org/abs/1707.01495"
+    update_cost = (1.0, 0.0)
     Config = TD3Config
 
     def target(self, batch: Batch) -> torch.Tensor:

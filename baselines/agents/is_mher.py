@@ -98,6 +98,8 @@ def clipped_gaussian_log_prob(
 
 class ISMHER(GoalTD3):
     name = "is-mher"
+    paper = "https://arxiv.org/abs/1606.02647"
+    update_cost = (1.0, 0.6)
     Config = ISMHERConfig
 
     def target(self, batch: Batch) -> torch.Tensor:

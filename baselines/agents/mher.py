@@ -30,6 +30,8 @@ def mher_target(batch: Batch, q_next: ValueFn, gamma: float) -> torch.Tensor:
 
 class MHER(GoalTD3):
     name = "mher"
+    paper = "https://arxiv.org/abs/2102.12962"
+    update_cost = (1.0, 0.0)
     Config = MHERConfig
 
     def target(self, batch: Batch) -> torch.Tensor:

@@ -36,6 +36,8 @@ def mher_lambda_target(batch: Batch, q_next: ValueFn, gamma: float, lam: float) 
 
 class MHERLambda(GoalTD3):
     name = "mher-lambda"
+    paper = "https://arxiv.org/abs/2102.12962"
+    update_cost = (1.0, 0.3)
     Config = MHERLambdaConfig
 
     def target(self, batch: Batch) -> torch.Tensor:

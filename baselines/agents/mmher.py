@@ -118,6 +118,8 @@ class MMHERConfig(TD3Config):
 
 class MMHER(GoalTD3):
     name = "mmher"
+    paper = "https://arxiv.org/abs/2102.12962"
+    update_cost = (1.0, 0.6)
     Config = MMHERConfig
     _MODULES = GoalTD3._MODULES + ("model", "model_optim")
 

@@ -29,6 +29,8 @@ class QRMHERConfig(TD3Config):
 
 class QRMHER(GoalTD3):
     name = "qr-mher"
+    paper = "https://github.com/BR-MHER/BR-MHER"
+    update_cost = (1.0, 0.3)
     Config = QRMHERConfig
 
     def target(self, batch: Batch) -> torch.Tensor:

@@ -46,6 +46,8 @@ def tmher_lambda_target(batch: Batch, q_next: ValueFn, gamma: float, lam: float)
 
 class TMHERLambda(GoalTD3):
     name = "tmher-lambda"
+    paper = "https://github.com/BR-MHER/BR-MHER"
+    update_cost = (1.0, 0.3)
     Config = TMHERLambdaConfig
 
     def target(self, batch: Batch) -> torch.Tensor:

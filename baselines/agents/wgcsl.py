@@ -168,6 +168,8 @@ def baw_step_for(spec: TaskSpec) -> float:
 
 class WGCSL(ReplayLearner):
     name = "wgcsl"
+    paper = "https://arxiv.org/abs/2202.04478"
+    update_cost = (1.1, 0.0)
     Config = WGCSLConfig
 
     def __init__(self, spec: TaskSpec, config: WGCSLConfig, seed: int):

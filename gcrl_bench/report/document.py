@@ -271,8 +271,7 @@ def final_success(runs: Sequence[Run]) -> dict[tuple[str, str], dict[int, float]
 
 
 # -- the reference of the comparisons --------------------------------------------------------------
-DEFAULT_REFERENCES = ("br-mher", "her", "mher", "mher-lambda", "mmher", "is-mher")
-DEFAULT_REFERENCES += ("tmher-lambda", "qr-mher", "wgcsl")  # BR-MHER, then the study's order
+DEFAULT_REFERENCES = ("br-mher", "her")  # the study's method, else the base all others extend
 
 
 @dataclass(frozen=True)
@@ -305,7 +304,7 @@ def pick_reference(
     agents: Sequence[str], wanted: str | None, scored: Scoring, board: BoardRuns = _no_board
 ) -> Reference | str:
     """The reference agent: `wanted` (a label, or an agent name such as br-mher), else BR-MHER,
-    else the first of the study's agents present; where the folder has no other agent to
+    else HER, else the first by name; where the folder has no other agent to
     compare with, the board's runs of it on the folder's track. A str says why there is none;
     a ValueError that `wanted` names no agent here or on the board."""
     if wanted is not None:
@@ -328,7 +327,7 @@ def pick_reference(
         present = sorted(a for a in agents if _base(a) == name)
         if present and len(agents) > 1:
             return Reference(present[0])
-    if len(agents) > 1:  # plug-ins only: the first by name
+    if len(agents) > 1:  # the first by name
         return Reference(sorted(agents)[0])
     found = board("br-mher", scored.track)
     if isinstance(found, Reference):

@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 from gcrl_bench.baselines.agent import Agent, AgentConfig
-from gcrl_bench.baselines.agents import STUDY_ORDER  # HER first; imports no torch
 from gcrl_bench.envs import UnknownNameError
 from gcrl_bench.run.budgets import FIELDS as BUDGET_FIELDS
 from gcrl_bench.run.settings import parse_value
@@ -109,20 +108,18 @@ def _check_agent(agent: Any, origin: str) -> type:
 
 
 def builtin_entry_points() -> dict[str, metadata.EntryPoint]:
-    """The entry points gcrl-bench itself declares, in the study's order, none loaded."""
+    """The entry points gcrl-bench itself declares, by name, none loaded."""
     builtins = {name: e for name, e in agent_entry_points().items() if is_builtin(e)}
     if not builtins:
         raise PluginError(
             f"no built-in agents found: the {DISTRIBUTION} distribution declares no entry points "
             f"in group {GROUP}; reinstall it (pip install -e . in the repository) so they exist"
         )
-    order = list(STUDY_ORDER)
-    names = sorted(builtins, key=lambda name: order.index(name) if name in order else len(order))
-    return {name: builtins[name] for name in names}
+    return {name: builtins[name] for name in sorted(builtins)}
 
 
 def builtin_agents() -> dict[str, type]:
-    """The agents gcrl-bench itself declares (its own entry points), in the study's order."""
+    """The agents gcrl-bench itself declares (its own entry points), by name."""
     return {name: load_agent(entry) for name, entry in builtin_entry_points().items()}
 
 

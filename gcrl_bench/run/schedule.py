@@ -12,6 +12,7 @@ from gcrl_bench.baselines.buffer import EpisodeBuffer
 from gcrl_bench.envs import task_spec
 from gcrl_bench.run.executors import LocalExecutor, RayExecutor, ResultsUnreachable
 from gcrl_bench.run.locks import RunBusy
+from gcrl_bench.run.plugins import agent_class
 from gcrl_bench.run.records import RecordError, RunFolder
 from gcrl_bench.run.runner import Event, run_one
 from gcrl_bench.run.specs import RunSpec
@@ -137,20 +138,6 @@ def _report_busy(spec: RunSpec, busy: RunBusy, report: Callable[[Event], None]) 
 # `python benchmarks/estimate_check.py` sets the estimate beside the runs made.
 _STEPS_PER_SECOND = {"fetch": 650, "hand": 600, "sawyer": 820, "grid": 6000}
 _UPDATE_SECONDS = {"fetch": 0.036, "hand": 0.04, "sawyer": 0.036, "grid": 0.12}
-# A built-in agent's gradient step against HER's, as base + per_step * (n - 1): the lambda
-# targets bootstrap at every state of the window, IS-MHER also at the stored actions, MMHER
-# adds its world model; an agent not listed gets the generic (1, 0.25).
-_UPDATE_COST = {
-    "her": (1.0, 0.0),
-    "mher": (1.0, 0.0),
-    "mher-lambda": (1.0, 0.3),
-    "tmher-lambda": (1.0, 0.3),
-    "qr-mher": (1.0, 0.3),
-    "br-mher": (1.0, 0.3),
-    "is-mher": (1.0, 0.6),
-    "mmher": (1.0, 0.6),
-    "wgcsl": (1.1, 0.0),
-}
 
 
 def replay_bytes(spec: RunSpec) -> int:
@@ -188,7 +175,7 @@ def estimate_seconds(spec: RunSpec, done: int = 0) -> float:
     test_played = played_test_episodes(budget.test_episodes)
     steps_per_epoch = (budget.cycles(task) * budget.episodes_per_cycle + test_played) * task.horizon
     env_seconds = (random_steps + remaining * steps_per_epoch) / _STEPS_PER_SECOND[task.family]
-    base, per_step = _UPDATE_COST.get(spec.agent, (1.0, 0.25))
+    base, per_step = agent_class(spec.agent).update_cost
     step_seconds = _UPDATE_SECONDS[task.family] * (
         base + per_step * (getattr(config, "n_steps", 1) - 1)
     )
