@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from gcrl_bench.baselines.threads import cpu
-from gcrl_bench.board import leaderboard, submission, validation
+from gcrl_bench.board import forensics, leaderboard, submission, validation
 from gcrl_bench.board.verify import (
     agent_code_notes,
     bias_tolerance,
@@ -124,8 +124,19 @@ def valid():
     return synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
 
 
-def _messages(document) -> list[str]:
-    return [str(p) for p in validation.validate(document)]
+def assert_problems(document, *expected: tuple[str, ...]) -> None:
+    """validate finds exactly these problems, in the file's order: each a path, then what its
+    message must say (the bad value, what would be right, the fix), in whatever words."""
+    found = validation.validate(document)
+    assert [p.path for p in found] == [path for path, *_ in expected], [str(p) for p in found]
+    for problem, (_, *says) in zip(found, expected, strict=True):
+        assert all(part in problem.message for part in says), f"{problem} does not say {says}"
+
+
+def says(document, path: str, *parts: str) -> bool:
+    """Some problem of `document` at `path` says every one of `parts`."""
+    problems = validation.validate(document)
+    return any(p.path == path and all(part in p.message for part in parts) for p in problems)
 
 
 def _index(document, task: str, seed: int) -> int:
@@ -266,14 +277,14 @@ def test_a_bf16_run_is_no_run_of_a_built_in_under_its_name(real):
     document = json.loads(real.read_text())
     for run in document["runs"]:
         run["precision"] = "bf16"
-    assert _messages(document) == [
-        "label: 'her' says precision fp32, but the runs are bf16",
+    assert_problems(
+        document,
+        ("label", "'her'", "precision fp32", "bf16"),
         *(
-            f"runs[{i}].precision: 'bf16', but under the name 'her' the built-in 'her' runs the "
-            "study's fp32; a bf16 run goes under a name of its own, such as 'her-bf16'"
+            (f"runs[{i}].precision", "'bf16'", "fp32", "a name of its own", "'her-bf16'")
             for i in range(len(document["runs"]))
         ),
-    ]
+    )
 
 
 def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monkeypatch):
@@ -382,8 +393,7 @@ def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys)
     assert capsys.readouterr().out.splitlines()[0] == (
         "replaying 1 run(s) of her (her) for 2 epoch(s) each, all they have (--epochs 9)"
     )
-    # before: a seed or task the submission lacks was dropped, and the rest replayed
-    for extra, message in [
+    for extra, message in [  # a typo would otherwise replay less than was asked
         (
             ["--seeds", "111,999"],
             "--seeds: the submission has no run of seed 999; its seeds are 111, 222",
@@ -493,55 +503,39 @@ def test_source_commit_names_the_checkout_commit_and_whether_its_source_changed(
 
 def test_a_missing_task_is_named(valid):
     valid["runs"] = [r for r in valid["runs"] if r["task"] != "FetchSlide"]
-    assert _messages(valid) == [
-        "runs: no run on task FetchSlide; track paper needs seeds 111, 222, 333, 444, 555 on it"
-    ]
+    assert_problems(valid, ("runs", "FetchSlide", "track paper", "111, 222, 333, 444, 555"))
 
 
 def test_a_missing_seed_is_named(valid):
     del valid["runs"][_index(valid, "HandReach", 555)]
-    assert _messages(valid) == [
-        "runs: task HandReach lacks seed(s) 555 (it has 111, 222, 333, 444); track paper needs "
-        "111, 222, 333, 444, 555"
-    ]
+    assert_problems(
+        valid, ("runs", "HandReach", "555", "it has 111, 222, 333, 444", "111, 222, 333, 444, 555")
+    )
 
 
 def test_seeds_beyond_the_track_s_are_refused(valid):
     valid["runs"].append(synthetic_run(PAPER, "HandReach", 666, 0.9))
-    assert _messages(valid) == [
-        "runs[40].seed: 666 is not a seed of track paper; its seeds are 111, 222, 333, 444, 555, "
-        "exactly"
-    ]
+    assert_problems(valid, ("runs[40].seed", "666", "track paper", "111, 222, 333, 444, 555"))
 
 
 def test_a_budget_other_than_the_track_s_is_refused(valid):
     valid["runs"][3]["budget"] = TRACKS["quick"].budget_record()
     valid["runs"][4]["budget"]["test_episodes"] = 30  # the paper budget changed with --set
-    messages = _messages(valid)
-    assert messages[0].startswith(
-        "runs[3].budget.name: 'quick', but track paper takes the paper budget only (epochs 50, "
+    assert_problems(
+        valid,
+        ("runs[3].budget.name", "'quick'", "paper budget", "epochs 50", PAPER.command()),
+        ("runs[4].budget.test_episodes", "30", "120", "--set", "paper budget unchanged"),
     )
-    assert messages[0].endswith(
-        "rerun with gcrl-bench run --agent NAME --task suite --budget paper --seeds "
-        "111,222,333,444,555"
-    )
-    assert messages[1] == (
-        "runs[4].budget.test_episodes: 30, but the paper budget has 120 (changed with --set?); "
-        "rerun at the paper budget unchanged"
-    )
-    assert len(messages) == 2
 
 
 def test_an_unknown_track_is_named(valid):
     valid["track"] = "lyte"
-    assert _messages(valid) == [
-        "track: 'lyte' is not a track; the tracks are paper, lite, quick, smoke"
-    ]
+    assert_problems(valid, ("track", "'lyte'", "paper, lite, quick, smoke"))
 
 
-# -- forgeries -------------------------------------------------------------------------------------
+# -- records against the budget and against each other ---------------------------------------------
 def forge_smoke_counters_as_paper(document: dict) -> None:
-    """The forgery the board once took: 50 paper epochs claimed, a smoke run's counters."""
+    """50 paper epochs claimed, with the counters a smoke run makes."""
     run = document["runs"][0]
     for record in run["epoch_records"]:
         record["env_steps"], record["updates"] = 300, 4
@@ -550,35 +544,16 @@ def forge_smoke_counters_as_paper(document: dict) -> None:
 
 def test_counters_that_the_budget_cannot_make_are_refused(valid):
     forge_smoke_counters_as_paper(valid)
-    assert _messages(valid) == [
-        "runs[0].epoch_records[0].env_steps: 300, but after 1 epoch(s) of the paper budget on "
-        "FetchPickAndPlace (100 random episodes first) a run has made 35,400"
-    ]
-
-
-def test_a_wall_time_too_short_for_the_env_steps_is_refused(valid):
-    run = valid["runs"][2]
-    for record in run["epoch_records"]:
-        record["wall_time"] /= 1000
-    run["wall_time"] = run["epoch_records"][-1]["wall_time"]
-    assert _messages(valid) == [
-        "runs[2].epoch_records[0].wall_time: 0.0708 s for epoch 1's 35,400 env steps is 500,000 "
-        "steps/s, over the 30,000 that no fetch task reaches; these are not this run's steps"
-    ]
-    # before: only the last epoch was checked, so one impossible epoch among plausible ones passed
-    valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
-    valid["runs"][2]["epoch_records"][9]["wall_time"] = (
-        valid["runs"][2]["epoch_records"][8]["wall_time"] + 1e-9
+    assert_problems(
+        valid,
+        (
+            "runs[0].epoch_records[0].env_steps",
+            "300",
+            "paper budget",
+            "FetchPickAndPlace",
+            "35,400",
+        ),
     )
-    (message,) = _messages(valid)
-    assert message.startswith("runs[2].epoch_records[9].wall_time: 1e-09 s for epoch 10's ")
-
-
-def test_wall_times_that_do_not_add_up_are_refused(valid):
-    valid["runs"][0]["epoch_records"][5]["wall_time"] = 1.0
-    assert _messages(valid) == [
-        "runs[0].epoch_records: wall times do not grow from epoch to epoch (they add up)"
-    ]
 
 
 def test_a_summary_that_disagrees_with_its_records_is_refused(valid):
@@ -587,26 +562,24 @@ def test_a_summary_that_disagrees_with_its_records_is_refused(valid):
     valid["runs"][1]["success_curve"] = valid["runs"][1]["success_curve"][:-1]
     valid["runs"][1]["success_rate"] = 0.025
     valid["runs"][2]["env_steps"] += 1
-    assert _messages(valid) == [
-        "runs[0].success_curve: differs from the epoch records' success rates",
-        "runs[1].success_curve: 49 values, but epochs is 50; a run records one success rate per "
-        "epoch",
-        "runs[1].success_curve: differs from the epoch records' success rates",
-        "runs[1].success_rate: 0.025, but the success curve ends at 0.016666666666666666; the "
-        "final success is the last epoch's",
-        "runs[2].env_steps: 1505401, but the last epoch record has 1505400",
-    ]
+    assert_problems(
+        valid,
+        ("runs[0].success_curve", "epoch records' success rates"),
+        ("runs[1].success_curve", "49 values", "epochs is 50", "one success rate per epoch"),
+        ("runs[1].success_curve", "epoch records' success rates"),
+        ("runs[1].success_rate", "0.025", "0.016666666666666666", "last epoch's"),
+        ("runs[2].env_steps", "1505401", "1505400"),
+    )
 
 
 def test_missing_versions_are_refused(valid):
     del valid["runs"][0]["versions"]["torch"]
     valid["runs"][1]["versions"]["mujoco"] = "not installed"
-    assert _messages(valid) == [
-        "runs[0].versions: no version of torch; a run records every package that shapes its "
-        "results (gcrl-bench run does)",
-        "runs[1].versions: no version of mujoco; a run records every package that shapes its "
-        "results (gcrl-bench run does)",
-    ]
+    assert_problems(
+        valid,
+        ("runs[0].versions", "torch", "gcrl-bench run"),
+        ("runs[1].versions", "mujoco", "gcrl-bench run"),
+    )
 
 
 def test_a_task_s_runs_are_made_at_one_version_of_the_packages_defining_the_tasks(valid):
@@ -617,160 +590,133 @@ def test_a_task_s_runs_are_made_at_one_version_of_the_packages_defining_the_task
     for i, run in enumerate(valid["runs"]):
         run["versions"]["torch"] = f"2.{i}.0"  # torch and numpy change bits, not the task
     first_hand = _index(valid, "HandReach", 111)
-    assert _messages(valid) == [
-        f"runs[{fetch}].versions.mujoco: '3.2.7', but runs[{first}].versions.mujoco is '1.0' on "
-        "FetchSlide; a task's runs are made at one version of the packages that define the tasks "
-        "(gymnasium, gymnasium-robotics, mujoco, metaworld, minigrid): rerun them at one",
-        f"runs[{other}].earlier_setups[0].versions.minigrid: '2.3.1', but runs[{first_hand}]"
-        ".versions.minigrid is '1.0' on HandReach; a task's runs are made at one version of the "
-        "packages that define the tasks (gymnasium, gymnasium-robotics, mujoco, metaworld, "
-        "minigrid): rerun them at one",
-    ]
+    assert_problems(
+        valid,
+        (
+            f"runs[{fetch}].versions.mujoco",
+            "'3.2.7'",
+            f"runs[{first}].versions.mujoco is '1.0'",
+            "FetchSlide",
+            "rerun them at one",
+        ),
+        (
+            f"runs[{other}].earlier_setups[0].versions.minigrid",
+            "'2.3.1'",
+            f"runs[{first_hand}].versions.minigrid is '1.0'",
+            "HandReach",
+            "rerun them at one",
+        ),
+    )
 
 
 def test_a_built_in_agent_s_name_is_for_its_own_code_only(real, valid):
     valid["name"] = "BR_MHER-n3"
-    assert _messages(valid) == [
-        "name: 'BR_MHER-n3' is the name of the built-in agent 'br-mher'; only its own code "
-        "(--agent br-mher) may be submitted under it, and this submission ran 'pkg.mod:Agent'"
-    ]
+    assert_problems(
+        valid, ("name", "'BR_MHER-n3'", "'br-mher'", "--agent br-mher", "'pkg.mod:Agent'")
+    )
     document = json.loads(real.read_text())
     document["runs"][1]["config"]["relabel_prob"] = 0.5
     document["label"] = "her-tuned"
-    assert _messages(document) == [
-        "label: 'her-tuned', but runs of the built-in 'her' are labelled 'her'",
-        "label: 'her-tuned' is no label of her's runs, which begin 'her'",
-        "runs[1].config: differs in relabel_prob from runs[0]'s, on the same task; a "
-        "submission's runs are one config's, so submit each config under a name of its own",
-        "runs[1].config: differs in relabel_prob from the defaults of the built-in 'her'; under "
-        "the name 'her' it runs its defaults, and with other settings it goes under a name of "
-        "its own, such as 'her-tuned'",
-    ]
+    assert_problems(
+        document,
+        ("label", "'her-tuned'", "labelled 'her'"),
+        ("label", "'her-tuned'", "begin 'her'"),
+        ("runs[1].config", "relabel_prob", "runs[0]", "a name of its own"),
+        ("runs[1].config", "relabel_prob", "defaults of the built-in 'her'", "'her-tuned'"),
+    )
 
 
 def test_runs_of_a_built_in_agent_hold_its_settings_and_label_under_any_name(real):
     document = json.loads(real.read_text())
     document["name"] = "mine"
-    assert _messages(document) == []
+    assert_problems(document)
     document["agent"] = "wgcsl"  # with her's config: a replay would fail
-    messages = _messages(document)
-    assert "label: 'her' is no label of wgcsl's runs, which begin 'wgcsl'" in messages
-    assert any(m.startswith("runs[0].config: lacks wgcsl's ") for m in messages)
+    assert says(document, "label", "'her'", "wgcsl", "begin 'wgcsl'")
+    assert says(document, "runs[0].config", "lacks wgcsl's ")
     document = json.loads(real.read_text())
     document["name"], document["label"] = "mine", "mher-n3"
     document["runs"][0]["config"]["zzz"] = 1
-    assert _messages(document) == [
-        "label: 'mher-n3' is no label of her's runs, which begin 'her'",
-        "runs[0].config: zzz: no setting of her",
-        "runs[1].config: differs in zzz from runs[0]'s, on the same task; a submission's runs "
-        "are one config's, so submit each config under a name of its own",
-    ]
+    assert_problems(
+        document,
+        ("label", "'mher-n3'", "begin 'her'"),
+        ("runs[0].config", "zzz", "no setting of her"),
+        ("runs[1].config", "zzz", "runs[0]", "a name of its own"),
+    )
 
 
 def test_a_built_in_s_settings_under_a_name_of_its_own_are_in_its_ranges(real):
-    # before: under a name of its own, relabel_prob 1.5 validated (no replay could run it) and
-    # clip_target "False" validated and replayed as clip_target=True
+    # no replay could run relabel_prob 1.5, and "False" would replay as clip_target=True
     document = json.loads(real.read_text())
     document["name"] = "mine"
     document["runs"][0]["config"]["relabel_prob"] = 1.5
     document["runs"][1]["config"]["clip_target"] = "False"
-    messages = _messages(document)
-    assert (
-        "runs[0].config: her refuses it: relabel_prob = 1.5 is out of range; valid: 0 <= "
-        "relabel_prob <= 1" in messages
-    )
-    assert (
-        "runs[1].config: her refuses it: clip_target = 'False' is not a flag; valid: true or "
-        "false" in messages
-    )
+    assert says(document, "runs[0].config", "relabel_prob = 1.5", "0 <= relabel_prob <= 1")
+    assert says(document, "runs[1].config", "clip_target = 'False'", "true or false")
 
 
 @pytest.mark.parametrize(
     ("agent", "message"),
     [
-        ("HER", "agent: 'HER' is no agent; the built-in is 'her'"),
-        ("her-n3", "agent: 'her-n3' is no agent; the built-in is 'her'"),
-        (
-            "my agent",
-            "agent: 'my agent' is neither an entry-point name (letters, digits, '.', '_', "
-            "'-') nor package.module:Class",
-        ),
-        ("pkg:mod:Agent", "agent: 'pkg:mod:Agent' is not package.module:Class"),
+        ("HER", ("'HER' is no agent", "'her'")),
+        ("her-n3", ("'her-n3' is no agent", "'her'")),
+        ("my agent", ("'my agent'", "entry-point name", "package.module:Class")),
+        ("pkg:mod:Agent", ("'pkg:mod:Agent'", "package.module:Class")),
     ],
 )
 def test_an_agent_that_no_run_could_have_named_is_refused(valid, agent, message):
     valid["agent"] = agent
-    assert _messages(valid) == [message]
+    assert_problems(valid, ("agent", *message))
 
 
 def test_a_label_names_the_runs_modes(real):
-    # before: `her,overlap` and a bf16 label on fp32 runs validated; a board takes serial,
-    # eager runs, and the label says their precision
+    # a board takes serial, eager runs, and the label says their precision
     document = json.loads(real.read_text())
     document["name"] = "mine"
     document["label"] = "her,overlap,compile"
-    assert _messages(document) == [
-        f"label: 'her,overlap,compile' names --{mode}, which a board does not take: its runs are "
-        "serial and eager, so that a replay can repeat them"
-        for mode in ("overlap", "compile")
-    ]
+    assert_problems(
+        document,
+        *(
+            ("label", "'her,overlap,compile'", f"--{mode}", "serial and eager")
+            for mode in ("overlap", "compile")
+        ),
+    )
     document["label"] = "her,precision=bf16"
-    assert _messages(document) == [
-        "label: 'her,precision=bf16' says precision bf16, but the runs are fp32"
-    ]
-
-
-def test_a_mean_of_absolute_biases_is_at_least_the_absolute_mean(real):
-    document = json.loads(real.read_text())
-    record = document["runs"][0]["epoch_records"][0]
-    for group in ("", "_success", "_failure"):  # negative, and still split as the rate says
-        if record["bias"][f"tsb_abs{group}"] is not None:
-            record["bias"][f"tsb_abs{group}"] *= -1
-    (message,) = _messages(document)
-    assert message.startswith("runs[0].epoch_records[0].bias.tsb_abs: ")
-    assert message.endswith("a mean of absolute values is at least the absolute value of the mean")
+    assert_problems(document, ("label", "'her,precision=bf16'", "bf16", "the runs are fp32"))
 
 
 def test_earlier_setups_stop_in_order_within_the_run(valid):
     valid["runs"][0]["earlier_setups"] = [{"epochs": 3}, {"epochs": 3}, {"epochs": 7}]
-    assert _messages(valid) == []  # a setup resumed and stopped within an epoch made none
+    assert_problems(valid)  # a setup resumed and stopped within an epoch made none
     valid["runs"][0]["earlier_setups"] = [{"epochs": 7}, {"epochs": 3}]
     valid["runs"][1]["earlier_setups"] = [{"epochs": 99}]
-    assert _messages(valid) == [
-        "runs[0].earlier_setups: stopped after 7, 3 epochs; an earlier setup stops after no "
-        "fewer epochs than the one before it, and by the run's last (50)",
-        "runs[1].earlier_setups: stopped after 99 epochs; an earlier setup stops after no fewer "
-        "epochs than the one before it, and by the run's last (50)",
-    ]
+    assert_problems(
+        valid,
+        ("runs[0].earlier_setups", "7, 3 epochs", "no fewer epochs than the one before it"),
+        ("runs[1].earlier_setups", "99 epochs", "by the run's last (50)"),
+    )
 
 
 def test_a_built_in_s_records_hold_its_bias_and_losses(real):
-    # before: with bias and losses emptied, no check compared its seeds' records
+    # the board's ISB and TSB read them, and every built-in has a Q function and updates it
     document = json.loads(real.read_text())
     document["runs"][1]["epoch_records"][0]["train"] = {}
     document["runs"][0]["epoch_records"][0]["bias"] = {}
-    assert _messages(document) == [
-        "runs[0].epoch_records[0].bias: empty, but every epoch of her records its bias and its "
-        "losses",
-        "runs[1].epoch_records[0].train: empty, but every epoch of her records its bias and its "
-        "losses",
-    ]
+    assert_problems(
+        document,
+        ("runs[0].epoch_records[0].bias", "empty", "every epoch of her"),
+        ("runs[1].epoch_records[0].train", "empty", "every epoch of her"),
+    )
 
 
 def test_a_plug_in_cannot_take_a_built_in_s_label(valid):
     valid["label"] = "mher-n3"
-    assert _messages(valid) == [
-        "label: 'mher-n3' labels runs of the built-in mher, not of 'pkg.mod:Agent'"
-    ]
+    assert_problems(valid, ("label", "'mher-n3'", "built-in mher", "'pkg.mod:Agent'"))
 
 
 def test_a_built_in_goes_under_its_own_label_so_the_board_has_one_row_of_it(real):
     document = json.loads(real.read_text())
     document["name"] = "HER"
-    assert _messages(document) == [
-        "name: 'HER' reads as the built-in 'her', whose runs here are labelled 'her'; submit them "
-        "under that name, so the board has one row for them"
-    ]
+    assert_problems(document, ("name", "'HER'", "labelled 'her'", "submit them under that name"))
 
 
 def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
@@ -778,123 +724,41 @@ def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
     for run in document["runs"]:
         run["config"]["relabel_prob"] = 0.5
     document["name"], document["label"] = "her-p05", "her,relabel_prob=0.5"
-    assert _messages(document) == []
+    assert_problems(document)
     assert leaderboard.pending_builtins([document])[0] == "her"  # no submission named her yet
     document["name"] = "mher"
-    assert _messages(document) == [
-        "name: 'mher' is the name of the built-in agent 'mher'; only its own code (--agent mher) "
-        "may be submitted under it, and this submission ran 'her'"
-    ]
+    assert_problems(document, ("name", "'mher'", "--agent mher", "ran 'her'"))
 
 
 def test_an_epoch_record_holds_the_trainer_s_fields_only(valid):
     valid["runs"][2]["epoch_records"][0]["note"] = "replayed elsewhere"
-    assert _messages(valid) == [
-        "runs[2].epoch_records[0]: Additional properties are not allowed ('note' was unexpected)"
-    ]
+    assert_problems(valid, ("runs[2].epoch_records[0]", "'note'", "not allowed"))
 
 
 def test_fields_of_the_wrong_type_are_problems_not_tracebacks(real):
     document = json.loads(real.read_text())
     document["track"] = ["smoke"]
-    assert "track: ['smoke'] is not of type 'string'" in _messages(document)
+    assert says(document, "track", "['smoke']", "'string'")
     document = json.loads(real.read_text())  # named for the built-in her: its config is compared
     document["runs"][0]["config"] = 5
     del document["runs"][1]["seed"]
-    messages = _messages(document)
-    assert "runs[0].config: 5 is not of type 'object'" in messages
-    assert "runs[1]: 'seed' is a required property" in messages
+    assert says(document, "runs[0].config", "5", "'object'")
+    assert says(document, "runs[1]", "'seed'", "required")
     document = json.loads(real.read_text())
     document["runs"][0]["n_steps"] = 5
-    assert _messages(document) == [
-        "runs[0].n_steps: 5, but the run's config has n_steps 1",
-        "runs[1].n_steps: 1, but runs[0] has 5; a submission's runs share their n_steps",
-    ]
+    assert_problems(
+        document,
+        ("runs[0].n_steps", "5", "config has n_steps 1"),
+        ("runs[1].n_steps", "1", "runs[0] has 5", "share their n_steps"),
+    )
 
 
 def test_a_success_rate_that_no_count_of_test_episodes_makes_is_refused(valid):
     run = valid["runs"][4]
     run["epoch_records"][7]["success_rate"] = run["success_curve"][7] = 0.987654
-    assert _messages(valid) == [
-        "runs[4].epoch_records[7].success_rate: 0.987654 is no count of the 120 test episodes "
-        "an epoch of the paper budget plays (k / 120)"
-    ]
-
-
-def test_one_run_s_records_under_two_seeds_are_refused(valid):
-    source, target = _index(valid, "HandReach", 111), _index(valid, "HandReach", 444)
-    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
-    assert _messages(valid) == [
-        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
-        "(HandReach seed 111): a copy; each run makes records of its own"
-    ]
-
-
-def test_a_copy_with_its_last_digits_changed_is_a_copy(valid):
-    source, target = _index(valid, "FetchSlide", 222), _index(valid, "FetchSlide", 555)
-    copied = {**copy.deepcopy(valid["runs"][source]), "seed": 555}
-    copied["epoch_records"][-1]["train"]["critic"] += 1e-12
-    valid["runs"][target] = copied
-    assert _messages(valid) == [
-        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
-        "(FetchSlide seed 222): a copy; each run makes records of its own"
-    ]
-
-
-def test_a_copy_is_refused_with_a_loss_added_dropped_or_changed(real):
-    # before: one extra loss key, or one loss times 1.001, made a copy a run of its own
-    document = json.loads(real.read_text())
-    honest = document["runs"][0]
-    for change in ("add", "drop", "scale"):
-        copied = {**copy.deepcopy(honest), "seed": document["runs"][1]["seed"]}
-        train = copied["epoch_records"][0]["train"]
-        if change == "add":
-            train["x"] = 0.5
-        elif change == "drop":
-            del train["q"]
-        else:
-            train["critic_loss"] *= 1.001
-        document["runs"][1] = copied
-        (message,) = _messages(document)
-        assert message.startswith("runs[1].epoch_records: ") and message.endswith(
-            "measured numbers are runs[0]'s (FetchReach seed 111): a copy; each run makes "
-            "records of its own"
-        ), change
-
-
-def test_honest_runs_share_few_of_their_measured_numbers():
-    # what keeps the copy check from refusing honest runs: on the committed board's runs (the
-    # quick track's 90, then the lite track's) two share at most 3% of them
-    board = Path(__file__).parents[1] / "leaderboard" / "submissions"
-    runs = [run for path in board.glob("*/*.json") for run in json.loads(path.read_text())["runs"]]
-    numbers = [validation.measured_numbers(run) for run in runs]
-    assert len(runs) >= 90 and min(map(len, numbers)) >= 30
-    most = max(
-        len(a & b) / min(len(a), len(b)) for i, a in enumerate(numbers) for b in numbers[i + 1 :]
+    assert_problems(
+        valid, ("runs[4].epoch_records[7].success_rate", "0.987654", "120 test episodes", "k / 120")
     )
-    assert most < 0.05
-    assert list(validation.copies(numbers)) == []
-
-
-def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
-    source, target = (
-        _index(valid, "FetchPickAndPlace", 111),
-        _index(valid, "FetchPickAndPlace", 444),
-    )
-    copied = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
-    copied["epoch_records"] = [dict(reversed(r.items())) for r in copied["epoch_records"]]
-    valid["runs"][target] = copied
-    assert _messages(valid) == [
-        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
-        "(FetchPickAndPlace seed 111): a copy; each run makes records of its own"
-    ]
-    valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
-    source, target = _index(valid, "FetchPickAndPlace", 111), _index(valid, "FetchSlide", 111)
-    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "task": "FetchSlide"}
-    assert _messages(valid) == [  # the two tasks' counters agree: only the copy check tells
-        f"runs[{target}].epoch_records: 50 of its 50 measured numbers are runs[{source}]'s "
-        "(FetchPickAndPlace seed 111): a copy; each run makes records of its own"
-    ]
 
 
 def test_success_rates_in_float32_as_the_trainer_writes_them_are_counts(valid):
@@ -905,33 +769,11 @@ def test_success_rates_in_float32_as_the_trainer_writes_them_are_counts(valid):
         record["success_rate"], record["bias"] = rate, synthetic_bias(1.0, k, 120)
     run["success_curve"], run["success_rate"] = rates, rates[-1]
     run["bias"] = run["epoch_records"][-1]["bias"]
-    assert _messages(valid) == []
+    assert_problems(valid)
     run["epoch_records"][3]["success_rate"] = run["success_curve"][3] = 0.3000002
-    assert _messages(valid) == [
-        "runs[0].epoch_records[3].success_rate: 0.3000002 is no count of the 120 test episodes "
-        "an epoch of the paper budget plays (k / 120)"
-    ]
-
-
-def test_an_epoch_s_bias_splits_its_successful_and_failed_episodes_as_its_rate_says(valid):
-    i = _index(valid, "FetchSlide", 222)
-    record = valid["runs"][i]["epoch_records"][-2]  # the last one's bias is the run's too
-    k = round(record["success_rate"] * 120)
-    assert 0 < k < 120
-    split = {"isb_success": 1.0, "isb_failure": 3.0, "isb": (k * 1.0 + (120 - k) * 3.0) / 120}
-    absolute = {key.replace("isb", "isb_abs"): value for key, value in split.items()}
-    record["bias"] = {**record["bias"], **split, **absolute}
-    assert _messages(valid) == []
-    record["bias"]["isb_failure"] = None  # as if every episode had succeeded: a forged rate
-    assert _messages(valid) == [
-        f"runs[{i}].epoch_records[48].bias: isb_success 1.0 and isb_failure None do not split "
-        f"{k} successful and {120 - k} failed test episodes, as the success rate "
-        f"{record['success_rate']!r} says"
-    ]
-    record["bias"]["isb_failure"] = 2.0
-    assert _messages(valid)[0].startswith(
-        f"runs[{i}].epoch_records[48].bias: isb {split['isb']!r}, isb_success 1.0, isb_failure "
-        "2.0 do not split"
+    assert_problems(
+        valid,
+        ("runs[0].epoch_records[3].success_rate", "0.3000002", "120 test episodes", "k / 120"),
     )
 
 
@@ -940,79 +782,58 @@ def test_a_submission_is_one_config_on_each_task_with_one_n_and_precision(valid)
     valid["runs"][other]["config"]["relabel_prob"] = 0.5  # a seed's run tuned apart
     valid["runs"][3]["n_steps"] = valid["runs"][3]["config"]["n_steps"] = 5
     valid["runs"][4]["precision"] = "bf16"
-    assert _messages(valid) == [
-        "runs[3].config: differs in n_steps from runs[0]'s, on the same task; a submission's runs "
-        "are one config's, so submit each config under a name of its own",
-        "runs[3].n_steps: 5, but runs[0] has 3; a submission's runs share their n_steps",
-        "runs[4].precision: 'bf16', but runs[0] has 'fp32'; a submission's runs share their "
-        "precision",
-        f"runs[{other}].config: differs in relabel_prob from runs[{first}]'s, on the same task; a "
-        "submission's runs are one config's, so submit each config under a name of its own",
-    ]
+    assert_problems(
+        valid,
+        ("runs[3].config", "n_steps", "runs[0]", "a name of its own"),
+        ("runs[3].n_steps", "5", "runs[0] has 3", "share their n_steps"),
+        ("runs[4].precision", "'bf16'", "runs[0] has 'fp32'", "share their precision"),
+        (f"runs[{other}].config", "relabel_prob", f"runs[{first}]", "a name of its own"),
+    )
 
 
 def test_absurd_numbers_and_blank_text_are_refused_by_the_schema(valid):
     valid["runs"][0]["isb"] = valid["runs"][0]["bias"]["isb"] = 1e308
     valid["authors"] = ["  "]
     valid["description"] = "\n"
-    messages = _messages(valid)
-    assert "authors[0]: '  ' does not match '\\\\S'" in messages
-    assert "description: '\\n' does not match '\\\\S'" in messages
-    assert "runs[0].isb: 1e+308 is greater than the maximum of 1000000.0" in messages
-    # before: a success rate of 1e308 raised OverflowError where it is counted
-    valid["runs"][1]["epoch_records"][0]["success_rate"] = 1e308
+    assert says(valid, "authors[0]", "'  '", "does not match")
+    assert says(valid, "description", "'\\n'", "does not match")
+    assert says(valid, "runs[0].isb", "1e+308", "maximum of 1000000.0")
+    valid["runs"][1]["epoch_records"][0]["success_rate"] = 1e308  # counted, it would overflow
     valid["runs"][2]["torch_threads"] = 10**9  # a replay would ask torch for as many
     valid["runs"][3]["wall_time"] = 1e300
-    messages = _messages(valid)
-    assert "runs[1].epoch_records[0].success_rate: 1e+308 is greater than the maximum of 1" in (
-        messages
-    )
-    assert "runs[2].torch_threads: 1000000000 is greater than the maximum of 1024" in messages
-    assert "runs[3].wall_time: 1e+300 is greater than the maximum of 100000000.0" in messages
+    assert says(valid, "runs[1].epoch_records[0].success_rate", "1e+308", "maximum of 1")
+    assert says(valid, "runs[2].torch_threads", "1000000000", "maximum of 1024")
+    assert says(valid, "runs[3].wall_time", "1e+300", "maximum of 100000000.0")
 
 
 def test_a_link_no_browser_opens_and_an_author_named_twice_are_refused(valid):
     valid["link"], valid["authors"] = "http://[::1", ["A. Person", "A. Person"]
-    assert _messages(valid) == [
-        "authors: names an author twice; give each once",
-        "link: 'http://[::1' is no address a browser can open",
-    ]
+    assert_problems(
+        valid,
+        ("authors", "twice", "give each once"),
+        ("link", "'http://[::1'", "no address a browser can open"),
+    )
 
 
 def test_texts_the_board_shows_hold_no_control_characters(valid):
     valid["description"] = "two lines\nand a\ttab"
-    assert _messages(valid) == []
+    assert_problems(valid)
     valid["description"] = "red \x1b[31m"
     valid["authors"] = ["A. Person", "ring\x07", "mirror\u202e"]
-    assert _messages(valid) == [
-        "authors[1]: holds the control character '\\x07'; write plain text",
-        "authors[2]: holds the control character '\\u202e'; write plain text",
-        "description: holds the control character '\\x1b'; write plain text",
-    ]
+    assert_problems(
+        valid,
+        ("authors[1]", "'\\x07'", "plain text"),
+        ("authors[2]", "'\\u202e'", "plain text"),
+        ("description", "'\\x1b'", "plain text"),
+    )
 
 
 @pytest.mark.parametrize("created", ["yesterday", "2026-13-01T00:00:00+00:00", "2026-12-15T10:00"])
 def test_created_must_be_a_time_with_its_utc_offset(valid, created):
     valid["created"] = created
-    assert _messages(valid) == [
-        f"created: {created!r} is not an ISO 8601 time with its UTC offset, such as "
-        "'2026-12-15T21:16:22+00:00' (what gcrl-bench submit writes)"
-    ]
-
-
-def test_created_cannot_be_before_gcrl_bench_existed(valid):
-    valid["created"] = "0001-01-01T00:00:00+00:00"
-    assert _messages(valid) == [
-        "created: '0001-01-01T00:00:00+00:00' is before gcrl-bench existed (2026-12-13); submit "
-        "writes the time"
-    ]
-
-
-def test_created_cannot_be_in_the_future(valid):
-    valid["created"] = "2099-01-01T00:00:00+00:00"
-    assert _messages(valid) == [
-        "created: '2099-01-01T00:00:00+00:00' is in the future; submit writes the time"
-    ]
+    assert_problems(
+        valid, ("created", repr(created), "UTC offset", "'2026-12-15T21:16:22+00:00'", "submit")
+    )
 
 
 def test_a_file_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch, capsys):
@@ -1044,41 +865,31 @@ def test_bad_types_are_reported_with_their_paths_all_at_once(valid):
     valid["runs"][0]["success_curve"][7] = "high"
     valid["authors"] = "me"
     del valid["link"]
-    messages = _messages(valid)
-    assert messages[:3] == [
-        "(top level): 'link' is a required property",
-        "authors: 'me' is not of type 'array'",
-        "runs: task SawyerReachXYZ lacks seed(s) 333 (it has 111, 222, 444, 555); track paper "
-        "needs 111, 222, 333, 444, 555",
-    ]
-    assert "runs[0].success_curve[7]: 'high' is not of type 'number'" in messages
-    assert f"runs[{seed_run}].seed: '333' is not of type 'integer'" in messages
+    assert [p.path for p in validation.validate(valid)][:3] == ["(top level)", "authors", "runs"]
+    assert says(valid, "(top level)", "'link'", "required")
+    assert says(valid, "authors", "'me'", "'array'")
+    assert says(valid, "runs", "SawyerReachXYZ", "333", "111, 222, 333, 444, 555")
+    assert says(valid, "runs[0].success_curve[7]", "'high'", "'number'")
+    assert says(valid, f"runs[{seed_run}].seed", "'333'", "'integer'")
     valid["runs"][seed_run]["seed"] = 333.0  # JSON Schema's own "integer" takes it
-    assert f"runs[{seed_run}].seed: 333.0 is not of type 'integer'" in _messages(valid)
+    assert says(valid, f"runs[{seed_run}].seed", "333.0", "'integer'")
 
 
 def test_a_whole_float_is_no_counter(valid):
-    # before: epoch 1.0 passed the schema, and the counter checks skipped every such record
+    # the counter checks skip a record whose epoch is no integer: the schema must refuse 1.0
     for record in valid["runs"][0]["epoch_records"]:
         record["epoch"] = float(record["epoch"])
         record["env_steps"], record["updates"] = 123, 7
     valid["runs"][1]["config"]["random_episodes"] = 100.0
-    messages = _messages(valid)
-    assert "runs[0].epoch_records[0].epoch: 1.0 is not of type 'integer'" in messages
-    assert (
-        "runs[1].config.random_episodes: 100.0, not a whole number; every agent config has it"
-        in messages
-    )
+    assert says(valid, "runs[0].epoch_records[0].epoch", "1.0", "'integer'")
+    assert says(valid, "runs[1].config.random_episodes", "100.0", "whole number")
     for record in valid["runs"][0]["epoch_records"]:
         record["epoch"] = int(record["epoch"])
-    assert any(
-        m.startswith("runs[0].epoch_records[0].env_steps: 123, but after 1 epoch(s) ")
-        for m in _messages(valid)
-    )
+    assert says(valid, "runs[0].epoch_records[0].env_steps", "123", "after 1 epoch(s)")
 
 
 def test_a_number_beyond_a_float_s_range_is_refused_as_it_is_read(valid, tmp_path, capsys):
-    # before: 1e400 parsed as inf, which the wall-time checks skip
+    # read as inf, it would pass every check that skips what is no finite number
     path = tmp_path / "huge.json"
     path.write_text(json.dumps(valid).replace('"wall_time": ', '"wall_time": 1e400, "x": ', 1))
     assert main(["leaderboard", "validate", str(path)]) == 1
@@ -1091,36 +902,26 @@ def test_a_bias_holds_the_twelve_numbers_the_harness_writes_or_none(valid):
     record = valid["runs"][0]["epoch_records"][2]
     record["bias"]["bonus"] = 1.0
     del record["bias"]["tsb_abs_failure"]
-    messages = _messages(valid)
-    assert any(
-        m.startswith("runs[0].epoch_records[2].bias: 'bonus' is not one of ") for m in messages
-    )
+    assert says(valid, "runs[0].epoch_records[2].bias", "'bonus'", "is not one of")
     record["bias"].pop("bonus")
-    assert _messages(valid) == [
-        "runs[0].epoch_records[2].bias: lacks tsb_abs_failure; an epoch's bias has all 12 (null "
-        "where no test episode falls in the group), or none without a Q function"
-    ]
+    assert_problems(
+        valid, ("runs[0].epoch_records[2].bias", "lacks tsb_abs_failure", "all 12", "or none")
+    )
 
 
 def test_a_summary_s_bias_names_the_keys_that_differ_from_its_last_record(valid):
     valid["runs"][0]["bias"] = {**valid["runs"][0]["bias"], "tsb_abs": 9.0}
-    assert _messages(valid) == [
-        "runs[0].bias: differs from the last epoch record's in tsb_abs (9.0 here, 1.0 there)"
-    ]
+    assert_problems(valid, ("runs[0].bias", "last epoch record", "tsb_abs (9.0 here, 1.0 there)"))
 
 
 def test_the_setup_of_a_run_and_of_its_earlier_setups_is_checked_field_by_field(valid):
     valid["runs"][0]["earlier_setups"] = [{"epochs": 2, "anything": 1, "versions": "x"}]
     valid["runs"][1]["versions"]["torch"] = "9" * 300
     valid["runs"][2]["epoch_records"][0]["train"]["q" * 100] = 1.0
-    messages = _messages(valid)
-    assert (
-        "runs[0].earlier_setups[0]: Additional properties are not allowed ('anything' was "
-        "unexpected)" in messages
-    )
-    assert "runs[0].earlier_setups[0].versions: 'x' is not of type 'object'" in messages
-    assert any(m.startswith("runs[1].versions.torch: '999") for m in messages)
-    assert any(m.startswith("runs[2].epoch_records[0].train: 'qqq") for m in messages)
+    assert says(valid, "runs[0].earlier_setups[0]", "'anything'", "not allowed")
+    assert says(valid, "runs[0].earlier_setups[0].versions", "'x'", "'object'")
+    assert says(valid, "runs[1].versions.torch", "'999")
+    assert says(valid, "runs[2].epoch_records[0].train", "'qqq")
 
 
 def test_a_message_quoting_a_huge_field_stays_short_and_ends_with_what_is_wrong(valid):
@@ -1133,22 +934,28 @@ def test_a_message_quoting_a_huge_field_stays_short_and_ends_with_what_is_wrong(
 def test_a_plugin_run_s_agent_code_is_checked_field_by_field(valid):
     for run in valid["runs"]:
         run["agent_code"] = {"agent": "pkg.mod:Agent", "sha256": "c" * 64, "distribution": None}
-    assert _messages(valid) == []
+    assert_problems(valid)
     valid["runs"][1]["agent_code"]["sha256"] = "c" * 12
     del valid["runs"][2]["agent_code"]["distribution"]
-    assert _messages(valid) == [
-        f"runs[1].agent_code.sha256: '{'c' * 12}' does not match '^[0-9a-f]{{64}}$'",
-        "runs[2].agent_code: 'distribution' is a required property",
-    ]
+    assert_problems(
+        valid,
+        ("runs[1].agent_code.sha256", f"'{'c' * 12}'", "[0-9a-f]{64}"),
+        ("runs[2].agent_code", "'distribution'", "required"),
+    )
 
 
 def test_a_duplicated_run_is_reported(valid):
     duplicate = _index(valid, "FetchPickAndPlace", 333)
     valid["runs"].append(copy.deepcopy(valid["runs"][duplicate]))
-    assert _messages(valid) == [
-        f"runs[40]: duplicates runs[{duplicate}] (FetchPickAndPlace, seed 333); keep one run per "
-        "task and seed"
-    ]
+    assert_problems(
+        valid,
+        (
+            "runs[40]",
+            f"runs[{duplicate}]",
+            "FetchPickAndPlace, seed 333",
+            "one run per task and seed",
+        ),
+    )
 
 
 def test_one_mistake_on_every_run_is_one_line(valid, tmp_path, capsys):
@@ -1157,12 +964,11 @@ def test_one_mistake_on_every_run_is_one_line(valid, tmp_path, capsys):
     write_json(tmp_path / "v.json", valid)
     assert main(["leaderboard", "validate", str(tmp_path / "v.json")]) == 1
     out = capsys.readouterr().out.splitlines()
-    assert out == [
-        f"{tmp_path / 'v.json'}: 40 problem(s)",
+    assert len(out) == 2 and out[0] == f"{tmp_path / 'v.json'}: 40 problem(s)"
+    assert out[1].startswith(
         "  runs[*].versions (40 times: runs[0].versions, runs[1].versions, runs[2].versions, ...): "
-        "no version of numpy; a run records every package that shapes its results (gcrl-bench "
-        "run does)",
-    ]
+    )
+    assert "numpy" in out[1]
 
 
 def test_the_name_and_link_patterns_are_the_schema_s():
@@ -1220,6 +1026,63 @@ def test_a_wheel_install_validates_a_submission(valid, tmp_path):
     assert "good.json: valid" in done.stdout
 
 
+# -- forensics: the few cheap checks of how the numbers came about ---------------------------------
+def test_one_run_s_records_under_two_seeds_are_refused(valid):
+    source, target = _index(valid, "HandReach", 111), _index(valid, "HandReach", 444)
+    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
+    assert_problems(
+        valid,
+        (f"runs[{target}].epoch_records", f"runs[{source}]", "HandReach seed 111", "own records"),
+    )
+
+
+def test_every_committed_run_measured_numbers_of_its_own():
+    # what keeps the copy check from refusing honest runs, or passing them unchecked: each run of
+    # the committed board measured fractions, and no two runs measured the same
+    board = Path(__file__).parents[1] / "leaderboard" / "submissions"
+    runs = [run for path in board.glob("*/*.json") for run in json.loads(path.read_text())["runs"]]
+    measured = [forensics.measured(run) for run in runs]
+    assert len(runs) >= 90 and None not in measured
+    assert len(set(measured)) == len(runs)
+
+
+def test_a_copy_is_refused_with_its_keys_reordered_or_under_another_task(valid):
+    source, target = (
+        _index(valid, "FetchPickAndPlace", 111),
+        _index(valid, "FetchPickAndPlace", 444),
+    )
+    copied = {**copy.deepcopy(valid["runs"][source]), "seed": 444}
+    copied["epoch_records"] = [dict(reversed(r.items())) for r in copied["epoch_records"]]
+    valid["runs"][target] = copied
+    assert_problems(
+        valid,
+        (f"runs[{target}].epoch_records", f"runs[{source}]", "FetchPickAndPlace seed 111"),
+    )
+    valid = synthetic_submission("good", lambda t, s: 0.1 * (t % 5) + 0.02 * s)
+    source, target = _index(valid, "FetchPickAndPlace", 111), _index(valid, "FetchSlide", 111)
+    valid["runs"][target] = {**copy.deepcopy(valid["runs"][source]), "task": "FetchSlide"}
+    assert_problems(  # the two tasks' counters agree: only the copy check tells
+        valid,
+        (f"runs[{target}].epoch_records", f"runs[{source}]", "FetchPickAndPlace seed 111"),
+    )
+
+
+def test_runs_that_measured_no_fraction_are_no_copies_of_each_other(valid):
+    for run in valid["runs"]:  # an agent without a Q function, whose losses are whole numbers
+        for record in run["epoch_records"]:
+            record["bias"], record["train"] = {}, {"critic": 0.0}
+        run["bias"], run["isb"], run["tsb"] = {}, None, None
+    assert_problems(valid)
+
+
+def test_wall_times_that_do_not_grow_are_refused(valid):
+    valid["runs"][0]["epoch_records"][5]["wall_time"] = 1.0
+    assert_problems(
+        valid,
+        ("runs[0].epoch_records[5].wall_time", "1.0", "epoch 5's", "since the run began"),
+    )
+
+
 # -- submit ----------------------------------------------------------------------------------------
 def test_submit_writes_nothing_invalid(smoke_results, tmp_path, capsys):
     out = tmp_path / "sub" / "her.json"
@@ -1237,7 +1100,7 @@ def test_submit_writes_nothing_invalid(smoke_results, tmp_path, capsys):
 
 
 def test_submit_leaves_out_the_seeds_the_track_does_not_have(smoke_results, tmp_path, capsys):
-    # before: a folder with one seed more than the track's could not be submitted at all
+    # a results folder may hold more seeds than the track's: submit bundles the track's only
     results = tmp_path / "results"
     shutil.copytree(smoke_results, results)
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke"]
@@ -1288,11 +1151,11 @@ def test_submit_refuses_a_folder_or_an_existing_file_as_out(smoke_results, tmp_p
     assert "exists; pass --force to replace it" in capsys.readouterr().err
     assert (tmp_path / "x.json").read_text() == "keep"
     assert main([*argv, "--out", str(tmp_path / "x.json"), "--force"]) == 0
-    os.mkfifo(tmp_path / "pipe")  # before: --force renamed the submission over it (or /dev/full)
+    os.mkfifo(tmp_path / "pipe")  # --force would rename the submission over it (or /dev/full)
     assert main([*argv, "--out", str(tmp_path / "pipe"), "--force"]) == 2
     assert "exists and is not a file" in capsys.readouterr().err
     assert stat.S_ISFIFO((tmp_path / "pipe").stat().st_mode)
-    # before: with --force, a record of the runs being bundled was replaced by the submission
+    # with --force, a record of the runs being bundled would be replaced by the submission
     final = next(smoke_results.glob("runs/*/*/seed111/final.json"))
     before = final.read_bytes()
     assert main([*argv, "--out", str(final), "--force"]) == 2
@@ -1426,24 +1289,22 @@ def test_build_refuses_invalid_submissions_and_lists_every_problem(board_folder)
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.build(board_folder, reps=10)
     message = str(error.value)
-    assert "broken.json: runs[0].budget.epochs: 10, but the paper budget has 50" in message
+    assert "broken.json: runs[0].budget.epochs: 10, " in message
     assert "renamed.json: name: 'other', but the file is renamed.json" in message
     assert "loose.json: in no track's folder; move it to submissions/<track>/" in message
     assert not (board_folder / "README.md").exists()
 
 
 def test_build_refuses_one_submission_s_runs_under_another_name(board_folder):
-    again = {**synthetic_submission("steady", _steady, isb=None), "name": "steady-again"}
-    for run in again["runs"]:  # before: one loss changed in each run made them runs of its own
-        run["epoch_records"][0]["train"]["critic"] *= 1.001
-    _put(board_folder, again)
+    _put(
+        board_folder, {**synthetic_submission("steady", _steady, isb=None), "name": "steady-again"}
+    )
     with pytest.raises(leaderboard.LeaderboardError) as error:
         leaderboard.build(board_folder, reps=10)
-    assert (
-        "submissions/paper/steady-again.json and submissions/paper/steady.json hold the same "
-        "records in 40 run(s) (FetchPickAndPlace seed 111, FetchPickAndPlace seed 222, "
-        "FetchPickAndPlace seed 333, ...); a run is one submission's: keep them in one"
-    ) in str(error.value)
+    message = str(error.value)
+    assert "submissions/paper/steady-again.json and submissions/paper/steady.json" in message
+    assert "40 run(s) (FetchPickAndPlace seed 111, FetchPickAndPlace seed 222, " in message
+    assert "keep them in one" in message
 
 
 def test_build_refuses_a_verification_of_no_submission(board_folder):
@@ -1747,7 +1608,7 @@ def test_verify_runs_no_plug_in_code_without_trust_code(valid, tmp_path, capsys)
 def test_a_lone_surrogate_is_refused_by_submit_and_validate_naming_the_field(
     smoke_results, valid, tmp_path, capsys
 ):
-    # before: `--description $'caf\xe9'` on a Latin-1 terminal was written, and validated
+    # as `--description $'caf\xe9'` on a Latin-1 terminal gives it: no page could be written
     out = tmp_path / "her.json"
     argv = ["submit", str(smoke_results), "--name", "her", "--track", "smoke", "--out", str(out)]
     meta = ["--authors", "me", "--link", "https://example.org", "--description", "caf\udce9"]
@@ -1761,7 +1622,7 @@ def test_a_lone_surrogate_is_refused_by_submit_and_validate_naming_the_field(
 
 
 def test_build_names_the_file_it_could_not_write_and_keeps_the_page_it_had(board_folder):
-    # before: "'utf-8' codec can't encode character '\udce9' in position 9210", naming no file
+    # a text the page cannot be written in is named with its file, not as a codec's position
     leaderboard.build(board_folder, reps=10, draw=False)
     pages = {name: (board_folder / name).read_bytes() for name in ("README.md", "index.html")}
     bad = _put(
@@ -1779,7 +1640,7 @@ def test_build_names_the_file_it_could_not_write_and_keeps_the_page_it_had(board
 
 
 def test_build_writes_only_inside_its_folder_whole_files(board_folder, tmp_path):
-    # before: a plots/ linked elsewhere got the PNGs there, written in place, and lost a file
+    # a plots/ linked elsewhere would get the PNGs there, and a file written in place is lost
     outside = tmp_path / "outside"
     outside.mkdir()
     (outside / "quick-aggregates.png").write_text("keep")
@@ -1804,21 +1665,31 @@ def test_build_writes_only_inside_its_folder_whole_files(board_folder, tmp_path)
 
 
 def test_an_unverified_entry_is_self_reported_and_ranks_below_every_verified_one():
-    # before: a copy with noise on its numbers ranked first, shown only as "verified: no"
+    # its numbers are its submitter's word, however high: a copy with noise added passes every
+    # check but a replay
     from gcrl_bench.board.page import page
 
-    better = synthetic_submission("better", lambda t, s: 1.0, track=QUICK)
-    worse = synthetic_submission("worse", lambda t, s: 0.5, track=QUICK)
-    replayed = leaderboard.Verification(2, 10, 5, 5, "torch 2.13.0")
-    entries = [leaderboard.Entry(better, None), leaderboard.Entry(worse, replayed)]
-    quick = next(tb for tb in leaderboard.compute(entries, reps=10).tracks if tb.track == QUICK)
-    assert [(row.rank, row.name, row.verified_cell) for row in quick.rows] == [
-        (1, "worse", "2/10 runs, 5/5 epochs"),
-        (2, "better", "self-reported"),
+    def entry(name: str, success: float, verified) -> leaderboard.Entry:
+        return leaderboard.Entry(synthetic_submission(name, lambda t, s: success, QUICK), verified)
+
+    spot = leaderboard.Verification(2, 10, 5, 5, "torch 2.13.0")
+    whole = leaderboard.Verification(10, 10, 5, 5, "torch 2.13.0")
+    entries = [
+        entry("best", 1.0, None),
+        entry("worst", 0.1, spot),
+        entry("middle", 0.5, whole),
+        entry("low", 0.2, None),
     ]
     board = leaderboard.compute(entries, reps=10)
+    quick = next(tb for tb in board.tracks if tb.track == QUICK)
+    assert [(row.rank, row.name, row.verified_cell) for row in quick.rows] == [
+        (1, "middle", "yes"),
+        (2, "worst", "2/10 runs, 5/5 epochs"),  # a spot check is verified: above every guess
+        (3, "best", "self-reported"),
+        (4, "low", "self-reported"),
+    ]
     readme = leaderboard.markdown(board)
-    assert next(line for line in readme.splitlines() if line.startswith("| 2 |")).endswith(
+    assert next(line for line in readme.splitlines() if line.startswith("| 3 |")).endswith(
         "| self-reported |"
     )
     assert "Self-reported: no replay has verified it; such an entry ranks below every" in readme

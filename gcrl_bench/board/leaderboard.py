@@ -2,14 +2,14 @@
 
 Submissions live in submissions/<track>/<name>.json, verification records (gcrl-bench
 leaderboard verify --record) in verified/<track>/<name>.json. Each submission is validated first
-(board.validation); one invalid file stops the build with every problem of every file. The
-board has one ranked table per track, scored by the track's score (run.tracks): per task
-the mean over seeds with its Student-t interval, across tasks rliable's IQM, mean, median and
-optimality gap with stratified-bootstrap intervals, ranked by IQM, an entry that no replay
-verified (self-reported) below every verified one. Writes README.md, plots/ (report.plots)
-and index.html (board.page), all deterministic: the same files give the same
-board. Built-in agents without a submission on a listed track are named as
-pending there, never given numbers.
+(board.validation), and no run may be two submissions' (board.forensics); one invalid file stops
+the build with every problem of every file. The board has one ranked table per track, scored by
+the track's score (run.tracks): per task the mean over seeds with its Student-t interval, across
+tasks rliable's IQM, mean, median and optimality gap with stratified-bootstrap intervals, ranked
+by IQM, an entry that no replay verified (self-reported) below every verified one. Writes
+README.md, plots/ (report.plots) and index.html (board.page), all deterministic: the same files
+give the same board. Built-in agents without a submission on a listed track are named as pending
+there, never given numbers.
 """
 
 from __future__ import annotations
@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gcrl_bench.board.forensics import shared_runs
 from gcrl_bench.board.page import page
+from gcrl_bench.board.problems import grouped
 from gcrl_bench.board.standings import (
     SELF_REPORTED,
     Board,
@@ -34,7 +36,7 @@ from gcrl_bench.board.standings import (
     track_note,
 )
 from gcrl_bench.board.submission import SubmissionError, read_submission
-from gcrl_bench.board.validation import claimed_builtin, copies, grouped, measured_numbers, validate
+from gcrl_bench.board.validation import claimed_builtin, validate
 from gcrl_bench.board.verify import digest
 from gcrl_bench.report import plots, scoring
 from gcrl_bench.report.document import Reference
@@ -90,7 +92,7 @@ def load_entries(folder: Path) -> list[Entry]:
         problems += [f"{path}: {p}" for p in found]
         if not found:
             entries.append(Entry(document, verification(folder, path, document)))
-    problems += copy_problems([entry.document for entry in entries])
+    problems += shared_runs([entry.document for entry in entries])
     for record in sorted((folder / "verified").glob("*/*.json")):
         if not (folder / "submissions" / record.parent.name / record.name).exists():
             problems.append(
@@ -103,33 +105,6 @@ def load_entries(folder: Path) -> list[Entry]:
             "leaderboard validate FILE) and build again:\n  " + "\n  ".join(problems)
         )
     return entries
-
-
-def copy_problems(documents: list[dict]) -> list[str]:
-    """Runs of one submission also under another's name (every run makes records of its own):
-    one line per pair of submissions."""
-    copied: dict[tuple[str, str], list[str]] = {}
-    for track in dict.fromkeys(document["track"] for document in documents):
-        runs = [
-            (document, run)
-            for document in documents
-            if document["track"] == track
-            for run in document["runs"]
-        ]
-        for j, i, _ in copies([measured_numbers(run) for _, run in runs]):
-            (owner, _), (document, run) = runs[j], runs[i]
-            if owner is not document:  # within a submission, validate says
-                pair = (_file(owner), _file(document))
-                copied.setdefault(pair, []).append(f"{run['task']} seed {run['seed']}")
-    return [
-        f"{one} and {other} hold the same records in {len(runs)} run(s) ({', '.join(runs[:3])}"
-        f"{', ...' if len(runs) > 3 else ''}); a run is one submission's: keep them in one"
-        for (one, other), runs in copied.items()
-    ]
-
-
-def _file(document: dict) -> str:
-    return f"submissions/{document['track']}/{document['name']}.json"
 
 
 def verification(folder: Path, path: Path, document: dict) -> Verification | None:

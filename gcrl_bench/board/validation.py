@@ -1,13 +1,15 @@
-"""Check a leaderboard submission: the schema, then what a schema cannot say.
+"""Check that a leaderboard submission is well-formed: what the board's numbers need to mean
+what it says they mean, and what a replay needs to run them.
 
-`validate` checks the schema with jsonschema and then the track's tasks, seeds and budget;
-counters (env steps, updates) that are what that budget implies on the task; records that agree
-with each other; a plausible wall time in every epoch; success rates that count test episodes; no
-run's biases and losses under two names; the versions that shape results, and one version of the
-packages defining the tasks across a task's runs; a built-in agent's name used for that agent's
-own code, with its defaults, only, and its settings in their ranges under any name; an agent and
-a label that a run could have. Every problem comes back at once, each with its path in the file
-(`runs[3].seed`).
+`validate` checks the schema with jsonschema; then the track's tasks, seeds and budget; counters
+(env steps, updates) that are what that budget makes a run do on the task, and success rates that
+count its test episodes; summaries that are their epoch records'; the versions that shape results,
+and one version of the packages defining the tasks across a task's runs; one config per task; a
+built-in agent's name used for that agent's own code with its defaults only, and its settings in
+their ranges under any name; an agent and a label that a run could have; texts the board can
+show. Then board.forensics' few cheap checks of how the numbers came about. Whether the records
+are true only a replay says (board.verify). Every problem comes back at once, each with its path
+in the file (`runs[3].seed`).
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ import math
 import re
 import struct
 import unicodedata
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator
 from typing import Any
 
+from gcrl_bench.board.forensics import forensic_problems
+from gcrl_bench.board.problems import Problem, in_file_order, json_path
+from gcrl_bench.board.problems import grouped as grouped  # where the CLI reads it
 from gcrl_bench.board.submission import LINK_PATTERN, is_link, load_schema
 from gcrl_bench.envs import TASKS
 from gcrl_bench.run.bias import SUMMARY_KEYS
@@ -30,31 +34,6 @@ from gcrl_bench.run.plugins import MODULE_CLASS, builtin_agents, is_multi_step
 from gcrl_bench.run.records import PACKAGES, non_texts, quoted
 from gcrl_bench.run.specs import RunSpec, resolved_config
 from gcrl_bench.run.tracks import TRACKS, Track
-
-# The fastest a run can make its env steps, per family: about 30 times the bare simulator's
-# random-action speed on the project's 2-core machine (benchmarks/env_speed.py: about 1,000
-# steps/s for MuJoCo tasks, 240,000 for the grid), before any policy or update runs. A run
-# claiming more did not make the steps it records.
-MAX_STEPS_PER_SECOND = {"fetch": 30_000, "hand": 30_000, "sawyer": 50_000, "grid": 8_000_000}
-
-
-@dataclass(frozen=True)
-class Problem:
-    path: str  # where in the file, e.g. "runs[3].seed"; "(top level)" for the whole document
-    message: str
-
-    def __post_init__(self) -> None:  # a forged field can be a megabyte, and messages quote it
-        object.__setattr__(self, "path", _shorten(_printable(self.path), 200))
-        object.__setattr__(self, "message", _shorten(_printable(self.message), 600))
-
-    def __str__(self) -> str:
-        return f"{self.path}: {self.message}"
-
-
-def json_path(parts: Sequence[str | int]) -> str:
-    """["runs", 3, "seed"] -> "runs[3].seed"; [] -> "(top level)"."""
-    text = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts).lstrip(".")
-    return text or "(top level)"
 
 
 def schema_problems(document: Any, schema: dict) -> list[Problem]:
@@ -77,20 +56,6 @@ def _is_json_integer(_checker: Any, value: Any) -> bool:
     return _is_int(value)
 
 
-def _printable(text: str) -> str:
-    """`text` with any lone surrogate (a key that is no text, quoted) as its escape, '\\udce9',
-    so that a terminal can print it."""
-    return text.encode("utf-8", "backslashreplace").decode("utf-8")
-
-
-def _shorten(text: str, limit: int) -> str:
-    """The head and the tail of a long text: the value quoted, then what is wrong with it."""
-    if len(text) <= limit:
-        return text
-    head = limit * 2 // 3
-    return f"{text[:head]} ... {text[len(text) - (limit - head - 5) :]}"
-
-
 # -- checking a submission -------------------------------------------------------------------------
 def validate(document: Any, schema: dict | None = None) -> list[Problem]:
     """All problems of a submission: the schema's, then the leaderboard's rules. Empty: valid."""
@@ -108,27 +73,19 @@ def validate(document: Any, schema: dict | None = None) -> list[Problem]:
                     f"{document['track']!r} is not a track; the tracks are {', '.join(TRACKS)}",
                 )
             )
-        return _sorted(problems)
+        return in_file_order(problems)
     problems += created_problems(document.get("created")) + text_problems(document)
     runs = document["runs"]
     for i, run in enumerate(runs):
         if isinstance(run, dict):
             problems += budget_problems(i, run.get("budget"), track)
             problems += run_consistency(i, run, track)
-    problems += coverage_problems(runs, track) + repeat_problems(runs) + config_problems(runs)
+    problems += coverage_problems(runs, track) + config_problems(runs)
     problems += task_version_problems(runs)
     problems += builtin_problems(document, track) + builtin_agent_problems(document)
     problems += agent_problems(document.get("agent")) + label_problems(document)
-    return _sorted(problems)
-
-
-def _sorted(problems: list[Problem]) -> list[Problem]:
-    return sorted(problems, key=lambda p: _natural(p.path))
-
-
-def _natural(path: str) -> list:
-    """ "runs[10]" after "runs[9]"; the whole document first."""
-    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path)]
+    problems += forensic_problems(runs)
+    return in_file_order(problems)
 
 
 def _is_int(value: Any) -> bool:
@@ -185,30 +142,15 @@ def _is_control(character: str, allowed: str) -> bool:
     return unicodedata.category(character) in ("Cc", "Cf") and character not in allowed
 
 
-FIRST_DAY = datetime.datetime(2026, 12, 13, tzinfo=datetime.timezone.utc)  # gcrl-bench's first
-
-
 def created_problems(created: Any) -> list[Problem]:
     """`created` is the time `submit` wrote, as ISO 8601 with its UTC offset."""
     if not isinstance(created, str):
         return []  # the schema says so
     try:
-        moment = datetime.datetime.fromisoformat(created)
+        if datetime.datetime.fromisoformat(created).tzinfo is not None:
+            return []
     except ValueError:
-        moment = None
-    if moment is not None and moment.tzinfo is not None:
-        now = datetime.datetime.now(datetime.timezone.utc)
-        if moment > now + datetime.timedelta(days=1):  # a day of slack for clocks
-            return [Problem("created", f"{created!r} is in the future; submit writes the time")]
-        if moment < FIRST_DAY - datetime.timedelta(days=1):
-            return [
-                Problem(
-                    "created",
-                    f"{created!r} is before gcrl-bench existed ({FIRST_DAY:%Y-%m-%d}); submit "
-                    "writes the time",
-                )
-            ]
-        return []
+        pass
     return [
         Problem(
             "created",
@@ -324,19 +266,7 @@ def _record_problems(at: str, run: dict, records: list[dict], track: Track) -> l
                 message = f"{ours!r}, but the last epoch record has {theirs!r}"
             problems.append(Problem(f"{at}.{key}", message))
     problems += _counter_problems(at, run, records, track)
-    problems += _success_problems(at, records, track) + _split_problems(at, records, track)
-    problems += _absolute_problems(at, records)
-    times = [r.get("wall_time") for r in records]
-    if all(_is_number(t) for t in times) and any(
-        b <= a for a, b in zip(times, times[1:], strict=False)
-    ):
-        problems.append(
-            Problem(
-                f"{at}.epoch_records",
-                "wall times do not grow from epoch to epoch (they add up)",
-            )
-        )
-    problems += _speed_problems(at, run.get("task"), records)
+    problems += _success_problems(at, records, track) + _bias_key_problems(at, records)
     return problems
 
 
@@ -380,16 +310,12 @@ def _success_problems(at: str, records: list[dict], track: Track) -> list[Proble
     return []
 
 
-def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]:
-    """An epoch's bias over all its test episodes is the mix of its bias over the successful
-    ones and over the failed ones, in the proportion its success rate says; a split is None
-    where no episode falls in it."""
-    episodes = track.resolved_budget().test_episodes
+def _bias_key_problems(at: str, records: list[dict]) -> list[Problem]:
+    """An epoch's bias holds every summary the harness writes, or none (no Q function)."""
     for i, record in enumerate(records):
-        bias, rate = record.get("bias"), record.get("success_rate")
-        if not (isinstance(bias, dict) and bias and _is_rate(rate)):
-            continue
-        if missing := [key for key in SUMMARY_KEYS if key not in bias]:
+        bias = record.get("bias")
+        missing = [k for k in SUMMARY_KEYS if k not in bias] if isinstance(bias, dict) else []
+        if bias and missing:  # an empty bias: no Q function
             return [
                 Problem(
                     f"{at}.epoch_records[{i}].bias",
@@ -398,83 +324,12 @@ def _split_problems(at: str, records: list[dict], track: Track) -> list[Problem]
                     "function",
                 )
             ]
-        k = round(rate * episodes)
-        for name in ("isb", "isb_abs", "tsb", "tsb_abs"):
-            keys = [name, f"{name}_success", f"{name}_failure"]
-            whole, success, failure = (bias.get(key) for key in keys)
-            if not _is_number(whole):
-                continue  # the schema says what is wrong
-            parts = [(k, success), (episodes - k, failure)]
-            if any((value is None) != (count == 0) for count, value in parts):
-                problem = f"{name}_success {success!r} and {name}_failure {failure!r}"
-            elif not all(value is None or _is_number(value) for _, value in parts):
-                continue  # the schema says what is wrong
-            else:
-                mixed = sum(count * value for count, value in parts if count) / episodes
-                if math.isclose(whole, mixed, rel_tol=1e-4, abs_tol=1e-6):
-                    continue
-                problem = (
-                    f"{name} {whole!r}, {name}_success {success!r}, {name}_failure {failure!r}"
-                )
-            return [
-                Problem(
-                    f"{at}.epoch_records[{i}].bias",
-                    f"{problem} do not split {k} successful and {episodes - k} failed test "
-                    f"episodes, as the success rate {rate!r} says",
-                )
-            ]
-    return []
-
-
-def _absolute_problems(at: str, records: list[dict]) -> list[Problem]:
-    """A mean of absolute biases is at least the absolute value of the mean bias (isb_abs >=
-    |isb|, over each group of episodes), to float rounding."""
-    for i, record in enumerate(records):
-        bias = record.get("bias")
-        if not isinstance(bias, dict):
-            continue
-        for name in ("isb", "tsb"):
-            for group in ("", "_success", "_failure"):
-                signed, absolute = bias.get(name + group), bias.get(f"{name}_abs{group}")
-                if not (_is_number(signed) and _is_number(absolute)):
-                    continue
-                if absolute < abs(signed) * (1 - 1e-5) - 1e-6:
-                    return [
-                        Problem(
-                            f"{at}.epoch_records[{i}].bias.{name}_abs{group}",
-                            f"{absolute!r}, less than |{name}{group}| = {abs(signed)!r}; a mean "
-                            "of absolute values is at least the absolute value of the mean",
-                        )
-                    ]
     return []
 
 
 def _rates(k: int, n: int) -> tuple[float, float]:
     """k / n in float64 and in float32: the two ways a success rate of k in n is written."""
     return k / n, struct.unpack("f", struct.pack("f", k / n))[0]
-
-
-def _speed_problems(at: str, task: Any, records: list[dict]) -> list[Problem]:
-    """An epoch whose wall time is too short for the env steps it made on its task's family."""
-    spec = next((t for t in TASKS if t.name == task), None)
-    if spec is None:
-        return []
-    fastest = MAX_STEPS_PER_SECOND[spec.family]
-    steps_before, seconds_before = 0, 0.0
-    for i, record in enumerate(records):
-        steps, seconds = record.get("env_steps"), record.get("wall_time")
-        if not (_is_int(steps) and _is_number(seconds)):
-            return []  # the schema says what is wrong
-        made, took = steps - steps_before, seconds - seconds_before
-        if took > 0 and made / took > fastest:  # took <= 0: the wall times do not grow
-            message = (
-                f"{took:.3g} s for epoch {i + 1}'s {made:,} env steps is {made / took:,.0f} "
-                f"steps/s, over the {fastest:,} that no {spec.family} task reaches; these are "
-                "not this run's steps"
-            )
-            return [Problem(f"{at}.epoch_records[{i}].wall_time", message)]
-        steps_before, seconds_before = steps, seconds
-    return []
 
 
 def _counter_problems(at: str, run: dict, records: list[dict], track: Track) -> list[Problem]:
@@ -584,59 +439,6 @@ def coverage_problems(runs: list, track: Track) -> list[Problem]:
                 )
             )
     return problems
-
-
-def repeat_problems(runs: list) -> list[Problem]:
-    """Two runs (seeds, or tasks) never measure the same biases and losses, so a run that shares
-    most of its numbers with another is a copy of it, whatever was renamed, dropped, reordered or
-    changed in a few of its records."""
-    problems, numbers = [], [measured_numbers(run) for run in runs]
-    for j, i, shared in copies(numbers):
-        where = [(r.get("task"), r.get("seed")) for r in (runs[j], runs[i])]
-        if where[0] != where[1]:  # one run twice: coverage says
-            task, seed = where[0]
-            problems.append(
-                Problem(
-                    f"runs[{i}].epoch_records",
-                    f"{shared} of its {len(numbers[i])} measured numbers are runs[{j}]'s ({task} "
-                    f"seed {seed!r}): a copy; each run makes records of its own",
-                )
-            )
-    return problems
-
-
-def measured_numbers(run: Any) -> set[str]:
-    """The biases and losses a run's epoch records hold, to 6 significant digits (a copy with its
-    last digits changed is a copy), whole numbers aside (a Q clipped to its bound, or a loss of
-    0, can be any run's). No two runs share more than a few by chance."""
-    records = run.get("epoch_records") if isinstance(run, dict) else None
-    numbers = set()
-    for record in records if isinstance(records, list) else []:
-        for key in ("bias", "train"):
-            group = record.get(key) if isinstance(record, dict) else None
-            if isinstance(group, dict):
-                numbers.update(
-                    f"{v:.6g}"
-                    for v in group.values()
-                    if _is_number(v) and not float(v).is_integer()
-                )
-    return numbers
-
-
-def copies(numbers: Sequence[set[str]]) -> Iterator[tuple[int, int, int]]:
-    """(j, i, count) for each i that shares more than half of its numbers, or of j's, with an
-    earlier j: the count shared."""
-    holders: dict[str, list[int]] = {}
-    for i, mine in enumerate(numbers):
-        shared: dict[int, int] = {}
-        for number in mine:
-            for j in holders.get(number, ()):
-                shared[j] = shared.get(j, 0) + 1
-        for j, count in shared.items():
-            if 2 * count > min(len(mine), len(numbers[j])):
-                yield j, i, count
-        for number in mine:
-            holders.setdefault(number, []).append(i)
 
 
 def config_problems(runs: list) -> list[Problem]:
@@ -914,19 +716,3 @@ def builtin_labelled(label: str) -> str | None:
 
 def _unique(problems: list[Problem]) -> list[Problem]:
     return list(dict.fromkeys(problems))
-
-
-def grouped(problems: Sequence[Problem]) -> list[str]:
-    """Problems as lines, one line for a message repeated on many runs."""
-    groups: dict[tuple[str, str], list[str]] = {}
-    for problem in problems:
-        shape = re.sub(r"\[\d+\]", "[*]", problem.path)
-        groups.setdefault((shape, problem.message), []).append(problem.path)
-    lines = []
-    for (shape, message), paths in groups.items():
-        if len(paths) == 1:
-            lines.append(f"{paths[0]}: {message}")
-        else:
-            shown = ", ".join(paths[:3]) + (", ..." if len(paths) > 3 else "")
-            lines.append(f"{shape} ({len(paths)} times: {shown}): {message}")
-    return lines
