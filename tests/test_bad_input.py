@@ -21,7 +21,7 @@ import pytest
 from gcrl_bench.cli import main as cli
 from gcrl_bench.cli.main import main
 from gcrl_bench.report import document as report
-from gcrl_bench.run import executors, records
+from gcrl_bench.run import executors, records, schedule
 from gcrl_bench.run.budgets import BUDGETS
 from gcrl_bench.run.executors import LocalExecutor
 from gcrl_bench.run.records import (
@@ -600,7 +600,7 @@ def test_more_threads_than_cores_is_noted_before_the_plan(
     monkeypatch.setattr(executors, "require_ray", lambda: None)
     monkeypatch.setattr(executors, "check_reachable", lambda address: None)
     monkeypatch.setattr(
-        executors, "RayExecutor", lambda root, address, threads, *_: LocalExecutor(root, 1, threads)
+        schedule, "RayExecutor", lambda root, address, threads, *_: LocalExecutor(root, 1, threads)
     )
     out = tmp_path / "results"
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
