@@ -97,7 +97,6 @@ def test_compute_reward_is_vectorized_over_any_batch_shape(env):
 
 @pytest.mark.parametrize("name", ALL_TASKS)
 def test_a_goal_with_a_nan_or_an_infinity_is_never_reached(name):
-    # before: Fetch and HandReach returned success (0.0) for NaN goals, -1 elsewhere
     env = envs.make(name)  # its own: a reset changes the Hand's later steps in their last bits
     obs, _ = env.reset(seed=0)
     goal = obs["achieved_goal"]
@@ -157,7 +156,6 @@ def test_a_step_before_the_first_reset_is_a_clear_error():
 
 @pytest.mark.parametrize("name", ALL_TASKS)
 def test_a_render_before_the_first_reset_is_a_clear_error(name):
-    # before: Fetch failed with a broadcasting error, Hand with a bare AssertionError
     env = envs.make(name, render_mode="rgb_array")
     with pytest.raises(RuntimeError, match=f"^{name}: call reset\\(\\) before render\\(\\)$"):
         env.render()
@@ -166,7 +164,6 @@ def test_a_render_before_the_first_reset_is_a_clear_error(name):
 
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach", "GridEmpty25", "SawyerReachXYZ"])
 def test_an_unknown_render_mode_is_refused_when_the_task_is_made(name):
-    # before: Fetch and Hand took any render_mode, and failed only at the first render()
     with pytest.raises(ValueError, match="render_mode must be None or one of .*, got 'bogus'"):
         envs.make(name, render_mode="bogus")
 
@@ -229,7 +226,6 @@ def test_a_task_spec_out_of_its_ranges_is_refused(change, message):
     ],
 )
 def test_a_task_spec_that_does_not_describe_its_env_is_refused_when_made(task, change, message):
-    # before: made without a word, and the agent's networks, sized by the spec, failed later
     spec = dataclasses.replace(envs.task_spec(task), **change)
     with pytest.raises(ValueError, match=message):
         envs.make(spec)
@@ -258,7 +254,6 @@ def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
 
 
 def test_no_kwarg_of_gym_make_builds_another_task_under_an_id():
-    # before: the id's kwargs named its task, and gym.make's own kwargs replace those
     with pytest.raises(ValueError, match="task_name is not an option of this task"):
         gym.make("gcrl_bench/GridEmpty25-v0", task_name="GridEmpty50")
     with pytest.raises(TypeError, match="multiple values for argument 'task'"):
@@ -279,7 +274,6 @@ def test_a_numpy_integer_seed_is_taken_as_a_seed():
     a = envs.make("GridEmpty25", seed=np.int64(3)).reset()[0]
     b = envs.make("GridEmpty25", seed=3).reset()[0]
     np.testing.assert_array_equal(a["desired_goal"], b["desired_goal"])
-    # before: reset refused np.int64 with Gymnasium's own error, though make took it
     c = envs.make("SawyerReachXYZ").reset(seed=np.int64(3))[0]
     d = envs.make("SawyerReachXYZ").reset(seed=3)[0]
     np.testing.assert_array_equal(c["desired_goal"], d["desired_goal"])
@@ -304,8 +298,6 @@ def test_reset_refuses_a_bad_seed_as_make_does(seed):
 )
 @pytest.mark.parametrize("size", ["64", 0, 2.5, True])
 def test_a_bad_image_size_is_refused_when_the_task_is_made(name, option, size):
-    # before: made, then a TypeError from inside mujoco or minigrid at the first render()
-    # (Fetch's: a pybind dump at make), or an empty image for tile_size=0
     with pytest.raises(ValueError, match=f"{option}={size!r}, give a whole number of pixels"):
         envs.make(name, render_mode="rgb_array", **{option: size})
 
@@ -324,7 +316,6 @@ def test_an_unknown_sawyer_camera_is_refused_when_the_task_is_made():
 )
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach"])
 def test_a_robotics_task_takes_rendering_options_only(name, options, message):
-    # before: reward_type="dense" was built, and its is_success no longer agreed with the reward
     with pytest.raises(ValueError, match=message):
         envs.make(name, **options)
     with pytest.raises(ValueError, match=message):
@@ -342,7 +333,6 @@ def test_a_robotics_task_takes_rendering_options_only(name, options, message):
     ],
 )
 def test_an_option_a_task_lacks_is_refused_naming_those_it_takes(name, options):
-    # before: a bare TypeError from the env's __init__, naming no option it takes
     message = f"{name}: max_episode_steps is not an option of this task; it takes {options}$"
     with pytest.raises(ValueError, match=message):
         envs.make(name, max_episode_steps=10)

@@ -144,7 +144,6 @@ def test_a_text_setting_that_would_garble_the_runs_label_is_refused(
 
 
 def test_an_agent_class_left_abstract_is_refused_before_any_run(tmp_path, capsys):
-    # before: the plan went ahead and every run failed alike, "Can't instantiate abstract class"
     out = tmp_path / "r"
     argv = ["run", "--agent", "gcrl_bench.baselines.agent:Agent", "--budget", "smoke"]
     assert main([*argv, "--out", str(out)]) == 2
@@ -261,7 +260,6 @@ class LosesItsStep(RandomAgent):  # a counter the checkpoint forgets
         ("random_agent:RandomAgent", ["repeats under its seed: ok", "to the same records: ok"]),
         ("checked:NoRestore", ["to the same records: failed: RuntimeError: restore not written"]),
         ("checked:Unseeded", ["repeats under its seed: differs at epoch 1, train.noise: "]),
-        # before: all checks passed, since its records (no losses) agree anyway
         (
             "checked:ExploresUnseeded",
             ["repeats under its seed: the states its episodes passed through differ by epoch 1"],

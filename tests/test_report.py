@@ -368,7 +368,6 @@ def test_unfinished_run_is_listed_not_scored(tmp_path):
 
 
 def test_a_failed_run_is_listed_with_its_error_until_it_is_retried(tmp_path, capsys, monkeypatch):
-    # before: listed as a plain unfinished run, so the cause was only in the console's scrollback
     out = tmp_path / "results"
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
     argv += ["--set", "epochs=1", "--out", str(out)]
@@ -451,7 +450,6 @@ def test_records_no_run_writes_are_bad_records(tmp_path):
             -3,
             "epoch 1 has success_rate -3, not a rate in [0, 1]",
         ),
-        # before: these were reported, a negative time as -0.1 min a run
         "wall time": (
             lambda run: run.epochs,
             ["epochs", 1, "wall_time"],

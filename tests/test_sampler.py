@@ -134,7 +134,6 @@ def test_the_buffer_is_a_fifo_with_capacity_in_transitions(buffer):
 
 
 def test_a_buffer_that_holds_no_whole_episode_is_refused():
-    # before: capacity 10 gave a buffer of one episode, 50 transitions, without a word
     with pytest.raises(ValueError, match="10 transitions holds no whole episode of 50 steps"):
         EpisodeBuffer(50, obs_dim=2, goal_dim=2, action_dim=1, capacity=10)
 

@@ -195,7 +195,6 @@ def test_a_scripted_push_then_reach_policy_solves_the_task(push):
 
 
 def test_hand_only_reward_is_a_bool():
-    # before: the str "False", as a config file gives it, was truthy and rewarded the hand alone
     with pytest.raises(ValueError, match="hand_only_reward is True or False, got 'False'"):
         envs.make(PUSH, hand_only_reward="False")
 
