@@ -100,7 +100,7 @@ def main() -> None:
     set_torch_threads(1)
     spec = task_spec(args.task)
     Agent = agent_class(args.agent)
-    agent = Agent(spec, build_config(Agent, None, {}), seed=args.seed)
+    agent = Agent(spec, build_config(Agent, {}), seed=args.seed)
     budget = with_settings(get_budget("paper"), {"epochs": "1"})
     with Trainer(agent, budget, args.seed) as trainer:
         trainer.collect_random()

@@ -505,7 +505,10 @@ def run_seconds(task: str, label: str, seed: int) -> float:
     from gcrl_bench.run.specs import RunSpec
 
     agent, n = agent_and_steps(label)
-    return estimate_seconds(RunSpec(agent, task, seed, "paper", n))
+    n_setting = (("n_steps", str(n)),) if n is not None else ()  # a label's -nN: multi-step
+    return estimate_seconds(
+        RunSpec(agent=agent, task=task, seed=seed, budget="paper", settings=n_setting)
+    )
 
 
 def cost_text(groups: Sequence[tuple[str, str]]) -> str:

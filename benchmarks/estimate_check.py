@@ -17,7 +17,9 @@ import json
 import statistics
 from pathlib import Path
 
+from gcrl_bench.run.budgets import FIELDS as BUDGET_FIELDS
 from gcrl_bench.run.budgets import get_budget
+from gcrl_bench.run.plugins import agent_class, recorded_n
 from gcrl_bench.run.schedule import estimate_seconds
 from gcrl_bench.run.specs import RunSpec
 
@@ -30,7 +32,10 @@ def spec_of(agent: str, task: str, seed: int, budget: dict, config: dict) -> Run
     changed = tuple(
         (key, str(value)) for key, value in budget.items() if getattr(preset, key) != value
     )
-    return RunSpec(agent, task, seed, budget["name"], config.get("n_steps"), changed)
+    n_setting = recorded_n(agent_class(agent), config.get("n_steps"))
+    return RunSpec(
+        agent=agent, task=task, seed=seed, budget=budget["name"], settings=n_setting + changed
+    )
 
 
 def submitted_runs() -> list[tuple[RunSpec, float, str]]:
@@ -66,7 +71,8 @@ def main() -> None:
     runs = [run for folder in args.folders for run in folder_runs(folder)] or submitted_runs()
     groups: dict[tuple[str, str, str, str], list[tuple[float, float]]] = {}
     for spec, wall_time, cpu in runs:
-        budget = spec.budget + "".join(f",{k}={v}" for k, v in spec.settings)
+        changed = [(k, v) for k, v in spec.settings if k in BUDGET_FIELDS]  # n is in the label
+        budget = spec.budget + "".join(f",{k}={v}" for k, v in changed)
         key = (spec.task, spec.label, budget, cpu)
         groups.setdefault(key, []).append((wall_time / 60, estimate_seconds(spec) / 60))
     print("| task | agent | budget | CPU | runs | measured min (median) | estimate min | ratio |")

@@ -40,7 +40,7 @@ from gcrl_bench.baselines.threads import set_torch_threads
 from gcrl_bench.envs import grid_task
 from gcrl_bench.envs.grid import ACTION_NAMES, MOVES
 from gcrl_bench.run.budgets import BUDGETS
-from gcrl_bench.run.plugins import agent_class, build_config
+from gcrl_bench.run.plugins import agent_class, build_config, recorded_n
 from gcrl_bench.run.trainer import Trainer
 
 
@@ -160,7 +160,8 @@ def main() -> None:
     for size in args.sizes:
         spec = grid_task(size)
         SizedAgent = with_true_dynamics(Agent, size) if args.model == "true" else Agent
-        agent = SizedAgent(spec, build_config(Agent, args.steps, overrides), seed=args.seed)
+        config = build_config(Agent, {**dict(recorded_n(Agent, args.steps)), **overrides})
+        agent = SizedAgent(spec, config, seed=args.seed)
         trainer, start = Trainer(agent, budget, args.seed), time.perf_counter()
         for _ in range(budget.epochs):
             record = trainer.run_epoch()

@@ -74,7 +74,7 @@ def train(
     """Test success after each epoch, and seconds per epoch, of one run; with a folder for its
     checkpoint, saved after every epoch and resumed from."""
     Agent = agent_class(agent_name)
-    agent = Agent(spec, build_config(Agent, None, {}), seed=seed)
+    agent = Agent(spec, build_config(Agent, {}), seed=seed)
     successes, seconds = [], []
     trainer = Trainer(agent, budget, seed, overlap, precision, compiled)
     with trainer, simulated(simulate):

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from gcrl_bench.cli import common
 from gcrl_bench.cli import main as cli
 from gcrl_bench.cli.main import main
 from gcrl_bench.report import document as report
@@ -131,7 +132,7 @@ BAD_RUNS = {
     "steps 0": (["--steps", "0"], "argument --steps: '0' is not a whole number of at least 1"),
     "steps past the episode": (
         ["--agent", "mher", "--steps", "76"],
-        "n = 76 is longer than GridEmpty25's episodes of 75 steps; give --steps of at most 75",
+        ("n = 76", "GridEmpty25's episodes of 75 steps", "--steps", "at most 75"),
     ),
     "n_steps past the episode": (
         ["--agent", "mher", "--set", "n_steps=80"],
@@ -171,10 +172,6 @@ BAD_RUNS = {
     "budget": (["--budget", "huge"], "argument --budget: invalid choice: 'huge'"),
     "other digits": (["--set", "epochs=\u0663"], "--set epochs='\u0663': epochs takes a whole"),
     "digit groups": (["--set", "batch_size=1_0"], "--set batch_size='1_0': batch_size takes a"),
-    "n of a one-step agent": (
-        ["--agent", "wgcsl", "--set", "n_steps=3"],
-        "agent 'wgcsl' takes no n; n_steps is a setting of the multi-step agents",
-    ),
     "replay beyond memory": (
         ["--set", "buffer_size=1000000000000"],
         "(buffer_size = 1,000,000,000,000 transitions) would take",
@@ -189,7 +186,7 @@ BAD_RUNS = {
     ),
     "n twice": (
         ["--agent", "mher", "--steps", "3", "--set", "n_steps=4"],
-        "--steps 3 and --set n_steps=4 both set n; give one of them",
+        ("--steps 3", "--set n_steps=4", "give one of them"),
     ),
 }
 
@@ -200,7 +197,8 @@ def test_bad_run_input_is_one_line_exit_2_and_writes_nothing(place, capsys, extr
     status, err = _cli([*SMOKE, "--out", str(place / "results"), *extra], capsys)
     assert status == 2
     assert err.startswith("gcrl-bench: error: ") and err.count("\n") == 1, err
-    assert message in err
+    for part in (message,) if isinstance(message, str) else message:  # what it must convey
+        assert part in err
     assert _snapshot(place) == before  # no results folder, no marker, no run folder
 
 
@@ -209,7 +207,7 @@ def test_a_run_made_with_another_budget_is_refused_before_any_run_starts(place, 
     with the fields that differ, before the command trains anything. (More epochs alone
     continue it: tests/test_checkpoints.py.)"""
     root = open_results(place / "results")
-    spec = RunSpec("her", "GridEmpty25", 222, "smoke")
+    spec = RunSpec(agent="her", task="GridEmpty25", seed=222, budget="smoke")
     recorded = resolved_config(spec)
     recorded["budget"]["batches_per_cycle"] = 1
     write_json(RunFolder(root, "GridEmpty25", "her", 222).config, recorded)
@@ -266,7 +264,9 @@ def test_report_of_no_results_folder_is_one_line_exit_2_and_writes_nothing(place
 def test_without_the_bench_extra_list_says_how_to_get_it_and_other_verbs_refuse(
     place, capsys, monkeypatch
 ):
-    monkeypatch.setattr(cli, "BENCH_MODULES", (*cli.BENCH_MODULES, "gcrl_bench_absent_module"))
+    monkeypatch.setattr(
+        common, "BENCH_MODULES", (*common.BENCH_MODULES, "gcrl_bench_absent_module")
+    )
     missing = "needs the bench extra (gcrl_bench_absent_module missing); install it with pip "
     assert cli.main(["list"]) == 0
     listing = capsys.readouterr().out
@@ -295,9 +295,9 @@ def test_usage_errors_of_any_verb_are_one_line(capsys):
 
 # -- one value, one run ---------------------------------------------------------------------------
 def test_a_setting_names_its_run_by_its_parsed_value():
-    def spec(*settings: str, agent: str = "her", steps: int | None = None) -> RunSpec:
+    def spec(*settings: str, agent: str = "her") -> RunSpec:
         pairs = tuple(tuple(s.split("=")) for s in settings)
-        return RunSpec(agent, "FetchReach", 111, "smoke", steps, pairs)  # type: ignore[arg-type]
+        return RunSpec(agent=agent, task="FetchReach", seed=111, budget="smoke", settings=pairs)  # type: ignore[arg-type]
 
     half = {spec(f"relabel_prob={text}").label for text in ("0.5", ".5", "5e-1", " 0.50")}
     assert half == {"her,relabel_prob=0.5"}
@@ -311,17 +311,36 @@ def test_a_setting_names_its_run_by_its_parsed_value():
     assert spec("epochs=3").label == "her"  # budget fields show in the report's budget column
     # no --set: today's labels
     assert spec(agent="mher").label == "mher-n3"
-    assert spec(agent="mher", steps=5).label == spec("n_steps=5", agent="mher").label == "mher-n5"
-    assert spec(agent="her", steps=5).label == "her"  # --steps only concerns multi-step agents
+    assert spec("n_steps=5", agent="mher").label == "mher-n5"
     assert spec("n_steps=1").label == "her"
-    with pytest.raises(ValueError, match="agent 'her' takes one step"):
+    with pytest.raises(ValueError, match="agent 'her' takes one step") as error:
         resolved_config(spec("n_steps=3"))
+    assert "n_steps (--steps)" in str(error.value) and "multi-step agents" in str(error.value)
+
+
+def test_steps_is_the_setting_n_steps_and_names_the_same_run():
+    from gcrl_bench.cli.run import parse_settings
+
+    assert parse_settings([], 5) == parse_settings(["n_steps=5"], None) == (("n_steps", "5"),)
+    assert parse_settings(["epochs=2"], 5) == (("epochs", "2"), ("n_steps", "5"))
+
+    def config(*argv: str) -> dict:
+        settings = parse_settings(list(argv), None)
+        return resolved_config(
+            RunSpec(agent="mher", task="FetchReach", seed=111, budget="smoke", settings=settings)
+        )
+
+    by_steps = RunSpec(
+        agent="mher", task="FetchReach", seed=111, budget="smoke", settings=parse_settings([], 5)
+    )
+    assert resolved_config(by_steps) == config("n_steps=5")  # one folder, one config.json
+    assert by_steps.label == "mher-n5"
 
 
 def test_a_run_without_settings_keeps_its_config_json():
     from gcrl_bench.baselines.agents.mher import MHER
 
-    config = resolved_config(RunSpec("mher", "FetchReach", 111, "quick"))
+    config = resolved_config(RunSpec(agent="mher", task="FetchReach", seed=111, budget="quick"))
     assert config == {
         "agent": "mher",
         "label": "mher-n3",
@@ -519,7 +538,13 @@ def test_records_of_another_format_are_refused_not_read_as_this_one(tmp_path):
 
 
 # small networks: the smoke budget still trains for seconds with the study's
-SPEC = RunSpec("her", "FetchReach", 1, "smoke", None, (("batch_size", "64"), ("hidden_size", "32")))
+SPEC = RunSpec(
+    agent="her",
+    task="FetchReach",
+    seed=1,
+    budget="smoke",
+    settings=(("batch_size", "64"), ("hidden_size", "32")),
+)
 
 
 def _delete_after_first_epoch(path: Path):
@@ -573,15 +598,27 @@ def test_records_are_written_with_the_usual_mode(tmp_path):
     )
 
 
-def test_steps_on_a_one_step_agent_says_it_has_no_n(tmp_path, capsys):
+def test_steps_in_a_command_with_one_step_agents_goes_to_its_multi_step_ones(capsys):
+    from gcrl_bench.cli.run import _settings_of_each
+
+    settings = (("n_steps", "10"), ("epochs", "1"))
+    each = _settings_of_each(["her", "mher", "wgcsl"], settings)
+    assert each == {"her": (("epochs", "1"),), "mher": settings, "wgcsl": (("epochs", "1"),)}
+    note = capsys.readouterr().out
+    assert note.startswith("note: ") and "her, wgcsl" in note and "n_steps=10" in note
+    assert "multi-step agents only" in note  # what it means for them
+    assert _settings_of_each(["wgcsl"], settings) == {"wgcsl": (("epochs", "1"),)}
+    assert "wgcsl" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("n", [["--steps", "10"], ["--set", "n_steps=10"]])
+def test_n_on_a_one_step_agent_alone_is_noted_and_it_runs_as_itself(tmp_path, capsys, n):
     out = tmp_path / "results"
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--budget", "smoke", "--seed", "1"]
-    assert (
-        main([*argv, "--steps", "10", "--set", "epochs=1", "--out", str(out), "--no-report"]) == 0
-    )
-    assert "note: her has no n; --steps 10 applies to the multi-step agents only" in (
-        capsys.readouterr().out
-    )
+    assert main([*argv, *n, "--set", "epochs=1", "--out", str(out), "--no-report"]) == 0
+    note = capsys.readouterr().out
+    assert "note: her has no n" in note and "multi-step agents only" in note
+    assert (out / "runs" / "FetchReach" / "her" / "seed1" / "final.json").exists()
 
 
 @pytest.mark.parametrize(
@@ -711,7 +748,7 @@ def test_a_record_holding_no_text_is_a_bad_record_naming_the_field(tmp_path):
     assert str(error.value).startswith(f"{run.config}: agent holds 'h\\udce9', which is no text")
 
 
-GRID_SPEC = RunSpec("her", "GridEmpty25", 1, "smoke")
+GRID_SPEC = RunSpec(agent="her", task="GridEmpty25", seed=1, budget="smoke")
 
 
 @pytest.fixture(scope="module")

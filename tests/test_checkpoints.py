@@ -57,7 +57,7 @@ class _RunsCode:  # what a planted pickle would do on load
 
 def test_a_planted_pickle_runs_no_code_on_resume(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    spec = RunSpec("her", "FetchReach", seed=3, budget="smoke")
+    spec = RunSpec(agent="her", task="FetchReach", seed=3, budget="smoke")
     folder = RunFolder(tmp_path / "out", "FetchReach", "her", 3)
     run_one(spec, tmp_path / "out")
     folder.final.unlink()
@@ -74,7 +74,7 @@ def test_a_planted_pickle_runs_no_code_on_resume(tmp_path, monkeypatch):
 
 
 def test_garbage_in_place_of_a_checkpoint_says_delete_it_to_restart(tmp_path):
-    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke")
+    spec = RunSpec(agent="her", task="GridEmpty25", seed=3, budget="smoke")
     run_one(spec, tmp_path)
     folder = RunFolder(tmp_path, "GridEmpty25", "her", 3)
     folder.final.unlink()
@@ -86,19 +86,21 @@ def test_garbage_in_place_of_a_checkpoint_says_delete_it_to_restart(tmp_path):
 
 def test_a_checkpoint_copied_from_another_seed_is_refused_naming_whose_it_is(tmp_path):
     for seed in (111, 222):
-        run_one(RunSpec("her", "GridEmpty25", seed=seed, budget="smoke"), tmp_path)
+        run_one(RunSpec(agent="her", task="GridEmpty25", seed=seed, budget="smoke"), tmp_path)
     source = RunFolder(tmp_path, "GridEmpty25", "her", 111)
     target = RunFolder(tmp_path, "GridEmpty25", "her", 222)
     target.final.unlink()
     target.checkpoint.write_bytes(source.checkpoint.read_bytes())
     with pytest.raises(RecordError, match=r"another run \('her' on 'GridEmpty25', seed 111"):
-        run_one(RunSpec("her", "GridEmpty25", seed=222, budget="smoke"), tmp_path)
+        run_one(RunSpec(agent="her", task="GridEmpty25", seed=222, budget="smoke"), tmp_path)
 
 
 @pytest.mark.parametrize("agent", ["her", "wgcsl"])
 def test_a_smoke_run_continued_to_3_epochs_equals_a_3_epoch_run(tmp_path, agent):
-    two = RunSpec(agent, "FetchReach", seed=5, budget="smoke")
-    three = RunSpec(agent, "FetchReach", seed=5, budget="smoke", settings=(("epochs", "3"),))
+    two = RunSpec(agent=agent, task="FetchReach", seed=5, budget="smoke")
+    three = RunSpec(
+        agent=agent, task="FetchReach", seed=5, budget="smoke", settings=(("epochs", "3"),)
+    )
     run_one(two, tmp_path / "grown")
     grown = run_one(three, tmp_path / "grown")
     straight = run_one(three, tmp_path / "straight")
@@ -110,7 +112,7 @@ def test_a_smoke_run_continued_to_3_epochs_equals_a_3_epoch_run(tmp_path, agent)
 
 
 def test_a_run_asked_for_fewer_epochs_than_it_holds_is_refused(tmp_path, capsys):
-    run_one(RunSpec("her", "FetchReach", seed=5, budget="smoke"), tmp_path)
+    run_one(RunSpec(agent="her", task="FetchReach", seed=5, budget="smoke"), tmp_path)
     argv = ["run", "--agent", "her", "--task", "FetchReach", "--seed", "5", "--budget", "smoke"]
     assert main([*argv, "--set", "epochs=1", "--out", str(tmp_path), "--no-report"]) != 0
     err = capsys.readouterr().err
@@ -118,10 +120,12 @@ def test_a_run_asked_for_fewer_epochs_than_it_holds_is_refused(tmp_path, capsys)
 
 
 def test_a_finished_run_without_its_checkpoint_cannot_continue(tmp_path):
-    run_one(RunSpec("her", "FetchReach", seed=5, budget="smoke"), tmp_path)
+    run_one(RunSpec(agent="her", task="FetchReach", seed=5, budget="smoke"), tmp_path)
     folder = RunFolder(tmp_path, "FetchReach", "her", 5)
     folder.checkpoint.unlink()
-    more = RunSpec("her", "FetchReach", seed=5, budget="smoke", settings=(("epochs", "3"),))
+    more = RunSpec(
+        agent="her", task="FetchReach", seed=5, budget="smoke", settings=(("epochs", "3"),)
+    )
     with pytest.raises(RecordError, match="without keeping its checkpoint.*delete"):
         run_one(more, tmp_path)
     assert folder.is_finished()  # left as it was

@@ -150,28 +150,34 @@ def test_a_bad_set_value_stops_the_command_before_anything_is_written(tmp_path, 
     ],
 )
 def test_wgcsl_records_the_public_codes_percentile_step_for_the_task(task, step):
-    spec = RunSpec("wgcsl", task, seed=1, budget="smoke")
-    assert spec.resolve()[1].baw_step == step
+    spec = RunSpec(agent="wgcsl", task=task, seed=1, budget="smoke")
+    assert spec.resolved.config.baw_step == step
     assert resolved_config(spec)["config"]["baw_step"] == step  # what config.json records
 
 
 def test_an_explicit_percentile_step_wins_over_the_tasks():
-    spec = RunSpec("wgcsl", "FetchPush", seed=1, budget="smoke", settings=(("baw_step", "0.15"),))
-    assert spec.resolve()[1].baw_step == 0.15
+    spec = RunSpec(
+        agent="wgcsl", task="FetchPush", seed=1, budget="smoke", settings=(("baw_step", "0.15"),)
+    )
+    assert spec.resolved.config.baw_step == 0.15
     assert spec.label == "wgcsl,baw_step=0.15"
 
 
 @pytest.mark.parametrize("value", ["0.15", "none"])
 def test_a_setting_given_at_the_tasks_own_value_is_the_default_run(value):
     # before: labelled by the task-free default (None), so one config got two folders
-    spec = RunSpec("wgcsl", "FetchReach", seed=1, budget="smoke", settings=(("baw_step", value),))
+    spec = RunSpec(
+        agent="wgcsl", task="FetchReach", seed=1, budget="smoke", settings=(("baw_step", value),)
+    )
     assert spec.label == "wgcsl"
-    assert resolved_config(spec) == resolved_config(RunSpec("wgcsl", "FetchReach", 1, "smoke"))
+    assert resolved_config(spec) == resolved_config(
+        RunSpec(agent="wgcsl", task="FetchReach", seed=1, budget="smoke")
+    )
 
 
 def test_configs_without_task_settings_resolve_unchanged():
-    spec = RunSpec("br-mher", "FetchPush", seed=1, budget="smoke")
-    assert spec.resolve()[1] == AGENTS["br-mher"].Config()
+    spec = RunSpec(agent="br-mher", task="FetchPush", seed=1, budget="smoke")
+    assert spec.resolved.config == AGENTS["br-mher"].Config()
 
 
 def test_a_continuous_only_setting_keeps_its_default_on_a_discrete_task():
@@ -179,12 +185,14 @@ def test_a_continuous_only_setting_keeps_its_default_on_a_discrete_task():
     and the folder, not the run."""
     settings = (("noise_eps", "0.5"), ("pi_noise", "0.3"), ("lam", "0.5"))
     grid, fetch = (
-        RunSpec("is-mher", task, 1, settings=settings) for task in ("GridEmpty25", "FetchReach")
+        RunSpec(agent="is-mher", task=task, seed=1, settings=settings)
+        for task in ("GridEmpty25", "FetchReach")
     )
-    assert grid.unused_settings() == ["noise_eps", "pi_noise"] and fetch.unused_settings() == []
+    assert grid.resolved.unused_settings == ("noise_eps", "pi_noise")
+    assert fetch.resolved.unused_settings == ()
     assert grid.label == "is-mher-n3,lam=0.5"
     assert fetch.label == "is-mher-n3,lam=0.5,noise_eps=0.5,pi_noise=0.3"
-    defaults = resolved_config(RunSpec("is-mher", "GridEmpty25", 1))["config"]
+    defaults = resolved_config(RunSpec(agent="is-mher", task="GridEmpty25", seed=1))["config"]
     config = resolved_config(grid)["config"]
     assert (config["noise_eps"], config["pi_noise"]) == (
         defaults["noise_eps"],

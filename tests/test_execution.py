@@ -97,7 +97,9 @@ def test_overlapping_episodes_come_from_the_actor_one_cycle_behind():
 
 @pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
 def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task, stop_run_after):
-    spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS, overlap=True)
+    spec = RunSpec(
+        agent="her", task=task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS, overlap=True
+    )
     assert spec.label == "her,overlap"
     straight = run_one(spec, tmp_path / "straight")
     stop_run_after(spec, tmp_path / "resumed", epoch=2)
@@ -126,7 +128,9 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task,
 def test_an_overlapping_run_without_random_episodes_is_deterministic(tmp_path):
     # before: its envs were never reset in this process, so the collector got unseeded ones
     settings = (("epochs", "1"), ("random_episodes", "0"))
-    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=settings, overlap=True)
+    spec = RunSpec(
+        agent="her", task="GridEmpty25", seed=3, budget="smoke", settings=settings, overlap=True
+    )
     records = []
     for name in ("first", "second"):
         run_one(spec, tmp_path / name)
@@ -261,7 +265,9 @@ def test_compiled_updates_compute_what_eager_updates_do():
 @needs_compiler
 def test_a_compiled_run_is_recorded_and_resumes_exactly(tmp_path, stop_run_after):
     settings = (*SMOKE_3_EPOCHS, ("batch_size", "64"), ("hidden_size", "32"))
-    spec = RunSpec("her", "FetchReach", seed=3, budget="smoke", settings=settings, compiled=True)
+    spec = RunSpec(
+        agent="her", task="FetchReach", seed=3, budget="smoke", settings=settings, compiled=True
+    )
     assert spec.label.endswith(",compile")
     straight = run_one(spec, tmp_path / "straight")
     stop_run_after(spec, tmp_path / "resumed", epoch=1)

@@ -220,7 +220,7 @@ def test_replays_in_parallel_come_back_as_serial_ones_in_the_file_s_order(real, 
 def _record_seed_222(path: Path, board: Path) -> int:
     """`leaderboard verify --record` of seed 222's first epoch, into a new board folder."""
     (board / "submissions").mkdir(parents=True)
-    argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--seeds", "222", "--record"]
+    argv = ["leaderboard", "verify", str(path), "--epochs", "1", "--seed", "222", "--record"]
     return main([*argv, "--dir", str(board)])
 
 
@@ -291,7 +291,9 @@ def test_runs_tuned_per_task_under_one_label_are_not_replayed(real, capsys, monk
     from gcrl_bench.run.specs import RunSpec, resolved_config
 
     def run(task: str, seed: int, **changed) -> dict:
-        config = resolved_config(RunSpec("wgcsl", task, seed))["config"]  # its task's defaults
+        config = resolved_config(RunSpec(agent="wgcsl", task=task, seed=seed))[
+            "config"
+        ]  # its task's defaults
         return {"task": task, "seed": seed, "n_steps": None, "config": {**config, **changed}}
 
     tuned = [run("FetchReach", 1), run("GridEmpty25", 1), run("GridEmpty25", 2)]
@@ -324,7 +326,7 @@ def test_a_replay_on_another_cpu_checks_exactly_what_comes_back_identical(real, 
     document = json.loads(real.read_text())
     document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
     write_json(real, document)
-    argv = ["leaderboard", "verify", str(real), "--epochs", "2", "--seeds", "222"]
+    argv = ["leaderboard", "verify", str(real), "--epochs", "2", "--seed", "222"]
     assert main(argv) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[1].startswith("note: 1 run ran on Elsewhere 9000 (AVX512 kernels), this replay")
@@ -341,7 +343,7 @@ def test_where_kernels_differ_a_loss_edit_passes_the_tolerance_check_and_says_so
     document["runs"][1]["cpu"] = {"model": "Elsewhere 9000", "kernels": "AVX512"}
     document["runs"][1]["epoch_records"][0]["train"]["critic_loss"] *= 1.01  # as drift would be
     write_json(real, document)
-    assert main(["leaderboard", "verify", str(real), "--epochs", "2", "--seeds", "222"]) == 0
+    assert main(["leaderboard", "verify", str(real), "--epochs", "2", "--seed", "222"]) == 0
     assert capsys.readouterr().out.splitlines()[-1] == "1 of 1 runs match (tolerance check)"
 
 
@@ -388,7 +390,7 @@ def test_the_bias_bound_allows_what_a_change_in_success_moves_the_mean_by():
 
 
 def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys):
-    argv = ["leaderboard", "verify", str(real), "--seeds", "222"]
+    argv = ["leaderboard", "verify", str(real), "--seed", "222"]
     assert main([*argv, "--epochs", "9"]) == 0
     assert capsys.readouterr().out.splitlines()[0] == (
         "replaying 1 run(s) of her (her) for 2 epoch(s) each, all they have (--epochs 9)"
@@ -398,6 +400,7 @@ def test_verify_says_what_it_replays_and_names_what_it_cannot_find(real, capsys)
             ["--seeds", "111,999"],
             "--seeds: the submission has no run of seed 999; its seeds are 111, 222",
         ),
+        (["--seeds", "3"], "no run of seed 333"),  # a count of the study's seeds, as run reads it
         (
             ["--tasks", "FetchPush,FetchReach"],
             "--tasks: the submission has no run of task FetchPush; its tasks are FetchReach",
@@ -412,14 +415,20 @@ def test_verify_refuses_empty_filters_and_a_record_folder_with_no_board_before_r
     real, tmp_path, capsys
 ):
     for extra, message in [
-        (["--seeds", ","], "--seeds ',' names no seed"),
-        (["--seeds", "111,111"], "--seeds '111,111' names a seed twice; give each once"),
+        (["--seeds", ","], ("--seeds ','", "give a count of study seeds", "111,222")),
+        (
+            ["--seeds", "111,111"],
+            ("--seeds '111,111'", "seed 111 more than once", "give each once"),
+        ),
+        (["--seeds", "111"], ("--seeds 111 asks for 111 seeds", "--seed 111")),  # a count
         (["--tasks", ""], "--tasks '' names no task"),
         (["--record", "--dir", str(tmp_path)], f"--dir {tmp_path} is not a leaderboard folder"),
     ]:
         assert main(["leaderboard", "verify", str(real), *extra]) == 2
         out, err = capsys.readouterr()
-        assert out == "" and message in err  # nothing replayed
+        assert out == ""  # nothing replayed
+        for part in (message,) if isinstance(message, str) else message:  # what it must convey
+            assert part in err
     assert not (tmp_path / "verified").exists()
 
 
@@ -1395,10 +1404,10 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
     def replayed() -> list[tuple[int, int]]:
         return [(run["seed"], run["epochs"]) for run in json.loads(record_path.read_text())["runs"]]
 
-    assert main([*replay, "--seeds", "222", "--epochs", "2"]) == 0
+    assert main([*replay, "--seed", "222", "--epochs", "2"]) == 0
     assert replayed() == [(222, 2)]
     capsys.readouterr()
-    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert main([*replay, "--seed", "111", "--epochs", "1"]) == 0
     assert capsys.readouterr().out.endswith(
         f"recorded: {record_path}, with 1 run(s) its earlier record replayed on this setup\n"
     )
@@ -1407,22 +1416,22 @@ def test_a_submission_can_be_verified_a_few_seeds_at_a_time_on_one_setup(
     assert replayed() == [(111, 1), (222, 2)]  # a shorter replay keeps the longer one
     (row,) = _smoke_rows(board)
     assert row.verified.coverage == "2/2 runs, 1/2 epochs"  # the fewest epochs of any run
-    assert main([*replay, "--seeds", "111", "--epochs", "2"]) == 0
+    assert main([*replay, "--seed", "111", "--epochs", "2"]) == 0
     (row,) = _smoke_rows(board)
     assert row.verified.coverage == "yes"  # every run to its last epoch, in three replays
     elsewhere = json.loads(record_path.read_text())
     elsewhere["cpu"] = {"model": "another CPU", "kernels": "AVX512"}
     write_json(record_path, elsewhere)
-    assert main([*replay, "--seeds", "222", "--epochs", "1"]) == 0
+    assert main([*replay, "--seed", "222", "--epochs", "1"]) == 0
     assert replayed() == [(222, 1)]  # one record vouches for one setup: another's is replaced
     elsewhere = json.loads(record_path.read_text())
     elsewhere["runs"][0]["matches"] = False  # not what --record writes
     write_json(record_path, elsewhere)
-    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert main([*replay, "--seed", "111", "--epochs", "1"]) == 0
     assert replayed() == [(111, 1)]
     code["modified"] = True  # a checkout with changes: which, the records cannot tell apart
-    assert main([*replay, "--seeds", "222", "--epochs", "1"]) == 0
-    assert main([*replay, "--seeds", "111", "--epochs", "1"]) == 0
+    assert main([*replay, "--seed", "222", "--epochs", "1"]) == 0
+    assert main([*replay, "--seed", "111", "--epochs", "1"]) == 0
     assert replayed() == [(111, 1)]
 
 

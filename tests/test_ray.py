@@ -146,7 +146,9 @@ def test_a_run_whose_ray_worker_is_killed_is_retried_and_resumes_at_its_checkpoi
     assert after[: len(killed[1])] == killed[1]  # the finished epochs stand, none redone
 
     torch.set_num_threads(1)  # as the Ray task ran it
-    spec = RunSpec("her", "GridEmpty25", seed=7, budget="smoke", settings=(("epochs", "4"),))
+    spec = RunSpec(
+        agent="her", task="GridEmpty25", seed=7, budget="smoke", settings=(("epochs", "4"),)
+    )
     straight = run_one(spec, tmp_path / "straight")
     assert _without_wall_time(after) == _without_wall_time(
         RunFolder(tmp_path / "straight", "GridEmpty25", "her", 7).read_epochs()
@@ -172,7 +174,7 @@ def test_a_results_folder_a_worker_cannot_reach_or_write_is_refused(tmp_path, mo
     failed = Future()  # the driver stops the command at the first such run
     failed.set_exception(e.value)
     with pytest.raises(executors.ResultsUnreachable, match="not writable"):
-        _outcome(RunSpec("her", "FetchReach", 1), failed, lambda event: None)
+        _outcome(RunSpec(agent="her", task="FetchReach", seed=1), failed, lambda event: None)
 
 
 def test_the_ray_backend_without_ray_says_how_to_install_it(tmp_path, monkeypatch, capsys):

@@ -79,7 +79,7 @@ def _without_wall_time(records):
 
 @pytest.mark.parametrize("task", ["FetchReach", "GridEmpty25"])
 def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task, stop_run_after):
-    spec = RunSpec("her", task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    spec = RunSpec(agent="her", task=task, seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
     straight = run_one(spec, tmp_path / "straight")
     stop_run_after(spec, tmp_path / "resumed", epoch=2)
     folder = RunFolder(tmp_path / "resumed", task, "her", 3)
@@ -96,7 +96,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, task, stop_run_afte
 def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_good_epoch(
     tmp_path, monkeypatch
 ):
-    spec = RunSpec("her", "FetchReach", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    spec = RunSpec(agent="her", task="FetchReach", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
     straight = run_one(spec, tmp_path / "straight")
     train, calls = HER.train, []
 
@@ -122,7 +122,7 @@ def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_g
 
 
 def test_the_plan_counts_the_epochs_a_resume_starts_after(tmp_path, stop_run_after):
-    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    spec = RunSpec(agent="her", task="GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
     folder = RunFolder(tmp_path, "GridEmpty25", "her", 3)
     stop_run_after(spec, tmp_path, epoch=2)
     assert epochs_done(spec, tmp_path) == 2
@@ -135,7 +135,7 @@ def test_the_plan_counts_the_epochs_a_resume_starts_after(tmp_path, stop_run_aft
 def test_a_run_resumed_on_another_setup_keeps_the_earlier_one_with_its_epochs(
     tmp_path, stop_run_after, monkeypatch
 ):
-    spec = RunSpec("her", "GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
+    spec = RunSpec(agent="her", task="GridEmpty25", seed=3, budget="smoke", settings=SMOKE_3_EPOCHS)
     folder = RunFolder(tmp_path, "GridEmpty25", "her", 3)
     stop_run_after(spec, tmp_path, epoch=1)
     first = read_json(folder.config)
@@ -234,7 +234,7 @@ def test_epochs_go_to_tensorboard_where_it_is_installed(tmp_path):
     pytest.importorskip("tensorboard", reason="tensorboard is not installed: nothing to write")
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    run_one(RunSpec("her", "FetchReach", seed=3, budget="smoke"), tmp_path)
+    run_one(RunSpec(agent="her", task="FetchReach", seed=3, budget="smoke"), tmp_path)
     events = EventAccumulator(str(RunFolder(tmp_path, "FetchReach", "her", 3).path / "tensorboard"))
     events.Reload()
     success = events.Scalars("success_rate")
@@ -353,7 +353,7 @@ def test_runs_record_the_code_their_process_began_with(tmp_path, monkeypatch):
     records.loaded_code.cache_clear()
     try:
         for seed in (3, 4):
-            run_one(RunSpec("her", "GridEmpty25", seed=seed, budget="smoke"), tmp_path)
+            run_one(RunSpec(agent="her", task="GridEmpty25", seed=seed, budget="smoke"), tmp_path)
         recorded = [
             read_json(RunFolder(tmp_path, "GridEmpty25", "her", s).config)["code"] for s in (3, 4)
         ]
@@ -368,9 +368,8 @@ def test_the_estimate_counts_the_random_episodes_once_and_the_epochs_left():
     from gcrl_bench.run.schedule import _STEPS_PER_SECOND, estimate_seconds
 
     def spec(random_episodes):
-        return RunSpec(
-            "her", "FetchReach", 111, "quick", None, (("random_episodes", str(random_episodes)),)
-        )
+        settings = (("random_episodes", str(random_episodes)),)
+        return RunSpec(agent="her", task="FetchReach", seed=111, budget="quick", settings=settings)
 
     # 100 random episodes are collected as 9 rounds of 12 episodes of T = 50 steps
     random_seconds = estimate_seconds(spec(100)) - estimate_seconds(spec(0))
@@ -385,7 +384,9 @@ def test_the_estimate_prices_an_agent_s_update_by_its_target_and_window():
     from gcrl_bench.run.schedule import estimate_seconds
 
     def update_seconds(agent, steps):  # the same env steps: runs differ in their updates
-        spec = RunSpec(agent, "FetchReach", 111, "quick", steps, (("random_episodes", "0"),))
+        n = (("n_steps", str(steps)),) if steps is not None else ()
+        settings = (("random_episodes", "0"), *n)
+        spec = RunSpec(agent=agent, task="FetchReach", seed=111, budget="quick", settings=settings)
         return estimate_seconds(spec)
 
     assert update_seconds("mher", 3) == update_seconds("her", None)  # one bootstrap either way

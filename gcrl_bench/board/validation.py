@@ -30,7 +30,13 @@ from gcrl_bench.board.problems import grouped as grouped  # where the CLI reads 
 from gcrl_bench.board.submission import LINK_PATTERN, is_link, load_schema
 from gcrl_bench.envs import TASKS
 from gcrl_bench.run.bias import SUMMARY_KEYS
-from gcrl_bench.run.plugins import MODULE_CLASS, builtin_agents, is_multi_step
+from gcrl_bench.run.plugins import (
+    MODULE_CLASS,
+    agent_class,
+    builtin_agents,
+    is_multi_step,
+    recorded_n,
+)
 from gcrl_bench.run.records import PACKAGES, non_texts, quoted
 from gcrl_bench.run.specs import RunSpec, resolved_config
 from gcrl_bench.run.tracks import TRACKS, Track
@@ -546,9 +552,14 @@ def builtin_problems(document: dict, track: Track) -> list[Problem]:
             continue  # coverage_problems says what is wrong
         steps = run.get("n_steps") if _is_int(run.get("n_steps")) else None
         try:
-            expected = resolved_config(
-                RunSpec(agent, run["task"], run["seed"], track.budget, steps)
+            spec = RunSpec(
+                agent=agent,
+                task=run["task"],
+                seed=run["seed"],
+                budget=track.budget,
+                settings=recorded_n(agent_class(agent), steps),
             )
+            expected = resolved_config(spec)
         except (ValueError, KeyError) as error:
             problems.append(Problem(f"runs[{i}].n_steps", str(error)))
             continue

@@ -31,7 +31,7 @@ from typing import Any, Literal
 from gcrl_bench.envs import task_spec
 from gcrl_bench.run.budgets import get_budget
 from gcrl_bench.run.executors import WorkerPool, post
-from gcrl_bench.run.plugins import agent_class, agent_source, build_config
+from gcrl_bench.run.plugins import agent_class, agent_source, build_config, recorded_n
 from gcrl_bench.run.records import (
     MACHINE_FIELDS,
     describe_cpu,
@@ -175,7 +175,8 @@ def settings_problems(document: dict) -> list[str]:
         return problems
     ways: dict[str, list[str]] = {}
     for run in document["runs"]:
-        default = build_config(agent, run.get("n_steps"), {}).for_task(task_spec(run["task"]))
+        n_setting = dict(recorded_n(agent, run.get("n_steps")))
+        default = build_config(agent, n_setting).for_task(task_spec(run["task"]))
         defaults = _as_json(dataclasses.asdict(default))
         changed = {k: v for k, v in run["config"].items() if defaults[k] != v}  # keys: above
         ways.setdefault(json.dumps(changed, sort_keys=True), []).append(

@@ -40,7 +40,7 @@ class _StopAfterFirstEpoch(Exception):
 def check_agent(agent: str, tasks: tuple[str, ...], seed: int) -> Iterator[Finding]:
     """The findings of both checks on each task, as each is made."""
     for task in tasks:
-        spec = RunSpec(agent, task, seed, "smoke")
+        spec = RunSpec(agent=agent, task=task, seed=seed, budget="smoke")
         with tempfile.TemporaryDirectory(prefix="gcrl-bench-check-") as tmp:
             root = Path(tmp)
             first = _records(spec, root / "first")

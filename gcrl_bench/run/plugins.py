@@ -250,20 +250,27 @@ def is_multi_step(agent: type) -> bool:
     return default > 1
 
 
-def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> Any:
-    """The agent's config: study defaults, then `--steps` (multi-step agents), then `--set`.
+def recorded_n(agent: type, n_steps: int | None) -> tuple[tuple[str, str], ...]:
+    """The setting that gives a multi-step agent the n a record names (none for the others,
+    whose n is 1), as a command's `--steps` would."""
+    if n_steps is None or not is_multi_step(agent):
+        return ()
+    return (("n_steps", str(n_steps)),)
+
+
+def build_config(agent: type, overrides: dict[str, str]) -> Any:
+    """The agent's config: study defaults, then the settings (`--set`; `--steps N` is n_steps=N).
 
     A ValueError names the setting: an unknown key, a value of the wrong type, or one the
     config itself refuses (its own range checks).
     """
     fields = {f.name: f for f in dataclasses.fields(agent.Config)}
     values: dict[str, Any] = {}
-    if steps is not None and is_multi_step(agent):
-        values["n_steps"] = steps
     for key, text in overrides.items():
         if key == "n_steps" and key not in fields:  # not a misspelling of another setting
             raise ValueError(
-                f"agent {agent.name!r} takes no n; n_steps is a setting of the multi-step agents"
+                f"agent {agent.name!r} takes no n; n_steps (--steps) is a setting of the "
+                "multi-step agents"
             )
         if key not in fields:
             valid = [*fields, *BUDGET_FIELDS]
@@ -279,8 +286,8 @@ def build_config(agent: type, steps: int | None, overrides: dict[str, str]) -> A
             # a one-step agent's target reads one step of the window: a longer one would only
             # change the sampling, under the agent's plain label
             raise ValueError(
-                f"agent {agent.name!r} takes one step (n_steps=1); n_steps is a setting of the "
-                "multi-step agents"
+                f"agent {agent.name!r} takes one step (n_steps=1); n_steps (--steps) is a "
+                "setting of the multi-step agents"
             )
     try:
         return agent.Config(**values)

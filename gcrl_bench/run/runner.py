@@ -91,8 +91,8 @@ def _run_locked(spec: RunSpec, root: Path, report: Callable[[Event], None]) -> d
         folder.config, {**wanted, **setup, **({"earlier_setups": history} if history else {})}
     )
 
-    budget, config = spec.resolve()
-    agent = agent_class(spec.agent)(task_spec(spec.task), config, seed=spec.seed)
+    agent = agent_class(spec.agent)(task_spec(spec.task), spec.resolved.config, seed=spec.seed)
+    budget = spec.resolved.budget
     with Trainer(agent, budget, spec.seed, spec.overlap, spec.precision, spec.compiled) as trainer:
         return _train(trainer, folder, wanted, spec, marker, report, earlier)
 

@@ -142,7 +142,7 @@ _UPDATE_SECONDS = {"fetch": 0.036, "hand": 0.04, "sawyer": 0.036, "grid": 0.12}
 
 def replay_bytes(spec: RunSpec) -> int:
     """The memory the run's replay buffer takes once full (0 for an agent without one)."""
-    capacity = getattr(spec.resolve()[1], "buffer_size", None)
+    capacity = getattr(spec.resolved.config, "buffer_size", None)
     if not isinstance(capacity, int):
         return 0
     task = task_spec(spec.task)
@@ -167,7 +167,7 @@ def estimate_seconds(spec: RunSpec, done: int = 0) -> float:
     """A rough estimate of the wall time of the run's epochs after `done`, on one core while a
     second run shares the machine: its env steps (random, training and test episodes) and its
     gradient steps at the rates above."""
-    budget, config = spec.resolve()
+    budget, config = spec.resolved.budget, spec.resolved.config
     task = task_spec(spec.task)
     remaining = max(0, budget.epochs - done)
     random_episodes = getattr(config, "random_episodes", 0) if done == 0 else 0

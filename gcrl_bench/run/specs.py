@@ -4,8 +4,9 @@ the seeds a command line names."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from gcrl_bench.baselines.agent import Agent
@@ -16,35 +17,45 @@ from gcrl_bench.run.plugins import agent_class, build_config, is_multi_step
 
 
 @dataclass(frozen=True)
+class ResolvedRun:
+    """What a run's description comes to: the budget and agent config it trains with, and the
+    label that names its folder. Every stage after the command line reads these."""
+
+    budget: Budget
+    config: Any  # the agent's Config, with its task-dependent defaults filled in
+    label: str
+    unused_settings: tuple[str, ...]  # --set keys the task has no use for (continuous-only)
+
+
+@dataclass(frozen=True, kw_only=True)
 class RunSpec:
-    """One run: (agent, task, seed, budget, config)."""
+    """One run as a command describes it: (agent, task, seed, budget, settings, execution).
+    `resolved` holds what that comes to, worked out once, on first use."""
 
     agent: str
     task: str
     seed: int
     budget: str = "quick"
-    steps: int | None = None  # n of multi-step agents; None keeps the agent's default
-    settings: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # --set key=value
+    # --set key=value, n_steps (--steps) among them; budget fields go to the budget
+    settings: tuple[tuple[str, str], ...] = ()
     overlap: bool = False  # collect the next cycle while training this one (see trainer.py)
     precision: str = "fp32"  # the updates' precision: fp32 or bf16 autocast
     compiled: bool = False  # the agent's MLPs through torch.compile
 
+    @functools.cached_property
+    def resolved(self) -> ResolvedRun:
+        """The budget, config and label; a ValueError names a setting the run cannot take."""
+        budget, config, unused = _resolve(self)
+        return ResolvedRun(budget, config, _label(self, config), unused)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # a worker process resolves the spec again: a plug-in's config class may not unpickle
+        # before its module was found the way --agent finds it
+        return {k: v for k, v in self.__dict__.items() if k != "resolved"}
+
     @property
     def label(self) -> str:
-        """The agent's name in records: its name, the window n of multi-step agents, and the
-        agent settings --set changed from their defaults on the task (so a sweep over a setting
-        keeps its runs apart), then `overlap`, `precision=bf16` and `compile` where a run uses them.
-        Values are shown as parsed, so `0.5` and `.5` name the same run."""
-        agent = agent_class(self.agent)
-        config = self.resolve()[1]
-        label = self.agent.replace(":", ".")
-        if is_multi_step(agent):
-            label += f"-n{config.n_steps}"
-        default = build_config(agent, None, {}).for_task(task_spec(self.task))  # as resolved
-        keys = sorted({k for k, _ in self.settings} - set(BUDGET_FIELDS) - {"n_steps"})
-        changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
-        label += "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
-        return label + "".join(f",{key}" for key in self.execution())
+        return self.resolved.label
 
     def execution(self) -> list[str]:
         """How the run executes where that is not the study's serial fp32 loop."""
@@ -54,48 +65,60 @@ class RunSpec:
             + (["compile"] if self.compiled else [])
         )
 
-    def resolve(self) -> tuple[Budget, Any]:
-        """The budget and the agent config, with `--set` keys applied to whichever has them."""
-        settings = dict(self.settings)
-        budget = with_settings(
-            get_budget(self.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
-        )
-        agent = agent_class(self.agent)
-        if self.overlap and agent.behaviour_state is Agent.behaviour_state:  # returns None
-            raise ValueError(
-                f"agent {self.agent!r} defines no behaviour_state, so no copy of it can collect "
-                "in another process: run it without --overlap"
-            )
-        unused = self.unused_settings()  # dropped, so that they name no second run
-        agent_settings = {
-            k: v for k, v in settings.items() if k not in BUDGET_FIELDS and k not in unused
-        }
-        config = build_config(agent, self.steps, agent_settings)
-        task = task_spec(self.task)
-        n_steps = getattr(config, "n_steps", 1)
-        if n_steps > task.horizon:  # every window would be cut at the episode's end
-            raise ValueError(
-                f"n = {n_steps} is longer than {task.name}'s episodes of {task.horizon} steps; "
-                f"give --steps of at most {task.horizon}"
-            )
-        buffer_size = getattr(config, "buffer_size", task.horizon)
-        if buffer_size < task.horizon:  # the replay keeps whole episodes
-            raise ValueError(
-                f"buffer_size = {buffer_size} transitions holds no whole episode of "
-                f"{task.name}'s {task.horizon} steps; give --set buffer_size of at least "
-                f"{task.horizon}"
-            )
-        config = config.for_task(task)  # task-dependent defaults, as recorded
-        return budget, config
-
-    def unused_settings(self) -> list[str]:
-        """The --set keys that act on continuous actions only, where the task's are discrete."""
-        if not task_spec(self.task).discrete:
-            return []
-        return [k for k, _ in self.settings if k in agent_class(self.agent).Config.CONTINUOUS_ONLY]
-
     def describe(self) -> str:
         return f"{self.label} on {self.task}, seed {self.seed}"
+
+
+def _resolve(spec: RunSpec) -> tuple[Budget, Any, tuple[str, ...]]:
+    """The budget and the agent config, with the settings applied to whichever has them, and
+    the settings left unused on the task."""
+    settings = dict(spec.settings)
+    budget = with_settings(
+        get_budget(spec.budget), {k: v for k, v in settings.items() if k in BUDGET_FIELDS}
+    )
+    agent = agent_class(spec.agent)
+    if spec.overlap and agent.behaviour_state is Agent.behaviour_state:  # returns None
+        raise ValueError(
+            f"agent {spec.agent!r} defines no behaviour_state, so no copy of it can collect "
+            "in another process: run it without --overlap"
+        )
+    task = task_spec(spec.task)
+    # continuous-only keys on a discrete task are dropped, so that they name no second run
+    unused = tuple(k for k in settings if task.discrete and k in agent.Config.CONTINUOUS_ONLY)
+    agent_settings = {
+        k: v for k, v in settings.items() if k not in BUDGET_FIELDS and k not in unused
+    }
+    config = build_config(agent, agent_settings)
+    n_steps = getattr(config, "n_steps", 1)
+    if n_steps > task.horizon:  # every window would be cut at the episode's end
+        raise ValueError(
+            f"n = {n_steps} is longer than {task.name}'s episodes of {task.horizon} steps; "
+            f"give --steps (--set n_steps) of at most {task.horizon}"
+        )
+    buffer_size = getattr(config, "buffer_size", task.horizon)
+    if buffer_size < task.horizon:  # the replay keeps whole episodes
+        raise ValueError(
+            f"buffer_size = {buffer_size} transitions holds no whole episode of "
+            f"{task.name}'s {task.horizon} steps; give --set buffer_size of at least "
+            f"{task.horizon}"
+        )
+    return budget, config.for_task(task), unused  # task-dependent defaults, as recorded
+
+
+def _label(spec: RunSpec, config: Any) -> str:
+    """The agent's name in records: its name, the window n of multi-step agents, and the agent
+    settings changed from their defaults on the task (so a sweep over a setting keeps its runs
+    apart), then `overlap`, `precision=bf16` and `compile` where a run uses them. Values are
+    shown as parsed, so `0.5` and `.5` name the same run."""
+    agent = agent_class(spec.agent)
+    label = spec.agent.replace(":", ".")
+    if is_multi_step(agent):
+        label += f"-n{config.n_steps}"
+    default = build_config(agent, {}).for_task(task_spec(spec.task))  # as resolved
+    keys = sorted({k for k, _ in spec.settings} - set(BUDGET_FIELDS) - {"n_steps"})
+    changed = [k for k in keys if getattr(config, k) != getattr(default, k)]
+    label += "".join(f",{k}={_label_text(k, getattr(config, k))}" for k in changed)
+    return label + "".join(f",{key}" for key in spec.execution())
 
 
 def _label_text(key: str, value: Any) -> str:
@@ -150,7 +173,8 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def resolved_config(spec: RunSpec) -> dict[str, Any]:
-    budget, config = spec.resolve()
+    """The run's config.json, less the setup it ran on: what makes two runs the same run."""
+    budget, config = spec.resolved.budget, spec.resolved.config
     resolved = {
         "agent": spec.agent,
         "label": spec.label,
