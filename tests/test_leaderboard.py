@@ -734,7 +734,7 @@ def test_a_built_in_run_with_other_settings_goes_under_a_name_of_its_own(real):
         run["config"]["relabel_prob"] = 0.5
     document["name"], document["label"] = "her-p05", "her,relabel_prob=0.5"
     assert_problems(document)
-    assert leaderboard.pending_builtins([document])[0] == "her"  # no submission named her yet
+    assert "her" in leaderboard.pending_builtins([document])  # no submission named her yet
     document["name"] = "mher"
     assert_problems(document, ("name", "'mher'", "--agent mher", "ran 'her'"))
 
@@ -1266,7 +1266,7 @@ def test_build_ranks_each_track_by_iqm_and_writes_the_tables_and_plots(board_fol
     assert rows[2].startswith("| 1 | [fast](https://example.org/paper) | 0.50 ")
     assert "![paper aggregates](plots/paper-aggregates.png)" in readme
     paper_section = readme[readme.index("## Track: paper") : readme.index("## Track: quick")]
-    assert "Pending, no submission yet: her, mher, " in paper_section
+    assert "Pending, no submission yet: br-mher, her, is-mher, mher, " in paper_section
     page = (board_folder / "index.html").read_text()
     assert page.index('data-name="steady"') < page.index('data-name="mean-heavy"')
     assert '<img src="plots/quick-profiles.png"' in page
