@@ -52,7 +52,7 @@ def schema_problems(document: Any, schema: dict) -> list[Problem]:
 def _strict_validator(schema: dict):
     """The 2020-12 validator with "integer" meaning a JSON integer: the standard's also takes
     5.0, which no counter or seed of a run is, and which the checks below would skip."""
-    from jsonschema import Draft202012Validator, validators
+    from jsonschema import Draft202012Validator, validators  # heavy: only a validation loads it
 
     checker = Draft202012Validator.TYPE_CHECKER.redefine("integer", _is_json_integer)
     return validators.extend(Draft202012Validator, type_checker=checker)(schema)

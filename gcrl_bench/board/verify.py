@@ -209,7 +209,7 @@ def replay(
     every epoch, then compares them (`tolerance_differences`); mode auto makes the exact check
     where every epoch came back identical, else the tolerance one. `on_epoch` hears of each
     epoch replayed."""
-    import torch
+    import torch  # heavy: only a replay loads it
 
     cls = agent_class(agent)
     config = cls.Config(**run["config"])

@@ -131,7 +131,7 @@ def seeded(seed: int) -> Iterator[np.random.RandomState]:
 
 def aggregate_scores(scores: np.ndarray) -> np.ndarray:
     """IQM, mean, median and optimality gap (threshold 1, full success) of a [runs, tasks] array."""
-    from rliable import metrics
+    from rliable import metrics  # heavy (scipy, arch): loaded for the aggregates only
 
     return np.array(
         [
@@ -148,7 +148,7 @@ def aggregate_intervals(
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Point estimates [4] and 95% stratified-bootstrap (percentile) intervals [2, 4] of
     `aggregate_scores` (order METRICS) per agent; each agent is bootstrapped from `seed`."""
-    from rliable import library
+    from rliable import library  # heavy (scipy, arch): loaded for the aggregates only
 
     points, intervals = {}, {}
     for agent, x in scores.items():  # x: [runs, tasks]
@@ -171,7 +171,7 @@ def performance_profiles(
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Score distributions (fraction of runs with a score above tau) [len(taus)] and their 95%
     stratified-bootstrap bands [2, len(taus)] per agent."""
-    from rliable import library
+    from rliable import library  # heavy (scipy, arch): loaded for the aggregates only
 
     profiles, bands = {}, {}
     for agent, x in scores.items():
@@ -202,7 +202,7 @@ def improvement_intervals(
     seed: int = BOOTSTRAP_SEED,
 ) -> tuple[dict[tuple[str, str], float], dict[tuple[str, str], np.ndarray]]:
     """P(X > Y) and its 95% stratified independent-bootstrap interval [2] for each pair."""
-    from rliable import library
+    from rliable import library  # heavy (scipy, arch): loaded for the aggregates only
 
     points, intervals = {}, {}
     for x, y in pairs:

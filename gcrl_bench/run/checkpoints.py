@@ -125,7 +125,7 @@ def _decode(value: Any, arrays: dict[str, np.ndarray]) -> Any:
 
 
 def _decode_tensor(array: np.ndarray, dtype: str) -> Any:
-    import torch
+    import torch  # heavy: only tensors need it
 
     if dtype == "bfloat16":
         return torch.from_numpy(array.copy()).view(torch.bfloat16)

@@ -153,7 +153,7 @@ class RayExecutor(Executor):
         self, root: Path, address: str | None, threads: int, local_cpus: int, overlap: bool = False
     ):
         require_ray()
-        import ray
+        import ray  # optional: the ray extra
 
         self._ray = ray
         handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -236,7 +236,7 @@ class _Mailbox:
 
 
 def _run_ray(spec: RunSpec, root: Path, threads: int, mailbox) -> dict:
-    import ray
+    import ray  # optional: the ray extra
 
     check_results_writable(root)
     from gcrl_bench.baselines.threads import set_torch_threads  # imports torch

@@ -16,7 +16,7 @@ class TensorBoardLog:
     def __init__(self, path: Path):
         self.writer = None
         if tensorboard_installed():
-            from torch.utils.tensorboard import SummaryWriter
+            from torch.utils.tensorboard import SummaryWriter  # optional: the tensorboard package
 
             self.writer = SummaryWriter(str(path))
 
