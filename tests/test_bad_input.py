@@ -176,7 +176,7 @@ BAD_RUNS = {
         ["--set", "buffer_size=1000000000000"],
         "(buffer_size = 1,000,000,000,000 transitions) would take",
     ),
-    "a clip beyond float32": (  # before: accepted, then an overflow inside torch, unnamed
+    "a clip beyond float32": (
         ["--set", "norm_clip=1e308"],
         "norm_clip = 1e+308 is out of range; valid: 0 < norm_clip <= 1e+06",
     ),
@@ -442,7 +442,6 @@ def test_report_lists_a_bad_run_and_reports_the_others(tmp_path, capsys, monkeyp
 
 
 def test_a_folder_where_a_file_goes_or_a_file_where_a_folder_goes_is_named(tmp_path):
-    # before: "[Errno 21] Is a directory: '.report.md.60d24739' -> 'report.md'"
     (tmp_path / "report.md").mkdir()
     with pytest.raises(OSError, match="^cannot write .*report.md: a folder is in its place; move"):
         write_json(tmp_path / "report.md", {})
@@ -453,7 +452,6 @@ def test_a_folder_where_a_file_goes_or_a_file_where_a_folder_goes_is_named(tmp_p
 
 
 def test_report_names_what_it_skips_under_runs(tmp_path, capsys, monkeypatch):
-    # before: a run folder renamed to seedabc was left out without a word
     monkeypatch.setattr(report, "render_report", lambda results, **_: results.root / "report.md")
     open_results(tmp_path)
     renamed = _finished_run(tmp_path).path.rename(tmp_path / "runs" / "GridEmpty25" / "her" / "x")
@@ -497,7 +495,6 @@ def test_a_run_moved_or_copied_under_another_seed_or_task_is_a_bad_record(tmp_pa
     ],
 )
 def test_a_config_json_of_the_wrong_shape_is_a_bad_record(tmp_path, key, value, message):
-    # before: "config": null crashed submit with an AttributeError, and report went on
     run = _finished_run(tmp_path)
     write_json(run.config, {**json.loads(run.config.read_text()), key: value})
     with pytest.raises(RecordError, match=re.escape(f"{run.config}: {message}")):
@@ -666,8 +663,6 @@ def test_a_reader_that_goes_away_ends_the_listing_quietly():
 
 
 def test_a_ctrl_c_while_the_imports_load_is_held_until_they_are_in():
-    # before: one that landed while torch's C++ core loaded aborted the process (SIGABRT, from
-    # pybind11), and one during scipy's import printed a traceback
     reached_the_end = False
     with pytest.raises(KeyboardInterrupt):
         with cli._interrupts_held():
@@ -709,7 +704,6 @@ def _fifo_in_place_of(path: Path) -> None:
 
 @pytest.mark.parametrize("name", ["final.json", "epochs.json", "config.json", "error.txt"])
 def test_a_pipe_in_place_of_a_run_s_record_is_a_bad_record_not_a_hang(tmp_path, name):
-    # before: report (and run) waited for ever for a writer to the pipe
     run = _finished_run(tmp_path)
     if name == "error.txt":
         run.error.write_text("an error\n")
@@ -780,7 +774,6 @@ def test_run_refuses_a_pipe_in_place_of_final_json_naming_it(finished_grid_run, 
 def test_run_refuses_a_run_that_report_calls_bad_with_report_s_message(
     finished_grid_run, tmp_path, capsys, monkeypatch
 ):
-    # before: a success rate of 7.0 in final.json and epochs.json alike was skipped as finished
     monkeypatch.setattr(report, "render_report", lambda results, **_: results.root / "report.md")
     root, run = _copy_of(finished_grid_run, tmp_path)
     epochs = run.read_epochs()
@@ -797,7 +790,6 @@ def test_run_refuses_a_run_that_report_calls_bad_with_report_s_message(
 
 
 def test_a_run_folder_linked_into_a_foreign_folder_is_refused_not_written_into(tmp_path):
-    # before: the run wrote its records and lock among the thesis's files
     foreign = tmp_path / "thesis"
     foreign.mkdir()
     (foreign / "thesis.tex").write_text("\\begin{document}")
@@ -820,7 +812,6 @@ def test_a_run_folder_linked_into_a_foreign_folder_is_refused_not_written_into(t
 
 
 def test_a_huge_label_in_config_json_is_quoted_short(finished_grid_run, tmp_path, capsys):
-    # before: the whole 2 MB label was printed on the terminal
     root, run = _copy_of(finished_grid_run, tmp_path)
     config = json.loads(run.config.read_text())
     write_json(run.config, {**config, "label": "her," + "x" * 2_000_000})

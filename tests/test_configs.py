@@ -104,7 +104,6 @@ def test_an_out_of_range_setting_is_refused_naming_field_value_and_range(name, f
 
 @pytest.mark.parametrize("value", ["False", 0, None])
 def test_a_flag_is_true_or_false_only(value):
-    # before: clip_target="False" from a submission's JSON was taken, and as true
     with pytest.raises(ValueError) as error:
         AGENTS["her"].Config(clip_target=value)
     assert str(error.value) == f"clip_target = {value!r} is not a flag; valid: true or false"
@@ -165,7 +164,6 @@ def test_an_explicit_percentile_step_wins_over_the_tasks():
 
 @pytest.mark.parametrize("value", ["0.15", "none"])
 def test_a_setting_given_at_the_tasks_own_value_is_the_default_run(value):
-    # before: labelled by the task-free default (None), so one config got two folders
     spec = RunSpec(
         agent="wgcsl", task="FetchReach", seed=1, budget="smoke", settings=(("baw_step", value),)
     )

@@ -126,7 +126,6 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task,
 
 
 def test_an_overlapping_run_without_random_episodes_is_deterministic(tmp_path):
-    # before: its envs were never reset in this process, so the collector got unseeded ones
     settings = (("epochs", "1"), ("random_episodes", "0"))
     spec = RunSpec(
         agent="her", task="GridEmpty25", seed=3, budget="smoke", settings=settings, overlap=True
