@@ -19,3 +19,10 @@ def stop_run_after():
             run_one(spec, root, interrupt)
 
     return stop
+
+
+def says(text: str, *parts: str) -> None:
+    """`text`, an error or a note, conveys each of `parts`: what it names (the field, option or
+    task), the bad value, the valid range or the fix, in whatever sentence carries them."""
+    missing = [part for part in parts if part not in text]
+    assert not missing, f"{text!r} does not say {missing}"

@@ -4,6 +4,7 @@ import dataclasses
 import math
 
 import pytest
+from conftest import says
 
 from gcrl_bench.cli.main import main
 from gcrl_bench.run.plugins import builtin_agents
@@ -65,7 +66,7 @@ BAD = [
     ("her", "tau", math.nan, "0 <= tau <= 1"),
     ("her", "actor_lr", 0.0, "actor_lr > 0"),
     ("her", "batch_size", 0, "batch_size >= 1, a whole number"),
-    ("her", "hidden_size", 0, "hidden_size >= 1, a whole number, or None (256 robotics, 512 grid)"),
+    ("her", "hidden_size", 0, "hidden_size >= 1, a whole number, or None"),
     ("her", "random_episodes", -1, "random_episodes >= 0, a whole number"),
     ("her", "actor_delay", 0, "actor_delay >= 1, a whole number"),
     ("mher", "n_steps", 0, "n_steps >= 1, a whole number"),
@@ -81,17 +82,12 @@ BAD = [
     ("mmher", "model_batch_size", 0, "model_batch_size >= 1, a whole number"),
     ("wgcsl", "policy_relabel_prob", 2.0, "0 <= policy_relabel_prob <= 1"),
     ("wgcsl", "eps_min", math.nan, "0 <= eps_min <= 1"),
-    ("wgcsl", "baw_step", -0.01, "0 <= baw_step <= 100, or None (per task, as the WGCSL code)"),
+    ("wgcsl", "baw_step", -0.01, "0 <= baw_step <= 100, or None"),
     ("wgcsl", "baw_max", 101.0, "0 <= baw_max <= 100"),
     ("her", "norm_clip", 1e308, "0 < norm_clip <= 1e+06"),  # beyond, torch's float32 overflows
     ("her", "obs_clip", 1e7, "0 < obs_clip <= 1e+06"),
     ("her", "norm_eps", 1e200, "0 < norm_eps <= 1e+06"),
-    (
-        "her",
-        "actor_lr",
-        1e39,
-        "actor_lr > 0, at most 3.403e+38 in size (float32's range, in which torch computes)",
-    ),
+    ("her", "actor_lr", 1e39, "actor_lr > 0, at most 3.403e+38"),  # float32's range
 ]
 
 
@@ -99,14 +95,14 @@ BAD = [
 def test_an_out_of_range_setting_is_refused_naming_field_value_and_range(name, field, value, valid):
     with pytest.raises(ValueError) as error:
         AGENTS[name].Config(**{field: value})
-    assert str(error.value) == f"{field} = {value!r} is out of range; valid: {valid}"
+    says(str(error.value), field, repr(value), "out of range", valid)
 
 
 @pytest.mark.parametrize("value", ["False", 0, None])
 def test_a_flag_is_true_or_false_only(value):
     with pytest.raises(ValueError) as error:
         AGENTS["her"].Config(clip_target=value)
-    assert str(error.value) == f"clip_target = {value!r} is not a flag; valid: true or false"
+    says(str(error.value), "clip_target", repr(value), "true or false")
     assert AGENTS["her"].Config(clip_target=False).clip_target is False
 
 
@@ -128,7 +124,7 @@ def test_a_bad_set_value_stops_the_command_before_anything_is_written(tmp_path, 
     out = tmp_path / "out"
     argv = ["run", "--agent", "mher-lambda", "--task", "FetchReach", "--budget", "smoke"]
     assert main([*argv, "--set", "lam=5", "--out", str(out), "--no-report"]) == 2
-    assert "lam = 5.0 is out of range; valid: 0 <= lam <= 1" in capsys.readouterr().err
+    says(capsys.readouterr().err, "lam", "5.0", "0 <= lam <= 1")
     assert not out.exists()
 
 

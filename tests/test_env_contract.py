@@ -7,6 +7,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import says
 
 from gcrl_bench import envs
 
@@ -141,15 +142,17 @@ def test_wrong_action_shape_is_a_clear_error(env):
         for bad in (np.nan, np.inf):
             action = np.zeros(env.task.action_dim)
             action[-1] = bad
-            with pytest.raises(ValueError, match=f"{env.task.name}: the action .* is not finite"):
+            with pytest.raises(ValueError) as error:
                 env.step(action)
+            says(str(error.value), env.task.name, "action", str(bad), "not finite")
 
 
 def test_a_step_before_the_first_reset_is_a_clear_error():
     for name in ("FetchReach", "GridEmpty25", "SawyerReachXYZ"):
         env = envs.make(name, seed=0)
-        with pytest.raises(RuntimeError, match=f"{name}: call reset\\(\\) before the first step"):
+        with pytest.raises(RuntimeError) as error:
             env.step(env.action_space.sample())
+        says(str(error.value), name, "call reset()", "step")
         env.reset()
         env.step(env.action_space.sample())
 
@@ -157,15 +160,17 @@ def test_a_step_before_the_first_reset_is_a_clear_error():
 @pytest.mark.parametrize("name", ALL_TASKS)
 def test_a_render_before_the_first_reset_is_a_clear_error(name):
     env = envs.make(name, render_mode="rgb_array")
-    with pytest.raises(RuntimeError, match=f"^{name}: call reset\\(\\) before render\\(\\)$"):
+    with pytest.raises(RuntimeError) as error:
         env.render()
+    says(str(error.value), name, "call reset()", "render()")
     env.close()
 
 
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach", "GridEmpty25", "SawyerReachXYZ"])
 def test_an_unknown_render_mode_is_refused_when_the_task_is_made(name):
-    with pytest.raises(ValueError, match="render_mode must be None or one of .*, got 'bogus'"):
+    with pytest.raises(ValueError) as error:
         envs.make(name, render_mode="bogus")
+    says(str(error.value), "render_mode", "'bogus'", "None", "'rgb_array'")
 
 
 def test_unknown_task_names_the_valid_ones_and_the_closest():
@@ -178,13 +183,13 @@ def test_unknown_task_names_the_valid_ones_and_the_closest():
 
 
 def test_a_suite_or_no_name_given_as_a_task_is_a_clear_error():
-    with pytest.raises(
-        envs.UnknownNameError, match="unknown task 'fetch'. It is a suite of 4 tasks, "
-    ):
+    with pytest.raises(envs.UnknownNameError) as error:
         envs.make("fetch")
+    says(str(error.value), "'fetch'", "suite of 4 tasks", "suites()['fetch']", "FetchReach")
     for bad in (None, 3):
-        with pytest.raises(TypeError, match=f"by its name \\(a str\\) or its TaskSpec, got {bad}"):
+        with pytest.raises(TypeError) as error:
             envs.make(bad)
+        says(str(error.value), "name (a str)", "TaskSpec", f"got {bad!r}")
 
 
 def test_suites_name_known_tasks():
@@ -202,33 +207,35 @@ def test_suites_name_known_tasks():
 @pytest.mark.parametrize(
     "change, message",
     [
-        ({"horizon": 0}, "'FetchReach': horizon is a whole number of at least 1, got 0"),
-        ({"obs_dim": 2.5}, "'FetchReach': obs_dim is a whole number of at least 1, got 2.5"),
-        ({"action_kind": "box"}, "'FetchReach': action_kind is one of continuous, discrete"),
-        ({"family": "mine"}, "'FetchReach': family is one of fetch, hand, sawyer, grid"),
-        ({"entry_point": "robotics"}, "entry_point is 'package.module:function', got 'robotics'"),
-        ({"entry_point": None}, "entry_point is 'package.module:function', got None"),
-        ({"name": None}, "TaskSpec name None: it names the runs' folders and the Gymnasium id"),
-        ({"name": "my/task"}, "TaskSpec name 'my/task': it names"),
+        ({"horizon": 0}, ("'FetchReach'", "horizon", "got 0", "whole number of at least 1")),
+        ({"obs_dim": 2.5}, ("'FetchReach'", "obs_dim", "got 2.5", "whole number of at least 1")),
+        ({"action_kind": "box"}, ("'FetchReach'", "action_kind", "'box'", "continuous, discrete")),
+        ({"family": "mine"}, ("'FetchReach'", "family", "'mine'", "fetch, hand, sawyer, grid")),
+        ({"entry_point": "robotics"}, ("entry_point", "'robotics'", "'package.module:function'")),
+        ({"entry_point": None}, ("entry_point", "got None", "'package.module:function'")),
+        ({"name": None}, ("TaskSpec name None", "folders", "Gymnasium id", "letters, digits")),
+        ({"name": "my/task"}, ("TaskSpec name 'my/task'", "letters, digits, '.', '_' or '-'")),
     ],
 )
 def test_a_task_spec_out_of_its_ranges_is_refused(change, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         dataclasses.replace(envs.task_spec("FetchReach"), **change)
+    says(str(error.value), *message)
 
 
 @pytest.mark.parametrize(
     "task, change, message",
     [
-        ("FetchReach", {"obs_dim": 7}, "says obs_dim 7, but its env's observations have shape "),
-        ("HandReach", {"goal_dim": 3}, "says goal_dim 3, but its env's goals have shape \\(15,\\)"),
-        ("GridEmpty25", {"action_dim": 4}, "says action_dim 4, but its env's actions have shape "),
+        ("FetchReach", {"obs_dim": 7}, ("obs_dim 7", "observations have shape (10,)")),
+        ("HandReach", {"goal_dim": 3}, ("goal_dim 3", "goals have shape (15,)")),
+        ("GridEmpty25", {"action_dim": 4}, ("action_dim 4", "actions have shape")),
     ],
 )
 def test_a_task_spec_that_does_not_describe_its_env_is_refused_when_made(task, change, message):
     spec = dataclasses.replace(envs.task_spec(task), **change)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         envs.make(spec)
+    says(str(error.value), f"TaskSpec '{task}'", *message)
     assert envs.task_spec(spec) is spec
 
 
@@ -254,20 +261,26 @@ def test_a_made_task_s_spec_is_its_registration_and_builds_it_again(name):
 
 
 def test_no_kwarg_of_gym_make_builds_another_task_under_an_id():
-    with pytest.raises(ValueError, match="task_name is not an option of this task"):
+    with pytest.raises(ValueError) as error:
         gym.make("gcrl_bench/GridEmpty25-v0", task_name="GridEmpty50")
+    says(str(error.value), "GridEmpty25", "task_name", "not an option", "render_mode, tile_size")
     with pytest.raises(TypeError, match="multiple values for argument 'task'"):
         gym.make("gcrl_bench/GridEmpty25-v0", task="GridEmpty50")
 
 
 def test_make_refuses_another_value_of_the_task_s_own_settings_and_a_bad_seed():
-    with pytest.raises(ValueError, match=r"GridEmpty25: size is the task's own \(size=25\)"):
+    with pytest.raises(ValueError) as error:
         envs.make("GridEmpty25", size=4)  # a 4x4 grid named GridEmpty25, with its horizon
-    with pytest.raises(ValueError, match=r"env_id is the task's own .*give its TaskSpec$"):
-        envs.make("FetchReach", env_id="FetchPush-v4")  # no grid_task example off the grid
+    says(str(error.value), "GridEmpty25", "size", "task's own (size=25)", "give its TaskSpec")
+    with pytest.raises(ValueError) as error:
+        envs.make("FetchReach", env_id="FetchPush-v4")
+    message = str(error.value)
+    says(message, "FetchReach", "env_id", "(env_id='FetchReach-v4')", "give its TaskSpec")
+    assert "grid_task" not in message  # no grid_task example off the grid
     for seed in (-1, 1.5, True, "3"):
-        with pytest.raises(ValueError, match="is not a whole number of at least 0"):
+        with pytest.raises(ValueError) as error:
             envs.make("GridEmpty25", seed=seed)
+        says(str(error.value), f"seed {seed!r}", "whole number of at least 0")
 
 
 def test_a_numpy_integer_seed_is_taken_as_a_seed():
@@ -282,8 +295,9 @@ def test_a_numpy_integer_seed_is_taken_as_a_seed():
 @pytest.mark.parametrize("seed", [-1, 1.5, True, "3"])
 def test_reset_refuses_a_bad_seed_as_make_does(seed):
     env = envs.make("GridEmpty25")
-    with pytest.raises(ValueError, match=f"GridEmpty25: seed {seed!r} is not a whole number"):
+    with pytest.raises(ValueError) as error:
         env.reset(seed=seed)
+    says(str(error.value), "GridEmpty25", f"seed {seed!r}", "whole number of at least 0")
 
 
 @pytest.mark.parametrize(
@@ -298,28 +312,35 @@ def test_reset_refuses_a_bad_seed_as_make_does(seed):
 )
 @pytest.mark.parametrize("size", ["64", 0, 2.5, True])
 def test_a_bad_image_size_is_refused_when_the_task_is_made(name, option, size):
-    with pytest.raises(ValueError, match=f"{option}={size!r}, give a whole number of pixels"):
+    with pytest.raises(ValueError) as error:
         envs.make(name, render_mode="rgb_array", **{option: size})
+    says(str(error.value), f"{option}={size!r}", "whole number of pixels", "1 or more")
 
 
 def test_an_unknown_sawyer_camera_is_refused_when_the_task_is_made():
-    with pytest.raises(ValueError, match="camera 'nope' is not one of topview, corner, "):
+    with pytest.raises(ValueError) as error:
         envs.make("SawyerReachXYZ", render_mode="rgb_array", camera="nope")
+    says(str(error.value), "SawyerReachXYZ", "camera 'nope'", "topview, corner, ")
 
 
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"reward_type": "dense"}, "reward_type='dense', but every gcrl-bench task rewards 0"),
-        ({"distance_threshold": 0.5}, "distance_threshold would change the task; it takes"),
+        ({"reward_type": "dense"}, ("reward_type='dense'", "reward_type='sparse'")),
+        (
+            {"distance_threshold": 0.5},
+            ("distance_threshold", "change the task", "render_mode, width, height"),
+        ),
     ],
 )
 @pytest.mark.parametrize("name", ["FetchReach", "HandReach"])
 def test_a_robotics_task_takes_rendering_options_only(name, options, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         envs.make(name, **options)
-    with pytest.raises(ValueError, match=message):
+    says(str(error.value), name, *message)
+    with pytest.raises(ValueError) as error:
         gym.make(envs.task_spec(name).gym_id, **options)
+    says(str(error.value), name, *message)
     rendered = envs.make(name, width=64, height=48, default_camera_config={}, reward_type="sparse")
     assert (rendered.unwrapped.width, rendered.unwrapped.height) == (64, 48)
 
@@ -333,11 +354,13 @@ def test_a_robotics_task_takes_rendering_options_only(name, options, message):
     ],
 )
 def test_an_option_a_task_lacks_is_refused_naming_those_it_takes(name, options):
-    message = f"{name}: max_episode_steps is not an option of this task; it takes {options}$"
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         envs.make(name, max_episode_steps=10)
-    with pytest.raises(ValueError, match="foo, reward_type are not options of this task"):
+    says(str(error.value), name, "max_episode_steps", "not an option", f"it takes {options}")
+    assert str(error.value).endswith(options)  # those it takes, and no others
+    with pytest.raises(ValueError) as error:
         gym.make(envs.task_spec(name).gym_id, reward_type="dense", foo=1)
+    says(str(error.value), name, "foo, reward_type", "not options", f"it takes {options}")
 
 
 @pytest.mark.parametrize(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import says
 from minigrid.core.world_object import Goal
 
 from gcrl_bench import envs
@@ -179,8 +180,9 @@ def test_horizon_is_three_times_size(name, size):
 
 @pytest.mark.parametrize("size", [0, 1, -3, 9.5, "9", True])
 def test_grid_task_refuses_a_size_that_is_no_grid(size):
-    with pytest.raises(ValueError, match=rf"grid_task\({size!r}\): size counts the free cells"):
+    with pytest.raises(ValueError) as error:
         envs.grid_task(size)
+    says(str(error.value), f"grid_task({size!r})", "size", "whole number of at least 2")
 
 
 def test_a_grid_of_another_size_trains_from_its_spec_alone():

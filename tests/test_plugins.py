@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import says
 
 from gcrl_bench.cli.main import main
 from gcrl_bench.run import plugins
@@ -105,10 +106,9 @@ def test_a_plugin_that_fails_to_import_names_its_entry_point_and_the_error(plugi
 
 def test_a_plugin_that_is_not_an_agent_is_refused(plugin_path):
     _install_fake(plugin_path, {"notagent": "json:dumps"})
-    with pytest.raises(
-        PluginError, match="'notagent'.*is not a subclass of gcrl_bench.baselines.agent.Agent"
-    ):
+    with pytest.raises(PluginError) as error:
         agent_class("notagent")
+    says(str(error.value), "'notagent'", "not a subclass", "gcrl_bench.baselines.agent.Agent")
 
 
 def test_an_agent_whose_config_is_no_agent_config_is_refused(plugin_path):
@@ -116,15 +116,16 @@ def test_an_agent_whose_config_is_no_agent_config_is_refused(plugin_path):
         "from random_agent import RandomAgent\n\n\n"
         "class NoConfig(RandomAgent):\n    Config = None\n"
     )
-    with pytest.raises(PluginError, match="whose Config is None; make Config a dataclass subclass"):
+    with pytest.raises(PluginError) as error:
         agent_class("noconfig:NoConfig")
+    says(str(error.value), "noconfig:NoConfig", "Config is None", "a dataclass", "AgentConfig")
 
 
 @pytest.mark.parametrize(
     ("value", "expected"),
     [
-        ("uniform,lam=0.5", "a comma or an equals sign would read as another setting"),
-        ("a/b", "cannot hold a slash"),
+        ("uniform,lam=0.5", ("draw='uniform,lam=0.5'", "a comma or an equals sign")),
+        ("a/b", ("draw='a/b'", "a slash")),
     ],
 )
 def test_a_text_setting_that_would_garble_the_runs_label_is_refused(
@@ -139,7 +140,7 @@ def test_a_text_setting_that_would_garble_the_runs_label_is_refused(
     out = tmp_path / "r"
     argv = ["run", "--agent", "named:Named", "--task", "FetchReach", "--budget", "smoke"]
     assert main([*argv, "--set", f"draw={value}", "--out", str(out)]) == 2
-    assert expected in capsys.readouterr().err
+    says(capsys.readouterr().err, *expected)
     assert not out.exists()
 
 
@@ -147,9 +148,9 @@ def test_an_agent_class_left_abstract_is_refused_before_any_run(tmp_path, capsys
     out = tmp_path / "r"
     argv = ["run", "--agent", "gcrl_bench.baselines.agent:Agent", "--budget", "smoke"]
     assert main([*argv, "--out", str(out)]) == 2
-    assert "leaves abstract: act, load_state_dict, state_dict, store, train" in (
-        capsys.readouterr().err
-    )
+    err = capsys.readouterr().err
+    says(err, "gcrl_bench.baselines.agent:Agent", "abstract", "act, load_state_dict, state_dict")
+    says(err, "store, train", "implement them")
     assert not out.exists()
 
 
@@ -158,28 +159,22 @@ def test_a_plugin_named_like_a_built_in_is_a_clash(plugin_path):
     with pytest.raises(PluginError) as error:
         agent_class("mher")  # any lookup: the registry as a whole is ambiguous
     message = str(error.value)
-    assert "two agents are named 'her'" in message
-    assert (
-        "'gcrl_bench.baselines.agents.her:HER' (group gcrl_bench.agents, distribution gcrl-bench"
-        in message
-    )
-    assert (
-        "'random_agent:RandomAgent' (group gcrl_bench.agents, distribution fake-plugin 0.1)"
-        in message
-    )
-    assert "rename one of them" in message
+    says(message, "two agents are named 'her'", "rename one of them")  # the clash, the fix
+    says(message, "'gcrl_bench.baselines.agents.her:HER'", "distribution gcrl-bench")  # both
+    says(message, "'random_agent:RandomAgent'", "distribution fake-plugin 0.1")  # named, where
 
 
 @pytest.mark.parametrize(
     "path, expected",
     [
-        ("no_such_module:Agent", "cannot import module 'no_such_module'"),
-        ("random_agent:NoSuchClass", "module 'random_agent' (.*) has no 'NoSuchClass'"),
+        ("no_such_module:Agent", ("cannot import", "'no_such_module'", "importable")),
+        ("random_agent:NoSuchClass", ("'random_agent'", "random_agent.py", "no 'NoSuchClass'")),
     ],
 )
 def test_a_bad_module_class_path_says_what_is_wrong(plugin_path, path, expected):
-    with pytest.raises(PluginError, match=expected):
+    with pytest.raises(PluginError) as error:
         agent_class(path)
+    says(str(error.value), f"--agent {path}", *expected)
 
 
 def test_the_example_agent_runs_through_module_class_from_its_folder(tmp_path, monkeypatch):
@@ -257,17 +252,18 @@ class LosesItsStep(RandomAgent):  # a counter the checkpoint forgets
 @pytest.mark.parametrize(
     ("agent", "expected"),
     [
-        ("random_agent:RandomAgent", ["repeats under its seed: ok", "to the same records: ok"]),
-        ("checked:NoRestore", ["to the same records: failed: RuntimeError: restore not written"]),
-        ("checked:Unseeded", ["repeats under its seed: differs at epoch 1, train.noise: "]),
+        # each: the check's line (by its name), then what it must say
+        ("random_agent:RandomAgent", [("repeats under its seed", ": ok"), ("resumes", ": ok")]),
+        ("checked:NoRestore", [("resumes", "failed", "RuntimeError", "restore not written")]),
+        ("checked:Unseeded", [("repeats under its seed", "differs", "epoch 1", "train.noise")]),
         (
             "checked:ExploresUnseeded",
-            ["repeats under its seed: the states its episodes passed through differ by epoch 1"],
+            [("repeats under its seed", "states its episodes passed through", "epoch 1", "act")],
         ),
         (
             "checked:LosesItsStep",
             # epoch 2's mean over its two cycles: steps 3 and 4 straight, 1 and 2 resumed
-            ["to the same records: differs at epoch 2, train.steps: 3.5 then 1.5"],
+            [("resumes", "differs", "epoch 2", "train.steps", "3.5 then 1.5")],
         ),
     ],
 )
@@ -277,8 +273,9 @@ def test_check_tells_an_agent_that_repeats_and_resumes_from_one_that_does_not(
     (plugin_path / "checked.py").write_text(_CHECKED)
     code = main(["check", agent, "--task", "GridEmpty25"])
     out = capsys.readouterr().out
-    for line in expected:
-        assert line in out, out
+    for check, *parts in expected:
+        line = next((line for line in out.splitlines() if check in line), out)
+        says(line, "GridEmpty25", check, *parts)
     assert code == (0 if agent.startswith("random_agent") else 1)
 
 
@@ -318,4 +315,5 @@ def test_listing_and_a_typo_answer_without_importing_torch():
     assert done.stdout.splitlines()[-1] == "[0, 2, 2] []", done.stderr[-2000:]
     assert "unknown agent 'hre'" in done.stderr and "'FetchReach'" in done.stderr
     # and `list` says what each agent is, from its docstring, without running its code
-    assert "br-mher       BR-MHER: truncated MHER(lambda)" in done.stdout
+    line = next(line for line in done.stdout.splitlines() if line.split()[:1] == ["br-mher"])
+    assert "BR-MHER: truncated MHER(lambda)" in line

@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import says
 
 from gcrl_bench import envs
 from gcrl_bench.envs.sawyer import SUCCESS_DISTANCE
@@ -195,8 +196,9 @@ def test_a_scripted_push_then_reach_policy_solves_the_task(push):
 
 
 def test_hand_only_reward_is_a_bool():
-    with pytest.raises(ValueError, match="hand_only_reward is True or False, got 'False'"):
+    with pytest.raises(ValueError) as error:
         envs.make(PUSH, hand_only_reward="False")
+    says(str(error.value), PUSH, "hand_only_reward", "'False'", "True or False")
 
 
 def test_success_needs_the_puck_unless_hand_only_reward():
