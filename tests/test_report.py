@@ -9,6 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import says
 from rliable import library, metrics
 
 from gcrl_bench.baselines.agents.her import HER
@@ -291,8 +292,9 @@ def test_the_comparisons_take_a_reference_agent(tmp_path):
     # an agent's name finds its label; a name of no agent here says which there are
     text = write_report(tmp_path, reps=REPS, draw=False, reference="mher").read_text()
     assert "## Probability of improvement over mher-n3" in text
-    with pytest.raises(ValueError, match="--reference sac.*br-mher-n3, her, mher-n3"):
+    with pytest.raises(ValueError) as error:
         write_report(tmp_path, reps=REPS, draw=False, reference="sac")
+    says(str(error.value), "--reference sac", "br-mher-n3, her, mher-n3", "give one of its agents")
     # without BR-MHER, the first of the study's agents present
     write_suite(tmp_path / "no-br", {k: v for k, v in SUCCESS.items() if k[0] != "br-mher-n3"})
     text = write_report(tmp_path / "no-br", reps=REPS, draw=False).read_text()
@@ -342,7 +344,7 @@ def test_the_report_says_how_the_runs_were_made_one_row_per_setup(tmp_path):
             write_json(folder.config, {**config, **machine, **resumed, **mine})
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
     section = text[text.index("## How the runs were made") : text.index("## Unfinished runs")]
-    assert "The finished runs have 4 setups, as their config.json recorded them (the" in section
+    says(section, "4 setups", "config.json")
     rows = [line for line in section.splitlines() if line.startswith("| ")][1:]
     same = "gcrl-bench 0.1.0 at 0123456789ab with changes | numpy 2.4.6, torch 2.13.0\\+cpu | 2 "
     same += "| AMD EPYC \\(AVX2 kernels\\)"
@@ -390,24 +392,24 @@ def test_a_corrupt_run_is_listed_with_its_problem_and_the_others_are_reported(tm
     write_suite(tmp_path)
     final = RunFolder(tmp_path, "GridEmpty25", "mher-n3", 222).final
     cases = [
-        ('{"success_rate": 0.4, "epo', "unreadable record"),
+        ('{"success_rate": 0.4, "epo', ("unreadable record",)),
         # json.dump never writes NaN here (allow_nan=False): it is an edit, refused as one
         (
             '{"success_rate": NaN, "epochs": 2, "env_steps": 200, "updates": 8, '
             '"success_curve": [0.2, NaN]}',
-            "unreadable record (NaN is not JSON); delete the run's folder and rerun to recompute",
+            ("unreadable record", "NaN", "delete the run's folder and rerun"),
         ),
         (
             '{"success_rate": null, "epochs": 2, "env_steps": 200, "updates": 8, '
             '"success_curve": [0.2, 0.4]}',
-            "success_rate is None, but epochs.json gives 0.4",
+            ("success_rate is None", "epochs.json gives 0.4", "delete the run's folder and rerun"),
         ),
     ]
     for text, problem in cases:
         final.write_text(text)
         results = load_results(tmp_path)
         assert [(b.task, b.agent, b.seed) for b in results.bad] == [("GridEmpty25", "mher-n3", 222)]
-        assert str(final) in results.bad[0].problem and problem in results.bad[0].problem
+        says(results.bad[0].problem, str(final), *problem)
         assert len(results.runs) == 17  # every other run is scored
         report = write_report(tmp_path, reps=REPS, draw=False).read_text()
         assert "17 finished runs (3 agents x 2 tasks), 0 unfinished, 1 with bad records" in report
@@ -420,8 +422,9 @@ def test_missing_task_single_agent_and_no_bias(tmp_path):
     success = {k: v for k, v in SUCCESS.items() if k != ("her", "GridEmpty25")}
     write_suite(tmp_path, success, no_bias=("mher-n3",))
     text = write_report(tmp_path, reps=REPS, draw=False).read_text()
-    assert "task GridEmpty25: no finished run of her" in text
-    assert "on the 1 task(s) every agent has: FetchReach" in text
+    left_out = next(line for line in text.splitlines() if "no finished run" in line)
+    says(left_out, "GridEmpty25", "her")  # the task left out, and whose run it lacks
+    says(text, "every agent has: FetchReach")  # what is scored instead
     assert row(text, "GridEmpty25", "mher-n3", "3").endswith(
         "| n/a | n/a | n/a | n/a | 2 | 200 | 0.0 |"
     )
@@ -437,30 +440,35 @@ def test_missing_task_single_agent_and_no_bias(tmp_path):
     assert row(text, "1", "her", "1x1", "0.38 [n/a]")
     # alone, and no board of track smoke: says why there is no comparison, and what would do
     improvement = text[text.index("## Probability of improvement") :]
-    assert "None: her is the only agent here" in improvement
-    assert "--reference" in improvement and "gcrl-bench run --agent br-mher" in improvement
+    says(improvement, "None: ", "her", "only agent")  # why there is none
+    says(improvement, "--reference", "gcrl-bench run --agent br-mher")  # what would give one
 
 
 def test_records_no_run_writes_are_bad_records(tmp_path):
     odd = {
-        "budget name": (lambda run: run.config, ["budget", "name"], 5, "is not a named budget's"),
+        "budget name": (
+            lambda run: run.config,
+            ["budget", "name"],
+            5,
+            ("budget", "'name': 5", "not a named budget"),
+        ),
         "epoch rate": (
             lambda run: run.epochs,
             ["epochs", 0, "success_rate"],
             -3,
-            "epoch 1 has success_rate -3, not a rate in [0, 1]",
+            ("epoch 1", "success_rate -3", "rate in [0, 1]"),
         ),
         "wall time": (
             lambda run: run.epochs,
             ["epochs", 1, "wall_time"],
             -6.0,
-            "epoch 2 has wall_time -6.0, not a time in seconds",
+            ("epoch 2", "wall_time -6.0", "time in seconds"),
         ),
         "train": (
             lambda run: run.epochs,
             ["epochs", 0, "train"],
             [1.0],
-            "epoch 1 has train [1.0], not a dict of numbers",
+            ("epoch 1", "train [1.0]", "dict of numbers"),
         ),
     }
     for path_of, keys, value, problem in odd.values():
@@ -477,13 +485,14 @@ def test_records_no_run_writes_are_bad_records(tmp_path):
             final["success_curve"][0] = value
             write_json(run.final, final)
         (bad,) = load_results(tmp_path).bad
-        assert problem in bad.problem, bad.problem
+        says(bad.problem, *problem)
 
 
 def test_a_marker_of_another_format_names_it_as_written(tmp_path):
     (tmp_path / "gcrl-bench.json").write_text('{"format": "1"}')
-    with pytest.raises(RecordError, match="holds results of format '1', but this gcrl-bench"):
+    with pytest.raises(RecordError) as error:
         write_report(tmp_path)
+    says(str(error.value), "format '1'", "handles format 1", "the gcrl-bench version that wrote it")
 
 
 def test_not_a_results_folder(tmp_path):

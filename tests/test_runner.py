@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import says
 
 from gcrl_bench.baselines.agents.her import HER
 from gcrl_bench.board.verify import resume_notes
@@ -47,11 +48,13 @@ def test_records_round_trip_and_corruption_is_reported(tmp_path):
     with pytest.raises(RecordError, match="epochs.json: unreadable record"):
         folder.read_epochs()
     folder.checkpoint.write_bytes(folder.checkpoint.read_bytes()[:20])
-    with pytest.raises(RecordError, match="checkpoint.npz: unreadable checkpoint.*delete it"):
+    with pytest.raises(RecordError) as error:
         folder.load_checkpoint()
+    says(str(error.value), str(folder.checkpoint), "unreadable checkpoint", "delete it")
     write_json(folder.final, {"success_rate": 1.0})
-    with pytest.raises(RecordError, match="final.json: partial record, missing epochs"):
+    with pytest.raises(RecordError) as error:
         folder.read_final()
+    says(str(error.value), str(folder.final), "partial record", "epochs")
     with pytest.raises(ValueError):
         write_json(folder.final, {"isb": float("nan")})  # strict JSON only
 
@@ -60,8 +63,9 @@ def test_a_results_folder_of_another_format_is_refused(tmp_path):
     open_results(tmp_path)
     assert read_json(tmp_path / "gcrl-bench.json")["format"] == FORMAT
     write_json(tmp_path / "gcrl-bench.json", {"format": FORMAT + 1})
-    with pytest.raises(RecordError, match="use another --out folder"):
+    with pytest.raises(RecordError) as error:
         open_results(tmp_path)
+    says(str(error.value), f"format {FORMAT + 1}", f"handles format {FORMAT}", "another --out")
 
 
 def test_seeds_are_a_count_of_study_seeds_or_a_list():
@@ -109,14 +113,13 @@ def test_a_diverging_run_stops_before_its_checkpoint_and_resumes_from_its_last_g
         patch.setattr(HER, "train", diverging)
         with pytest.raises(FloatingPointError) as diverged:
             run_one(spec, tmp_path / "run")
-    assert str(diverged.value).startswith(
-        "her on FetchReach, seed 3 diverged at epoch 2: train.critic_loss = nan; its records "
-        "stop at the epoch before"
-    )
+    # the run, the epoch, the field and its value, and what is kept
+    says(str(diverged.value), "her on FetchReach, seed 3", "epoch 2", "train.critic_loss = nan")
+    says(str(diverged.value), "records stop at the epoch before")
     folder = RunFolder(tmp_path / "run", "FetchReach", "her", 3)
     assert [r["epoch"] for r in folder.read_epochs()] == [1]
     assert folder.load_checkpoint()["records"] == folder.read_epochs()
-    assert "FloatingPointError: her on FetchReach, seed 3 diverged" in folder.error.read_text()
+    says(folder.error.read_text(), "FloatingPointError", "her on FetchReach, seed 3", "diverged")
     resumed = run_one(spec, tmp_path / "run")  # the cause gone, it resumes after epoch 1
     assert resumed["success_curve"] == straight["success_curve"]
 
@@ -215,9 +218,7 @@ def test_a_suite_completes_resumes_after_a_kill_and_skips_finished_runs(tmp_path
     started = time.monotonic()
     assert main([*SUITE, "--out", str(out)]) == 0  # everything is skipped
     assert _finals(out) == finals and time.monotonic() - started < 30
-    assert "under a minute on a 2-core machine (32 of 32 epochs done already)" in (
-        capsys.readouterr().out
-    )
+    says(capsys.readouterr().out, "under a minute", "32 of 32 epochs done already")
 
 
 def test_bad_names_and_settings_are_clear_errors(capsys):
@@ -309,7 +310,7 @@ def test_a_parallel_suite_stopped_by_a_signal_to_its_process_group_exits_cleanly
     os.killpg(process.pid, stop)
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
-    assert "interrupted; rerun the same command to resume" in stderr
+    says(stderr, "interrupted", "rerun the same command")
     assert "Traceback" not in stderr
     assert list(out.glob("runs/*/*/*/epochs.json"))  # what finished is on disk
 
@@ -332,7 +333,7 @@ def test_sigterm_to_a_parallel_command_with_one_run_exits_within_10_s_resumable(
     _, stderr = process.communicate(timeout=30)
     assert time.monotonic() - started < 10, stderr
     assert process.returncode == 130, stderr
-    assert "interrupted; rerun the same command to resume" in stderr
+    says(stderr, "interrupted", "rerun the same command")
     _assert_group_ends(process, 5)  # its worker too
     folder = RunFolder(out, "GridEmpty25", "her", 111)
     epochs = folder.read_epochs()
