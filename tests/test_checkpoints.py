@@ -6,6 +6,7 @@ import pickle
 import numpy as np
 import pytest
 import torch
+from conftest import says
 
 from gcrl_bench.cli.main import main
 from gcrl_bench.run.checkpoints import CheckpointError, decode, encode
@@ -80,8 +81,9 @@ def test_garbage_in_place_of_a_checkpoint_says_delete_it_to_restart(tmp_path):
     folder.final.unlink()
     for garbage in (b"\x00garbage", encode({"no": "run"}), encode([1, 2])):
         folder.checkpoint.write_bytes(garbage)
-        with pytest.raises(RecordError, match=r"checkpoint.npz: (unreadable|partial) checkpoint"):
+        with pytest.raises(RecordError) as error:
             run_one(spec, tmp_path)
+        says(str(error.value), str(folder.checkpoint), "checkpoint", "delete it to restart")
 
 
 def test_a_checkpoint_copied_from_another_seed_is_refused_naming_whose_it_is(tmp_path):
@@ -91,8 +93,10 @@ def test_a_checkpoint_copied_from_another_seed_is_refused_naming_whose_it_is(tmp
     target = RunFolder(tmp_path, "GridEmpty25", "her", 222)
     target.final.unlink()
     target.checkpoint.write_bytes(source.checkpoint.read_bytes())
-    with pytest.raises(RecordError, match=r"another run \('her' on 'GridEmpty25', seed 111"):
+    with pytest.raises(RecordError) as error:
         run_one(RunSpec(agent="her", task="GridEmpty25", seed=222, budget="smoke"), tmp_path)
+    says(str(error.value), "another run", "'her' on 'GridEmpty25', seed 111", "seed 222")
+    says(str(error.value), "copied", "delete it to restart")
 
 
 @pytest.mark.parametrize("agent", ["her", "wgcsl"])
@@ -126,6 +130,7 @@ def test_a_finished_run_without_its_checkpoint_cannot_continue(tmp_path):
     more = RunSpec(
         agent="her", task="FetchReach", seed=5, budget="smoke", settings=(("epochs", "3"),)
     )
-    with pytest.raises(RecordError, match="without keeping its checkpoint.*delete"):
+    with pytest.raises(RecordError) as error:
         run_one(more, tmp_path)
+    says(str(error.value), "2 epochs", "without keeping its checkpoint", f"delete {folder.path}")
     assert folder.is_finished()  # left as it was

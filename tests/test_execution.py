@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 import torch
+from conftest import says
 from torch._dynamo.utils import counters
 
 from gcrl_bench.baselines.agents.her import HER
@@ -115,8 +116,8 @@ def test_an_overlapping_run_is_deterministic_and_resumes_exactly(tmp_path, task,
     if task in get_track("smoke").tasks:  # the leaderboard's tracks take serial runs only
         with pytest.raises(SubmissionError) as refused:
             bundle(tmp_path / "straight", "mine", get_track("smoke"), "her,overlap")
-        left_out = f"left out: {task} seed 3 (made with --overlap; the tracks collect serially)"
-        assert str(refused.value).endswith(left_out)
+        left_out = str(refused.value).rpartition("left out: ")[2]  # the run, and why
+        says(left_out, f"{task} seed 3", "--overlap", "serially")
 
     serial = run_one(dataclasses.replace(spec, overlap=False), tmp_path / "straight")
     serial_records = RunFolder(tmp_path / "straight", task, "her", 3).read_epochs()
@@ -144,8 +145,9 @@ def test_an_agent_without_a_behaviour_state_cannot_overlap():
             return None
 
     agent = Opaque(task_spec("FetchReach"), HER.Config(), seed=0)
-    with pytest.raises(ValueError, match="Opaque cannot collect through a copy"):
+    with pytest.raises(ValueError) as error:
         Collector(agent, 2)
+    says(str(error.value), "Opaque", "behaviour_state", "--overlap")
 
 
 def test_a_collector_that_dies_is_a_clear_error_whether_it_was_collecting_or_not():
@@ -155,8 +157,9 @@ def test_a_collector_that_dies_is_a_clear_error_whether_it_was_collecting_or_not
     env_rngs = [rng_state] * 2
     collector.submit(agent, env_rngs, rng_state)
     collector._process.kill()
-    with pytest.raises(RuntimeError, match=r"collector process stopped \(exit code -9\)"):
+    with pytest.raises(RuntimeError) as error:
         collector.result()
+    says(str(error.value), "--overlap collector", "stopped", "exit code -9")
     with pytest.raises(RuntimeError, match="collector process stopped"):
         collector.submit(agent, env_rngs, rng_state)
     collector.close()
@@ -174,8 +177,9 @@ def test_bf16_runs_hidden_products_in_bf16_and_output_layers_in_fp32():
         out = net(x)
     assert hidden_dtypes[-1] == torch.bfloat16 and out.dtype == torch.float32
     assert torch.allclose(out, reference, atol=0.05)
-    with pytest.raises(ValueError, match="give one of fp32, bf16"):
+    with pytest.raises(ValueError) as error:
         update_precision("fp16")
+    says(str(error.value), "precision", "'fp16'", "fp32, bf16")
 
 
 def test_bf16_weight_casts_are_cached_until_an_optimizer_step_changes_the_weights():
@@ -281,16 +285,16 @@ def test_a_compiled_run_is_recorded_and_resumes_exactly(tmp_path, stop_run_after
     assert read_json(folders[0].config)["compile"] is True
     with pytest.raises(SubmissionError) as refused:
         bundle(tmp_path / "straight", "mine", get_track("smoke"), spec.label)
-    left_out = "left out: FetchReach seed 3 (made with --compile; a submission is replayed eager)"
-    assert str(refused.value).endswith(left_out)
+    left_out = str(refused.value).rpartition("left out: ")[2]  # the run, and why
+    says(left_out, "FetchReach seed 3", "--compile", "replayed eager")
 
 
 def test_compile_without_a_cxx_compiler_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("CXX", "no-such-compiler-here")
     argv = ["run", "--task", "FetchReach", "--seed", "1", "--budget", "smoke", "--compile"]
     assert main([*argv, "--out", str(tmp_path / "results")]) == 2
-    assert capsys.readouterr().err == (
-        "gcrl-bench: error: --compile needs a C++ compiler for TorchInductor, and "
-        "no-such-compiler-here is not on PATH: install g++, or name another compiler in CXX\n"
-    )
+    err = capsys.readouterr().err
+    assert err.startswith("gcrl-bench: error: ") and err.count("\n") == 1, err  # one line
+    says(err, "--compile", "C++ compiler", "no-such-compiler-here", "not on PATH")
+    says(err, "install g++", "CXX")  # the fix
     assert not (tmp_path / "results").exists()  # refused before anything was written

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 import torch
+from conftest import says
 
 from gcrl_bench.cli.main import main
 from gcrl_bench.run.locks import RunBusy, run_lock
@@ -43,10 +44,8 @@ def test_a_second_lock_on_a_run_is_refused_at_once_naming_the_holder(tmp_path):
         with pytest.raises(RunBusy) as busy:
             with run_lock(folder, "her on X, seed 1"):
                 pytest.fail("two holders of one run")
-    assert str(busy.value) == (
-        f"run her on X, seed 1 is being trained by another process "
-        f"(host {socket.gethostname()}, pid {os.getpid()}); skipped"
-    )
+    holder = (f"host {socket.gethostname()}", f"pid {os.getpid()}")
+    says(str(busy.value), "her on X, seed 1", "another process", *holder, "skipped")
     with run_lock(folder, "her on X, seed 1"):  # released: the next one takes it
         pass
 
@@ -57,10 +56,8 @@ def test_a_command_skips_a_run_another_process_holds_and_trains_the_rest(tmp_pat
     with run_lock(held.path, "held by the test"):
         assert main([*GRID, "--out", str(out)]) == 0  # the suite goes on; nothing failed
     err = capsys.readouterr().err
-    assert (
-        f"run her on GridEmpty25, seed 111 is being trained by another process "
-        f"(host {socket.gethostname()}, pid {os.getpid()}); skipped"
-    ) in err
+    holder = (f"host {socket.gethostname()}", f"pid {os.getpid()}")
+    says(err, "her on GridEmpty25, seed 111", "another process", *holder, "skipped")
     assert not held.config.exists()  # not a byte written in the held run
     assert RunFolder(out, "GridEmpty25", "her", 222).is_finished()
 

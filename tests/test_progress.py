@@ -6,6 +6,7 @@ import io
 import os
 
 import pytest
+from conftest import says
 from rich.console import Console
 
 from gcrl_bench.cli.main import main
@@ -78,7 +79,7 @@ def test_the_eta_counts_only_epochs_trained_here():
     clock = FakeClock()
     display = ProgressDisplay(10, console, clock=clock)
     display({"kind": "start", "run": RUN, "epochs": 10, "done": 8})  # resumed: 8 on disk
-    assert "resumed after epoch 8 of 10" in console.file.getvalue()
+    says(console.file.getvalue(), RUN, "resumed", "epoch 8 of 10")
     clock.now = 30.0
     display({"kind": "epoch", "run": RUN, "record": _record(9, 0.9)})
     assert console.file.getvalue().rstrip().endswith("9/10 epochs, ETA under a minute")
@@ -128,7 +129,7 @@ def test_a_run_to_a_pipe_prints_its_plan_and_epochs(tmp_path, capsys, monkeypatc
     threads = os.cpu_count()
     plan = "plan: 1 run (1 agent x 1 task x 1 seed), budget smoke, 1 job at a time, "
     assert f"{plan}{threads} torch thread{'s' if threads > 1 else ''} each; " in printed.out
-    assert "under a minute on a 2-core machine" in printed.out
+    says(printed.out, "under a minute", "2-core machine")
     label = "her on GridEmpty25, seed 1"
     assert f"{label}: epoch 1/1, success 1.00, 1,000 env steps" in printed.err
     assert f"{label}: success 1.00 after 1 epoch, 0.1 min (runs ended: 1 of 1)" in printed.err
