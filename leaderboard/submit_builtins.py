@@ -1,10 +1,11 @@
 """Submits the built-in agents' runs of one results folder to one track, each under its label:
 
     gcrl-bench run --agent all --task quick --budget quick --seeds 5 --jobs 2 --out RESULTS
-    python leaderboard/submit_builtins.py RESULTS quick
+    python leaderboard/submit_builtins.py RESULTS quick [LABEL ...]
 
-then `gcrl-bench leaderboard build`. Each entry links the paper that defines its agent and is
-described by the first line of the agent's docstring; the agents are gcrl-bench's entry points.
+(the labels given, else every built-in label in RESULTS), then `gcrl-bench leaderboard build`.
+Each entry links the paper that defines its agent and is described by the first line of the
+agent's docstring; the agents are gcrl-bench's entry points.
 """
 
 import subprocess
@@ -17,9 +18,12 @@ from gcrl_bench.run.plugins import builtin_agents, builtin_entry_points, describ
 AUTHORS = "gcrl-bench (built-in baseline)"
 
 
-def main(results: Path, track: str) -> None:
+def main(results: Path, track: str, chosen: list[str]) -> None:
     agents, entries = builtin_agents(), builtin_entry_points()
     labels = sorted({folder.name for folder in results.glob("runs/*/*") if folder.is_dir()})
+    if missing := sorted(set(chosen) - set(labels)):
+        sys.exit(f"{results} has no runs labelled {', '.join(missing)}; it has {', '.join(labels)}")
+    labels = chosen or labels
     cli = Path(sys.executable).with_name("gcrl-bench")
     for label in labels:
         name = base_name(label)
@@ -31,6 +35,6 @@ def main(results: Path, track: str) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: python leaderboard/submit_builtins.py RESULTS TRACK")
-    main(Path(sys.argv[1]), sys.argv[2])
+    if len(sys.argv) < 3:
+        sys.exit("usage: python leaderboard/submit_builtins.py RESULTS TRACK [LABEL ...]")
+    main(Path(sys.argv[1]), sys.argv[2], sys.argv[3:])
