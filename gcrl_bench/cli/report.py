@@ -22,7 +22,7 @@ def add_reference_option(parser: argparse.ArgumentParser) -> None:
         metavar="AGENT",
         help="the report's probability of improvement compares every agent with this one (a "
         "label such as mher-n3, or an agent such as br-mher); default: br-mher where the "
-        "results have it, else the first of the study's agents they have; an agent alone is "
+        "results have it, else her, else the first by name; an agent alone is "
         "compared with the board's runs of the reference on the results' track",
     )
 
