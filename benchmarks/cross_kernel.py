@@ -1,5 +1,5 @@
 """How far a replay on other CPU kernels drifts from a submitted run: the measurement behind
-`leaderboard verify --check tolerance` (gcrl_bench/verify.py).
+`leaderboard verify --check tolerance` (gcrl_bench/board/verify.py).
 
     python benchmarks/cross_kernel.py leaderboard/submissions/quick/her.json --seeds 111,222
     python benchmarks/cross_kernel.py FILE --ulp-noise   # other kernels, emulated
