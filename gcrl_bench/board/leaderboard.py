@@ -35,7 +35,7 @@ from gcrl_bench.board.standings import (
     shared_note,
     track_note,
 )
-from gcrl_bench.board.submission import SubmissionError, read_submission
+from gcrl_bench.board.submission import SubmissionError, checkout_board, read_submission
 from gcrl_bench.board.validation import claimed_builtin, validate
 from gcrl_bench.board.verify import digest
 from gcrl_bench.report import plots, scoring
@@ -43,7 +43,7 @@ from gcrl_bench.report.document import Reference
 from gcrl_bench.report.plots import base_name
 from gcrl_bench.report.tables import fmt, md_link, md_table, md_text, ranked
 from gcrl_bench.run.plugins import builtin_agents
-from gcrl_bench.run.records import CHECKOUT, RecordError, read_json, write_atomic
+from gcrl_bench.run.records import RecordError, read_json, write_atomic
 from gcrl_bench.run.tracks import LISTED, TRACKS, Track, run_score
 
 BUILD_REPS = 2000  # bootstrap resamples per interval
@@ -447,10 +447,10 @@ def _check_plots_folder(folder: Path) -> None:
 def reference_runs(name: str, track: Track | None) -> Reference | str:
     """The checkout board's submission of built-in `name` on `track`, as the report's Reference;
     or a str that says why there is none."""
-    board = CHECKOUT / "leaderboard"
+    board = checkout_board()
     if track is None:
         return "its runs are of no track's budget, so the board has no runs to compare with"
-    if not (board / "submissions").is_dir():
+    if board is None:
         return "this gcrl-bench is no checkout of the repository, so it has no leaderboard"
     for path in sorted((board / "submissions" / track.name).glob("*.json")):
         try:

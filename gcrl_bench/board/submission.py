@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from gcrl_bench.run.records import RunFolder, loads_strict, run_folders
+from gcrl_bench.run.records import CHECKOUT, RunFolder, loads_strict, run_folders
 from gcrl_bench.run.tracks import Track
 
 FORMAT = 2
@@ -32,6 +32,12 @@ class SubmissionError(ValueError):
 
 
 # -- bundling a results folder ---------------------------------------------------------------------
+def checkout_board() -> Path | None:
+    """The leaderboard folder of the checkout gcrl-bench runs from; None for an installed wheel."""
+    board = CHECKOUT / "leaderboard"
+    return board if (board / "submissions").is_dir() else None
+
+
 def labels(results: Path) -> dict[str, int]:
     """Agent label -> number of finished runs, in RESULTS/runs/<task>/<label>/seed<seed>."""
     found: dict[str, int] = {}

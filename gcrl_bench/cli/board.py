@@ -7,7 +7,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from gcrl_bench.board.submission import SubmissionError, bundle, read_submission, summary
+from gcrl_bench.board.submission import (
+    SubmissionError,
+    bundle,
+    checkout_board,
+    read_submission,
+    summary,
+)
 from gcrl_bench.board.validation import validate
 from gcrl_bench.cli.common import (
     Verb,
@@ -18,7 +24,7 @@ from gcrl_bench.cli.common import (
     whole_number,
 )
 from gcrl_bench.cli.verify import add_verify_action
-from gcrl_bench.run.records import CHECKOUT, write_json
+from gcrl_bench.run.records import write_json
 from gcrl_bench.run.tracks import LISTED, SCORES, TRACKS, get_track
 
 
@@ -121,8 +127,8 @@ def submit_runs(args: argparse.Namespace) -> int:
 def _submission_file(args: argparse.Namespace, track: str) -> Path:
     """The file `submit` writes: --out, or the checkout's board's place for it; checked."""
     if args.out is None:
-        board = CHECKOUT / "leaderboard"
-        if not (board / "submissions").is_dir():  # an installed wheel, not a checkout
+        board = checkout_board()
+        if board is None:
             raise ValueError(
                 "--out is needed: this gcrl-bench is not a repository checkout, so it has no "
                 "leaderboard/submissions/ folder to write into"
