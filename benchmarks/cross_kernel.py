@@ -20,7 +20,13 @@ from pathlib import Path
 
 from gcrl_bench.baselines.threads import cpu
 from gcrl_bench.board.submission import load_submission
-from gcrl_bench.board.verify import bias_tolerance, select_runs, success_shift, success_tolerance
+from gcrl_bench.board.verify import (
+    bias_tolerance,
+    replay,
+    select_runs,
+    success_shift,
+    success_tolerance,
+)
 from gcrl_bench.envs import task_spec
 from gcrl_bench.run.records import describe_cpu
 
@@ -39,26 +45,6 @@ def nudge_by_one_ulp(agent) -> None:
                 up = torch.as_tensor(rng.random(p.shape) < 0.5)
                 toward = torch.where(up, torch.full_like(p, np.inf), torch.full_like(p, -np.inf))
                 p.copy_(torch.nextafter(p, toward))
-
-
-def replayed_records(agent: str, run: dict, ulp_noise: bool = False) -> list[dict]:
-    import dataclasses
-
-    import torch
-
-    from gcrl_bench.run.budgets import get_budget
-    from gcrl_bench.run.plugins import agent_class
-    from gcrl_bench.run.trainer import Trainer
-
-    cls = agent_class(agent)
-    submitted = run["epoch_records"]
-    budget = dataclasses.replace(get_budget(run["budget"]["name"]), epochs=len(submitted))
-    torch.set_num_threads(run.get("torch_threads") or 1)
-    agent_ = cls(task_spec(run["task"]), cls.Config(**run["config"]), seed=run["seed"])
-    if ulp_noise:
-        nudge_by_one_ulp(agent_)
-    with Trainer(agent_, budget, run["seed"], precision=run.get("precision", "fp32")) as trainer:
-        return [json.loads(json.dumps(trainer.run_epoch().to_dict())) for _ in submitted]
 
 
 def main() -> None:
@@ -82,7 +68,8 @@ def main() -> None:
         print(f"{document['name']} {run['task']} seed {run['seed']}, made on {made_on}")
         gamma, episodes = task_spec(run["task"]).gamma, run["budget"]["test_episodes"]
         epochs = len(run["epoch_records"])
-        replayed = replayed_records(document["agent"], run, args.ulp_noise)
+        prepare = nudge_by_one_ulp if args.ulp_noise else lambda agent: None
+        replayed = replay(document["agent"], run, epochs, mode="tolerance", prepare=prepare).records
         for theirs, ours in zip(run["epoch_records"], replayed, strict=True):
             row = {
                 "agent": document["name"],

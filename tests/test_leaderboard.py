@@ -23,6 +23,7 @@ from gcrl_bench.board.verify import (
     code_notes,
     cpu_notes,
     digest,
+    replay,
     settings_problems,
     success_shift,
     success_tolerance,
@@ -31,7 +32,13 @@ from gcrl_bench.board.verify import (
 )
 from gcrl_bench.cli.main import main
 from gcrl_bench.envs import task_spec
-from gcrl_bench.run.records import PACKAGES, source_commit, write_json
+from gcrl_bench.run.records import (
+    MACHINE_FIELDS,
+    PACKAGES,
+    differing_fields,
+    source_commit,
+    write_json,
+)
 from gcrl_bench.run.tracks import TRACKS, run_score
 
 PAPER, QUICK, SMOKE = TRACKS["paper"], TRACKS["quick"], TRACKS["smoke"]
@@ -362,6 +369,28 @@ def test_the_tolerance_check_refuses_numbers_no_replay_comes_near(real, capsys):
     ]
     quarter = 0.25 * first["bias"]["isb"]  # a quarter of the submitted bias, beyond 2.5
     assert f"more than {quarter:.3g} apart" in replay.differences[0]
+
+
+def test_a_replay_hands_back_its_records_and_lets_a_measurement_touch_the_agent_first(real):
+    import torch
+
+    document = json.loads(real.read_text())
+    run = document["runs"][1]
+    untouched = replay(document["agent"], run, 2)
+    assert untouched.matches and len(untouched.records) == 2
+    for submitted, replayed in zip(run["epoch_records"], untouched.records, strict=True):
+        assert list(differing_fields(submitted, replayed, MACHINE_FIELDS)) == []
+
+    def nudge(agent):  # as benchmarks/cross_kernel.py emulates other kernels
+        with torch.no_grad():
+            for module in vars(agent).values():
+                if isinstance(module, torch.nn.Module):
+                    for parameter in module.parameters():
+                        parameter.add_(1e-3)
+
+    touched = replay(document["agent"], run, 2, mode="tolerance", prepare=nudge)
+    assert touched.check == "tolerance" and len(touched.records) == 2
+    assert list(differing_fields(run["epoch_records"][0], touched.records[0], MACHINE_FIELDS))
 
 
 def test_success_tolerance_is_a_binomial_interval_over_the_epochs_compared():

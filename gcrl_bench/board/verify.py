@@ -58,6 +58,7 @@ class Replay:
     epochs: int  # replayed: all that were asked for, or (exact) up to the first that differs
     differences: tuple[str, ...]  # "epoch 2 success_rate: submitted 0.9, replayed 0.8"
     check: Check = "exact"
+    records: tuple[dict, ...] = ()  # the epochs replayed, as a submission holds them
 
     @property
     def matches(self) -> bool:
@@ -200,6 +201,7 @@ def replay(
     epochs: int,
     on_epoch: Callable[[int], None] = lambda epoch: None,
     mode: Mode = "exact",
+    prepare: Callable[[Any], None] = lambda agent: None,
 ) -> Replay:
     """Re-runs one submitted run, up to its first `epochs` epochs, with its recorded config, seed,
     budget, thread count and precision. The exact check compares each epoch's record as it ends
@@ -208,7 +210,7 @@ def replay(
     amplifies a difference, so later epochs would only differ more. The tolerance check replays
     every epoch, then compares them (`tolerance_differences`); mode auto makes the exact check
     where every epoch came back identical, else the tolerance one. `on_epoch` hears of each
-    epoch replayed."""
+    epoch replayed; `prepare` gets the agent before its first epoch (a measurement's hook)."""
     import torch  # heavy: only a replay loads it
 
     cls = agent_class(agent)
@@ -224,6 +226,7 @@ def replay(
     torch.set_num_threads(run.get("torch_threads") or 1)
     try:
         agent = cls(task_spec(run["task"]), config, seed=run["seed"])
+        prepare(agent)
         precision = run.get("precision", "fp32")
         epoch, differences, replayed = 0, (), []
         with Trainer(agent, budget, run["seed"], precision=precision) as trainer:
@@ -241,11 +244,12 @@ def replay(
                     break
     finally:
         torch.set_num_threads(threads)
+    records = tuple(replayed)
     if mode == "exact" or (mode == "auto" and not differences):
-        return Replay(run["task"], run["seed"], epoch, differences, "exact")
+        return Replay(run["task"], run["seed"], epoch, differences, "exact", records)
     gamma = task_spec(run["task"]).gamma
     differences = tolerance_differences(submitted, replayed, budget.test_episodes, gamma)
-    return Replay(run["task"], run["seed"], epoch, differences, "tolerance")
+    return Replay(run["task"], run["seed"], epoch, differences, "tolerance", records)
 
 
 def _replay_posting(agent: str, run: dict, epochs: int, mode: Mode) -> Replay:
