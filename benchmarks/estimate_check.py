@@ -8,11 +8,16 @@ For each run (a submission's, or a results folder's finished one) it rebuilds th
 from its record, asks the planner for the run's estimate, and prints the two side by side, with
 the CPU the run was made on: the estimate is for a 2-core machine running two runs at a time
 with one torch thread each, so only such runs test it.
+
+Other work on the machine slows some epochs of a run and not others, so the table also sets the
+plan's cost of one later epoch (after the first, which holds the random episodes) beside the
+fastest tenth of the runs' later epochs: the 10th percentile of their wall times.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import statistics
 from pathlib import Path
@@ -38,7 +43,16 @@ def spec_of(agent: str, task: str, seed: int, budget: dict, config: dict) -> Run
     )
 
 
-def submitted_runs() -> list[tuple[RunSpec, float, str]]:
+Run = tuple[RunSpec, float, str, list[float]]  # spec, wall time, CPU, later epochs' seconds
+
+
+def later_epoch_seconds(records: list[dict]) -> list[float]:
+    """Each epoch's wall time after the first, from the records' cumulative wall times."""
+    times = [record["wall_time"] for record in records]
+    return [after - before for before, after in itertools.pairwise(times)]
+
+
+def submitted_runs() -> list[Run]:
     runs = []
     for path in sorted(SUBMISSIONS.glob("*.json")):
         document = json.loads(path.read_text())
@@ -46,11 +60,12 @@ def submitted_runs() -> list[tuple[RunSpec, float, str]]:
             spec = spec_of(
                 document["agent"], run["task"], run["seed"], run["budget"], run["config"]
             )
-            runs.append((spec, run["wall_time"], run.get("cpu", {}).get("model", "?")))
+            cpu = run.get("cpu", {}).get("model", "?")
+            runs.append((spec, run["wall_time"], cpu, later_epoch_seconds(run["epoch_records"])))
     return runs
 
 
-def folder_runs(root: Path) -> list[tuple[RunSpec, float, str]]:
+def folder_runs(root: Path) -> list[Run]:
     runs = []
     for final in sorted(root.glob("runs/*/*/seed*/final.json")):
         config = json.loads((final.parent / "config.json").read_text())
@@ -58,7 +73,9 @@ def folder_runs(root: Path) -> list[tuple[RunSpec, float, str]]:
         spec = spec_of(
             config["agent"], config["task"], config["seed"], config["budget"], config["config"]
         )
-        runs.append((spec, wall_time, config.get("cpu", {}).get("model", "?")))
+        epochs = json.loads((final.parent / "epochs.json").read_text())["epochs"]
+        cpu = config.get("cpu", {}).get("model", "?")
+        runs.append((spec, wall_time, cpu, later_epoch_seconds(epochs)))
     return runs
 
 
@@ -69,21 +86,31 @@ def main() -> None:
     )
     args = parser.parse_args()
     runs = [run for folder in args.folders for run in folder_runs(folder)] or submitted_runs()
-    groups: dict[tuple[str, str, str, str], list[tuple[float, float]]] = {}
-    for spec, wall_time, cpu in runs:
+    groups: dict[tuple[str, str, str, str], list[Run]] = {}
+    for run in runs:
+        spec, _, cpu, _ = run
         changed = [(k, v) for k, v in spec.settings if k in BUDGET_FIELDS]  # n is in the label
         budget = spec.budget + "".join(f",{k}={v}" for k, v in changed)
-        key = (spec.task, spec.label, budget, cpu)
-        groups.setdefault(key, []).append((wall_time / 60, estimate_seconds(spec) / 60))
-    print("| task | agent | budget | CPU | runs | measured min (median) | estimate min | ratio |")
-    print("|---|---|---|---|---|---|---|---|")
-    for (task, label, budget, cpu), pairs in sorted(groups.items()):
-        measured = statistics.median(m for m, _ in pairs)
-        estimate = pairs[0][1]
-        print(
-            f"| {task} | {label} | {budget} | {cpu} | {len(pairs)} | {measured:.1f} | "
-            f"{estimate:.1f} | {estimate / measured:.2f} |"
-        )
+        groups.setdefault((spec.task, spec.label, budget, cpu), []).append(run)
+    print(
+        "| task | agent | budget | CPU | runs | measured min (median) | estimate min | ratio "
+        "| later epoch s, fastest tenth | estimate s | ratio |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for (task, label, budget, cpu), group in sorted(groups.items()):
+        spec = group[0][0]
+        measured = statistics.median(wall_time for _, wall_time, _, _ in group) / 60
+        estimate = estimate_seconds(spec) / 60
+        row = f"| {task} | {label} | {budget} | {cpu} | {len(group)} | {measured:.1f} | "
+        row += f"{estimate:.1f} | {estimate / measured:.2f} |"
+        epochs = [seconds for *_, later in group for seconds in later]
+        if len(epochs) >= 2:
+            fastest = statistics.quantiles(epochs, n=10)[0]
+            last_epoch = estimate_seconds(spec, done=spec.resolved.budget.epochs - 1)
+            row += f" {fastest:.0f} | {last_epoch:.0f} | {last_epoch / fastest:.2f} |"
+        else:
+            row += " | | |"
+        print(row)
 
 
 if __name__ == "__main__":
